@@ -1,0 +1,1 @@
+"""Trial-and-error relearning: eNAC, the extended Taguchi method and CMA-ES behind one interface."""

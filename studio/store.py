@@ -1,0 +1,443 @@
+"""The on-disk store of sessions: schema-versioned JSON and .npz under ``sessions/<id>/``, written atomically.
+
+Layout of one session (names are checked against :data:`RELPATH_PATTERN`; user text never becomes a path)::
+
+    sessions/<id>/session.json            schema_version, robot, arm, task, scene, settings, model, jobs
+    sessions/<id>/demonstrations/<k>.npz  one array bundle per demonstration (arrays + JSON metadata inside)
+    sessions/<id>/model.json              the trained model (GMM.to_dict() and friends)
+    sessions/<id>/runs/<job>.json         one relearning run
+    sessions/<id>/recording.rrd           the Rerun recording (studio.record)
+
+Every write goes to a temporary file in the same directory, is flushed and fsynced, replaces the target
+with :func:`os.replace` and fsyncs the directory, so a crash leaves either the old file or the new one, never
+half of one. Files in an archive or on disk are validated when read; a bad file raises :class:`InvalidInput`
+naming it and nothing is overwritten.
+"""
+
+from __future__ import annotations
+
+import builtins
+import io
+import json
+import os
+import re
+import secrets
+import shutil
+import stat
+import tempfile
+import time
+import zipfile
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from studio.exceptions import InvalidInput, NotFound
+
+SCHEMA_VERSION = 1
+SESSION_FILE = "session.json"
+ID_PATTERN = re.compile(r"[0-9a-f]{12}")
+RELPATH_PATTERN = re.compile(r"(?:[a-z][a-z0-9_-]{0,31}/)?[A-Za-z0-9][A-Za-z0-9_-]{0,63}\.(?:json|npz|rrd)")
+ARCHIVE_SUFFIXES = (".json", ".npz")  # the recording is not carried by archives: it is rebuilt, not trusted.
+META_KEY = "__meta__"
+MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {}
+"""``MIGRATIONS[v]`` upgrades a session.json of version ``v`` to ``v + 1`` (none yet: 1 is the first)."""
+
+
+def default_root() -> Path:
+    """The sessions directory: ``$STUDIO_SESSIONS`` if set, else ``./sessions``."""
+    return Path(os.environ.get("STUDIO_SESSIONS") or "sessions")
+
+
+def check_id(session_id: object) -> str:
+    """Return ``session_id`` if it is a well-formed id (12 hex digits), else raise :class:`NotFound`."""
+    if not isinstance(session_id, str) or not ID_PATTERN.fullmatch(session_id):
+        raise NotFound(f"session id {str(session_id)[:40]!r} is not a session id (12 lowercase hex digits)")
+    return session_id
+
+
+def check_relpath(relpath: object) -> str:
+    """Return ``relpath`` if it names a session file allowed by :data:`RELPATH_PATTERN`, else raise.
+
+    Accepted: ``name.ext`` or ``dir/name.ext`` with ``dir`` lowercase ``[a-z][a-z0-9_-]*``, ``name`` of
+    letters, digits, ``_`` and ``-`` (not starting with either), ``ext`` in json, npz, rrd. No ``..``, no
+    absolute path, no backslash, no hidden file.
+    """
+    if not isinstance(relpath, str) or not RELPATH_PATTERN.fullmatch(relpath):
+        raise InvalidInput(
+            f"file name {str(relpath)[:80]!r} is not accepted: use 'name.ext' or 'dir/name.ext' with "
+            "letters, digits, '_' or '-' and ext in json, npz, rrd",
+            field="relpath",
+        )
+    return relpath
+
+
+def atomic_write(path: Path, write: Callable[[IO[bytes]], None]) -> None:
+    """Write ``path`` atomically: ``write(f)`` into a temporary sibling, fsync, :func:`os.replace`, fsync dir.
+
+    If ``write`` (or anything before the rename) raises, the temporary file is removed and ``path`` is
+    untouched.
+    """
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(directory: Path) -> None:
+    fd = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _reject_constant(name: str) -> None:
+    raise ValueError(f"{name} is not a finite number")
+
+
+def dumps_json(obj: Any, name: str) -> bytes:
+    """Serialise ``obj`` to JSON bytes; NaN, infinity and non-JSON types raise :class:`InvalidInput`."""
+    try:
+        return json.dumps(obj, allow_nan=False, indent=1, sort_keys=True).encode()
+    except (TypeError, ValueError) as exc:
+        raise InvalidInput(f"{name}: cannot be written as JSON ({exc})", field=name) from exc
+
+
+def loads_json(data: bytes, name: str) -> Any:
+    """Parse JSON bytes; a syntax error or NaN/Infinity raises :class:`InvalidInput` naming ``name``."""
+    try:
+        return json.loads(data.decode("utf-8"), parse_constant=_reject_constant)
+    except (UnicodeDecodeError, ValueError) as exc:
+        raise InvalidInput(f"{name}: not valid JSON ({exc})", field=name) from exc
+
+
+def check_arrays(arrays: Mapping[str, Any], name: str, max_elements: int) -> dict[str, np.ndarray]:
+    """Return ``arrays`` as numpy arrays after checking names, dtypes, finiteness and size."""
+    out: dict[str, np.ndarray] = {}
+    for key, value in arrays.items():
+        if not isinstance(key, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_:.-]{0,63}", key):
+            raise InvalidInput(f"{name}: array name {str(key)[:40]!r} is not accepted", field=name)
+        a = np.asarray(value)
+        if a.dtype.kind not in "biufU":
+            raise InvalidInput(f"{name}: array {key!r} has dtype {a.dtype}; numbers, bool or str", field=name)
+        if a.size > max_elements:
+            raise InvalidInput(
+                f"{name}: array {key!r} has {a.size} elements, at most {max_elements}", field=name
+            )
+        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+            raise InvalidInput(f"{name}: array {key!r} has NaN or infinite values", field=name)
+        out[key] = a
+    return out
+
+
+class Store:
+    """Sessions on disk under ``root`` (default :func:`default_root`).
+
+    Parameters
+    ----------
+    root : Path or None
+        Directory holding one sub-directory per session; created if missing.
+    max_file_bytes : int, default 64 MiB
+        Largest single file accepted in an archive (and largest array bundle read).
+    max_archive_bytes : int, default 256 MiB
+        Largest archive accepted by :meth:`import_archive`, and the cap on its total uncompressed size.
+    max_array_elements : int, default 10_000_000
+        Largest array accepted in an array bundle.
+    """
+
+    def __init__(
+        self,
+        root: Path | None = None,
+        *,
+        max_file_bytes: int = 64 << 20,
+        max_archive_bytes: int = 256 << 20,
+        max_array_elements: int = 10_000_000,
+    ) -> None:
+        self.root = Path(root) if root is not None else default_root()
+        self.root.mkdir(parents=True, exist_ok=True)
+        for trash in self.root.glob(".deleted-*"):  # Left by a crash during delete().
+            shutil.rmtree(trash, ignore_errors=True)
+        self.max_file_bytes = max_file_bytes
+        self.max_archive_bytes = max_archive_bytes
+        self.max_array_elements = max_array_elements
+
+    # --- sessions -------------------------------------------------------------------------------------------
+    def create(self, meta: Mapping[str, Any]) -> str:
+        """Create a session whose session.json holds ``meta`` (plus id, times, version); return its id."""
+        while True:
+            session_id = secrets.token_hex(6)
+            try:
+                (self.root / session_id).mkdir()
+                break
+            except FileExistsError:
+                continue
+        now = time.time()
+        self.save_meta(session_id, {**meta, "id": session_id, "created": now})
+        return session_id
+
+    def ids(self) -> list[str]:
+        """Ids of every session directory holding a session.json, sorted."""
+        return sorted(
+            p.name
+            for p in self.root.iterdir()
+            if ID_PATTERN.fullmatch(p.name) and (p / SESSION_FILE).is_file()
+        )
+
+    def list(self) -> list[dict[str, Any]]:
+        """The session.json of every readable session, oldest first (unreadable ones are skipped)."""
+        metas = []
+        for session_id in self.ids():
+            try:
+                metas.append(self.load_meta(session_id))
+            except InvalidInput:
+                continue
+        return sorted(metas, key=lambda m: (m.get("created", 0.0), m["id"]))
+
+    def exists(self, session_id: object) -> bool:
+        """True if ``session_id`` is a well-formed id naming a stored session."""
+        return (
+            isinstance(session_id, str)
+            and ID_PATTERN.fullmatch(session_id) is not None
+            and (self.root / session_id / SESSION_FILE).is_file()
+        )
+
+    def session_dir(self, session_id: str) -> Path:
+        """The directory of an existing session; :class:`NotFound` for a malformed or unknown id."""
+        directory = self.root / check_id(session_id)
+        if not (directory / SESSION_FILE).is_file():
+            raise NotFound(f"session {session_id!r} not found")
+        return directory
+
+    def load_meta(self, session_id: str) -> dict[str, Any]:
+        """Read session.json, migrated to :data:`SCHEMA_VERSION`."""
+        return migrate(self.load_json(session_id, SESSION_FILE), f"{session_id}/{SESSION_FILE}")
+
+    def save_meta(self, session_id: str, meta: Mapping[str, Any]) -> None:
+        """Write session.json atomically, stamping ``schema_version``, ``id`` and ``updated``."""
+        check_id(session_id)
+        if not (self.root / session_id).is_dir():
+            raise NotFound(f"session {session_id!r} not found")
+        full = {**meta, "schema_version": SCHEMA_VERSION, "id": session_id, "updated": time.time()}
+        self._write_capped(
+            self.root / session_id / SESSION_FILE, dumps_json(full, SESSION_FILE), SESSION_FILE
+        )
+
+    def delete(self, session_id: str) -> None:
+        """Delete a session: renamed out of sight first (atomic), then removed."""
+        directory = self.session_dir(session_id)
+        trash = self.root / f".deleted-{session_id}-{secrets.token_hex(4)}"
+        os.replace(directory, trash)
+        _fsync_dir(self.root)
+        shutil.rmtree(trash, ignore_errors=True)
+
+    # --- files ----------------------------------------------------------------------------------------------
+    def path_of(self, session_id: str, relpath: str) -> Path:
+        """Absolute path of ``relpath`` in the session; raises if the name or the resolved path is outside."""
+        directory = self.session_dir(session_id).resolve()
+        path = (directory / check_relpath(relpath)).resolve()
+        if not path.is_relative_to(directory):
+            raise InvalidInput(f"file name {relpath!r} leads outside the session", field="relpath")
+        return path
+
+    def files(self, session_id: str, under: str | None = None) -> builtins.list[str]:
+        """Relative paths of the session's files (optionally only those in directory ``under``), sorted."""
+        directory = self.session_dir(session_id)
+        names = (p.relative_to(directory).as_posix() for p in directory.rglob("*") if p.is_file())
+        return sorted(
+            n for n in names if RELPATH_PATTERN.fullmatch(n) and (under is None or n.startswith(f"{under}/"))
+        )
+
+    def _writable(self, session_id: str, relpath: str, suffix: str) -> Path:
+        if not relpath.endswith(suffix):
+            raise InvalidInput(f"file name {relpath!r} must end in {suffix}", field="relpath")
+        path = self.path_of(session_id, relpath)
+        path.parent.mkdir(exist_ok=True)
+        return path
+
+    def save_json(self, session_id: str, relpath: str, obj: Any) -> None:
+        """Write ``obj`` as JSON to ``relpath`` (a ``.json`` name) atomically."""
+        path = self._writable(session_id, relpath, ".json")
+        self._write_capped(path, dumps_json(obj, relpath), relpath)
+
+    def _write_capped(self, path: Path, data: bytes, name: str) -> None:
+        """Atomically write ``data``, refusing files over the cap an archive import would refuse."""
+        if len(data) > self.max_file_bytes:
+            raise InvalidInput(f"{name}: {len(data)} bytes, at most {self.max_file_bytes}", field=name)
+        atomic_write(path, lambda f: f.write(data))
+
+    def load_json(self, session_id: str, relpath: str) -> Any:
+        """Read the JSON file ``relpath``; :class:`NotFound` if absent, :class:`InvalidInput` if corrupted."""
+        return loads_json(self._read(session_id, relpath), f"{session_id}/{relpath}")
+
+    def save_array_bundle(
+        self, session_id: str, relpath: str, arrays: Mapping[str, Any], meta: Mapping[str, Any]
+    ) -> None:
+        """Write ``arrays`` and the JSON metadata ``meta`` as one ``.npz`` file, atomically.
+
+        The metadata travels inside the archive as the string array ``__meta__`` so that arrays and metadata
+        are replaced together. Arrays must be numeric, bool or str, finite and within the size cap.
+        """
+        path = self._writable(session_id, relpath, ".npz")
+        checked = check_arrays(arrays, relpath, self.max_array_elements)
+        if META_KEY in arrays:
+            raise InvalidInput(f"{relpath}: array name {META_KEY!r} is reserved", field=relpath)
+        buffer = io.BytesIO()
+        np.savez_compressed(
+            buffer, **checked, **{META_KEY: np.array(dumps_json(dict(meta), relpath).decode())}
+        )
+        self._write_capped(path, buffer.getvalue(), relpath)
+
+    def load_array_bundle(
+        self, session_id: str, relpath: str
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Read an array bundle written by :meth:`save_array_bundle`: ``(arrays, meta)``, validated."""
+        return self.parse_array_bundle(self._read(session_id, relpath), f"{session_id}/{relpath}")
+
+    def parse_array_bundle(
+        self, data: bytes, name: str, *, require_meta: bool = True
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Validate and decode the bytes of an .npz (no pickle; finite; size-capped): ``(arrays, meta)``.
+
+        With ``require_meta=False`` a plain .npz (no ``__meta__``) is accepted and its meta is ``{}``.
+        """
+        try:
+            with zipfile.ZipFile(io.BytesIO(data)) as z:
+                if sum(i.file_size for i in z.infolist()) > self.max_file_bytes:
+                    raise InvalidInput(f"{name}: arrays larger than {self.max_file_bytes} bytes", field=name)
+            with np.load(io.BytesIO(data), allow_pickle=False) as npz:
+                raw = {key: npz[key] for key in npz.files}
+        except InvalidInput:
+            raise
+        except Exception as exc:  # np.load raises many types (ValueError, BadZipFile, EOFError, OSError).
+            raise InvalidInput(f"{name}: not a valid array bundle ({exc})", field=name) from exc
+        meta_array = raw.pop(META_KEY, None)
+        if meta_array is None and not require_meta:
+            return check_arrays(raw, name, self.max_array_elements), {}
+        if meta_array is None or meta_array.dtype.kind != "U" or meta_array.ndim != 0:
+            raise InvalidInput(f"{name}: array bundle has no {META_KEY} metadata", field=name)
+        meta = loads_json(str(meta_array).encode(), name)
+        if not isinstance(meta, dict):
+            raise InvalidInput(f"{name}: metadata must be a JSON object", field=name)
+        return check_arrays(raw, name, self.max_array_elements), meta
+
+    def delete_file(self, session_id: str, relpath: str) -> None:
+        """Remove one file of a session; :class:`NotFound` if it is not there."""
+        path = self.path_of(session_id, relpath)
+        if not path.is_file():
+            raise NotFound(f"{session_id}/{relpath} not found")
+        path.unlink()
+        _fsync_dir(path.parent)
+
+    def _read(self, session_id: str, relpath: str) -> bytes:
+        path = self.path_of(session_id, relpath)
+        try:
+            return path.read_bytes()
+        except FileNotFoundError:
+            raise NotFound(f"{session_id}/{relpath} not found") from None
+
+    # --- archives -------------------------------------------------------------------------------------------
+    def export(self, session_id: str) -> bytes:
+        """A zip archive of the session's JSON and .npz files (names relative to the session directory)."""
+        buffer = io.BytesIO()
+        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
+            for relpath in self.files(session_id):
+                if relpath.endswith(ARCHIVE_SUFFIXES):
+                    z.writestr(relpath, self._read(session_id, relpath))
+        return buffer.getvalue()
+
+    def import_archive(self, data: bytes) -> str:
+        """Validate an archive made by :meth:`export` and store it as a new session; return the new id.
+
+        Checked: the archive size, member names (:func:`check_relpath`, JSON or .npz only, no duplicates,
+        no directories or symlinks), member and total sizes, every JSON parses, every .npz loads without
+        pickle with finite arrays, and session.json has a known schema version. On any failure nothing is
+        written.
+        """
+        members = self._read_archive(data)
+        meta = migrate(loads_json(members.pop(SESSION_FILE), SESSION_FILE), f"archive {SESSION_FILE}")
+        for name, content in members.items():
+            if name.endswith(".json"):
+                loads_json(content, f"archive member {name}")
+            else:
+                self.parse_array_bundle(content, f"archive member {name}", require_meta=False)
+        staging = Path(tempfile.mkdtemp(dir=self.root, prefix=".import-"))
+        try:
+            for name, content in members.items():
+                target = staging / name
+                target.parent.mkdir(exist_ok=True)
+                atomic_write(target, lambda f, content=content: f.write(content))
+            session_id = secrets.token_hex(6)
+            meta = {**meta, "imported_from": meta.get("id"), "id": session_id, "updated": time.time()}
+            meta_bytes = dumps_json(meta, SESSION_FILE)
+            atomic_write(staging / SESSION_FILE, lambda f: f.write(meta_bytes))
+            os.rename(staging, self.root / session_id)  # Fails rather than merges if the id exists.
+            _fsync_dir(self.root)
+        except BaseException:
+            shutil.rmtree(staging, ignore_errors=True)
+            raise
+        return session_id
+
+    def _read_archive(self, data: bytes) -> dict[str, bytes]:
+        if len(data) > self.max_archive_bytes:
+            raise InvalidInput(
+                f"archive: {len(data)} bytes, at most {self.max_archive_bytes}", field="archive"
+            )
+        try:
+            z = zipfile.ZipFile(io.BytesIO(data))
+        except zipfile.BadZipFile as exc:
+            raise InvalidInput(f"archive: not a zip file ({exc})", field="archive") from exc
+        members: dict[str, bytes] = {}
+        total = 0
+        with z:
+            for info in z.infolist():
+                name = info.filename
+                if stat.S_ISLNK(info.external_attr >> 16) or info.is_dir():
+                    raise InvalidInput(f"archive member {name[:80]!r}: links and directories are refused")
+                check_relpath(name)
+                if not name.endswith(ARCHIVE_SUFFIXES) or name in members:
+                    raise InvalidInput(
+                        f"archive member {name!r}: only unique .json and .npz files are accepted"
+                    )
+                total += info.file_size
+                if info.file_size > self.max_file_bytes or total > self.max_archive_bytes:
+                    raise InvalidInput(
+                        f"archive member {name!r}: over the size cap ({self.max_file_bytes} bytes per file, "
+                        f"{self.max_archive_bytes} in all)",
+                        field="archive",
+                    )
+                try:
+                    members[name] = z.read(info)
+                except (zipfile.BadZipFile, OSError, EOFError, RuntimeError) as exc:
+                    raise InvalidInput(f"archive member {name!r}: cannot be read ({exc})") from exc
+        if SESSION_FILE not in members:
+            raise InvalidInput(f"archive: no {SESSION_FILE}", field="archive")
+        return members
+
+
+def migrate(meta: Any, name: str) -> dict[str, Any]:
+    """Bring a session.json to :data:`SCHEMA_VERSION` through :data:`MIGRATIONS`; refuse unknown versions."""
+    if not isinstance(meta, dict):
+        raise InvalidInput(f"{name}: must be a JSON object", field=name)
+    version = meta.get("schema_version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise InvalidInput(
+            f"{name}: schema_version {version!r} is not a version (1..{SCHEMA_VERSION})", field=name
+        )
+    if version > SCHEMA_VERSION:
+        raise InvalidInput(
+            f"{name}: schema_version {version} is from a newer studio (this one reads 1..{SCHEMA_VERSION})",
+            field=name,
+        )
+    while version < SCHEMA_VERSION:
+        meta = {**MIGRATIONS[version](meta), "schema_version": version + 1}
+        version += 1
+    return meta
