@@ -1,0 +1,53 @@
+"""CMA-ES (pycma) on the same parameters and fitness: the modern baseline the thesis did not have.
+
+The search runs in coordinates scaled to the bounds, z = (theta - lower) / (upper - lower) in [0, 1], so one
+sigma0 fits parameters of any units; costs are the fitness |r| (4.40-4.41), minimised.
+"""
+
+from __future__ import annotations
+
+import cma
+import numpy as np
+
+from studio.exceptions import InvalidInput
+from studio.learn.improve.base import Recorder
+from studio.learn.rewards import fitness
+
+
+def run_cmaes(recorder: Recorder, *, sigma0: float = 0.2, popsize: int | None = None) -> str:
+    """CMA-ES generations until pycma stops or a stopping rule ends the run.
+
+    Parameters
+    ----------
+    sigma0 : float, default=0.2
+        Initial step size as a fraction of each parameter's range, in (0, 1].
+    popsize : int, optional
+        Population per generation; pycma's default 4 + floor(3 ln P).
+
+    Returns
+    -------
+    str
+        "converged" when pycma's own criteria stop it; other endings come from the recorder.
+    """
+    if not 0.0 < sigma0 <= 1.0:
+        raise InvalidInput(
+            f"sigma0 must be in (0, 1] (fraction of the range), got {sigma0!r}", field="sigma0"
+        )
+    if popsize is not None and popsize < 2:
+        raise InvalidInput(f"popsize must be >= 2, got {popsize!r}", field="popsize")
+    lower, upper = recorder.lower, recorder.upper
+    span = upper - lower
+    start = np.clip((np.asarray(recorder.problem.initial_parameters(), dtype=float) - lower) / span, 0.0, 1.0)
+    options = {
+        "seed": int(recorder.rng.integers(1, 2**31 - 1)),  # cma reads 0 as "seed from the clock"
+        "bounds": [0.0, 1.0],
+        "verbose": -9,
+    }
+    if popsize is not None:
+        options["popsize"] = popsize
+    es = cma.CMAEvolutionStrategy(start, sigma0, options)
+    while not es.stop():
+        population = np.array(es.ask())
+        rollouts = recorder.evaluate_batch(lower + population * span)
+        es.tell(list(population), [fitness(r.reward) for r in rollouts])
+    return "converged"

@@ -1,0 +1,161 @@
+"""Episodic Natural Actor-Critic on the GMM means (thesis 4.5; Peters & Schaal 2008, table 2).
+
+Each episode explores around the current parameters, in action space through the problem's ``explore`` (4.12)
+or in parameter space, and adds phi = [sum_t psi_t; 1] and the return to the statistics A, b (4.24-4.27). The
+regression [w; v] = (A + lambda I)^-1 b (4.28) gives the natural gradient w; once w is steady over a window
+(angle test), the parameters move by the plain gradient (4.29) or Rprop (4.30-4.31), A and b are forgotten by
+beta (4.32-4.33), and the new noise-free parameters are evaluated, which feeds the stopping rules of 4.5.5.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+
+from studio.exceptions import InvalidInput
+from studio.learn.improve.base import ExploringProblem, Recorder, Rollout
+from studio.learn.improve.rprop import Rprop
+
+UPDATES: tuple[str, ...] = ("rprop", "gradient")
+EXPLORATIONS: tuple[str, ...] = ("action", "parameter")
+
+
+def enac_regression(phi_outer: np.ndarray, phi_reward: np.ndarray, ridge: float) -> tuple[np.ndarray, float]:
+    """Solve (4.28) with a ridge, [w; v] = (A + ridge I)^-1 b: the natural gradient w and the baseline v."""
+    solution = np.linalg.solve(phi_outer + ridge * np.eye(len(phi_outer)), phi_reward)
+    return solution[:-1], float(solution[-1])
+
+
+def enac_gradient(psis: np.ndarray, rewards: np.ndarray, ridge: float = 1e-8) -> tuple[np.ndarray, float]:
+    """Natural gradient from a batch of episodes: psi (n, P) = sum_t grad log pi, rewards (n,) (4.24-4.28)."""
+    phi = np.column_stack([psis, np.ones(len(psis))])
+    return enac_regression(phi.T @ phi, phi.T @ rewards, ridge)
+
+
+def angle(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle [rad] between two vectors (pi when either is 0)."""
+    norms = np.linalg.norm(a) * np.linalg.norm(b)
+    if norms == 0.0:
+        return float(np.pi)
+    return float(np.arccos(np.clip(a @ b / norms, -1.0, 1.0)))
+
+
+def reward_slope(rewards: np.ndarray) -> float:
+    """Slope dL_r/dq of the least-squares line through ``rewards`` against the trial number (4.34)."""
+    return float(np.polyfit(np.arange(len(rewards)), rewards, 1)[0])
+
+
+def run_nac(
+    recorder: Recorder,
+    *,
+    update: str = "rprop",
+    exploration: str | None = None,
+    sigma: float | np.ndarray | None = None,
+    learning_rate: float = 0.1,
+    ridge: float = 1e-8,
+    window: int = 5,
+    angle_tolerance: float = 5.0,
+    max_episodes: int | None = None,
+    forgetting: float = 0.0,
+    delta0: float | np.ndarray | None = None,
+    delta_max: float | np.ndarray | None = None,
+    convergence_window: int | None = None,
+    slope_tolerance: float = 1e-3,
+) -> str:
+    """eNAC with Rprop or plain-gradient updates, until a stopping rule ends the run.
+
+    Parameters
+    ----------
+    update : {"rprop", "gradient"}, default="rprop"
+        (4.30-4.31) or (4.29) with ``learning_rate`` alpha_learn.
+    exploration : {"action", "parameter"}, optional
+        "action": the problem's ``explore`` (default when it has one); "parameter": theta + N(0, sigma^2).
+    sigma : float or ndarray of shape (P,), optional
+        Parameter-space exploration std, in the parameters' units; default 5 % of the bounds' range.
+    ridge : float, default=1e-8
+        lambda of the regression.
+    window, angle_tolerance : int, float [deg], default=5, 5
+        w has converged when its angle to each of the last ``window`` estimates is below ``angle_tolerance``.
+    max_episodes : int, optional
+        Update anyway after this many episodes since the last update (None: only the angle test).
+    forgetting : float in [0, 1], default=0
+        beta of (4.32-4.33); 0 resets the statistics after each update.
+    delta0, delta_max : float or ndarray of shape (P,), optional
+        Rprop steps in the parameters' units; defaults 2 % and 10 % of the bounds' range.
+    convergence_window, slope_tolerance : int, float, optional
+        Stop ("converged") when the slope of the line through the last ``convergence_window`` noise-free
+        rewards is below ``slope_tolerance`` in absolute value (4.34). None: off.
+
+    Returns
+    -------
+    str
+        "converged"; the other endings (success, reward threshold, budget, cancel) come from the recorder.
+    """
+    problem, rng = recorder.problem, recorder.rng
+    lower, upper = recorder.lower, recorder.upper
+    span = upper - lower
+    if update not in UPDATES:
+        raise InvalidInput(f"update must be one of {UPDATES}, got {update!r}", field="update")
+    if exploration is None:
+        exploration = "action" if isinstance(problem, ExploringProblem) else "parameter"
+    if exploration not in EXPLORATIONS:
+        raise InvalidInput(
+            f"exploration must be one of {EXPLORATIONS}, got {exploration!r}", field="exploration"
+        )
+    if exploration == "action" and not isinstance(problem, ExploringProblem):
+        raise InvalidInput("exploration 'action' needs a problem with explore()", field="exploration")
+    if not 0.0 <= forgetting <= 1.0:
+        raise InvalidInput(f"forgetting must be in [0, 1], got {forgetting!r}", field="forgetting")
+    if window < 1:
+        raise InvalidInput(f"window must be >= 1, got {window!r}", field="window")
+    sigma = 0.05 * span if sigma is None else np.broadcast_to(np.asarray(sigma, dtype=float), span.shape)
+    theta = np.clip(np.asarray(problem.initial_parameters(), dtype=float), lower, upper)
+    size = len(theta)
+    rprop = Rprop(
+        size,
+        delta0=0.02 * span if delta0 is None else delta0,
+        delta_min=1e-6 * span,
+        delta_max=0.1 * span if delta_max is None else delta_max,
+    )
+    tolerance = np.deg2rad(angle_tolerance)
+    phi_outer = np.zeros((size + 1, size + 1))
+    phi_reward = np.zeros(size + 1)
+    episodes = since_update = 0
+    gradients: list[np.ndarray] = []
+    evaluated = [recorder.history[-1].reward]
+
+    def sample_parameters() -> tuple[Rollout, np.ndarray]:
+        perturbed = theta + sigma * rng.standard_normal(size)
+        return problem.rollout(perturbed, rng), (perturbed - theta) / sigma**2
+
+    while True:
+        if exploration == "action":
+            psi = recorder.explore(theta, partial(problem.explore, theta, rng))
+        else:
+            psi = recorder.explore(theta, sample_parameters)
+        phi = np.append(psi, 1.0)
+        phi_outer += np.outer(phi, phi)  # (4.26)
+        phi_reward += phi * recorder.history[-1].reward  # (4.27)
+        episodes += 1
+        since_update += 1
+        if episodes < size + 1:
+            continue
+        w, _ = enac_regression(phi_outer, phi_reward, ridge)  # (4.28)
+        gradients.append(w)
+        steady = len(gradients) > window and all(
+            angle(w, g) <= tolerance for g in gradients[-window - 1 : -1]
+        )
+        if not steady and (max_episodes is None or since_update < max_episodes):
+            continue
+        since_update = 0
+        step = rprop.step(w) if update == "rprop" else learning_rate * w  # (4.30-4.31) or (4.29)
+        theta = np.clip(theta + step, lower, upper)
+        phi_outer *= forgetting  # (4.32)
+        phi_reward *= forgetting  # (4.33)
+        episodes = 0 if forgetting == 0.0 else episodes
+        gradients.clear()
+        evaluated.append(recorder.evaluate(theta).reward)
+        if convergence_window and len(evaluated) >= convergence_window:
+            if abs(reward_slope(np.array(evaluated[-convergence_window:]))) < slope_tolerance:
+                return "converged"
