@@ -9,6 +9,7 @@ from pathlib import Path
 
 from studio import __version__
 from studio.exceptions import StudioError
+from studio.serve import add_replay_arguments, add_serve_arguments
 
 _Handler = Callable[[argparse.Namespace], int]
 
@@ -50,6 +51,15 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"studio {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    add_serve_arguments(
+        sub.add_parser(
+            "serve",
+            help="start the studio: the landing page, the 3-D studio and the HTTP API",
+            description="Start the studio on 127.0.0.1 (sessions stored under ./sessions by default).",
+        )
+    )
+    add_replay_arguments(sub.add_parser("replay", help="open a session's Rerun recording"))
 
     p = sub.add_parser("robots", help="list the robots, their arms, joints and limits")
     p.set_defaults(handler=_robots)

@@ -9,6 +9,7 @@ Jacobian ``J`` of ``x_dot = J(theta) theta_dot`` (3.1) come from a small reduced
 
 from __future__ import annotations
 
+import threading
 from functools import cache
 from pathlib import Path
 
@@ -200,7 +201,7 @@ class Arm:
     link_names : tuple of str
         The MuJoCo bodies the arm's joints move, shoulder to gripper (for collision and grabbing).
     model, data : pinocchio.Model, pinocchio.Data
-        The reduced Pinocchio chain and its buffer.
+        The reduced Pinocchio chain and the calling thread's buffer.
     """
 
     def __init__(self, robot: Robot, side: str) -> None:
@@ -229,7 +230,7 @@ class Arm:
         kept = {full.getJointId(j) for j in self.joint_names}
         locked = [j for j in range(1, full.njoints) if j not in kept]
         self.model = pin.buildReducedModel(full, locked, np.asarray(robot.home))
-        self.data = self.model.createData()
+        self._buffers = threading.local()
         self._frame = self.model.getFrameId(self.hand_site)
         idx_q = [full.joints[full.getJointId(j)].idx_q for j in self.joint_names]
         self.lower = self.model.lowerPositionLimit.copy()
@@ -251,6 +252,14 @@ class Arm:
             array.setflags(write=False)
 
     @property
+    def data(self) -> pin.Data:
+        """The calling thread's Pinocchio data buffer (created on first use)."""
+        data = getattr(self._buffers, "data", None)
+        if data is None:
+            data = self._buffers.data = self.model.createData()
+        return data
+
+    @property
     def n(self) -> int:
         """Number of positioning joints."""
         return len(self.joint_names)
@@ -265,8 +274,9 @@ class Arm:
 
     def hand_position(self, q: np.ndarray) -> np.ndarray:
         """Hand-site position ``x(theta)`` in the world frame [m], ``(3,)``."""
-        pin.framesForwardKinematics(self.model, self.data, self._check(q))
-        return self.data.oMf[self._frame].translation.copy()
+        data = self.data
+        pin.framesForwardKinematics(self.model, data, self._check(q))
+        return data.oMf[self._frame].translation.copy()
 
     def hand_jacobian(self, q: np.ndarray) -> np.ndarray:
         """Hand-site Jacobian ``J`` of (3.1), world-aligned axes at the hand [m/rad], ``(3, n)``."""
@@ -274,7 +284,8 @@ class Arm:
 
     def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Hand position ``(3,)`` and Jacobian ``(3, n)`` in one kinematics pass."""
+        data = self.data
         jacobian = pin.computeFrameJacobian(
-            self.model, self.data, self._check(q), self._frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            self.model, data, self._check(q), self._frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         )
-        return self.data.oMf[self._frame].translation.copy(), jacobian[:3].copy()
+        return data.oMf[self._frame].translation.copy(), jacobian[:3].copy()

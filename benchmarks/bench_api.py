@@ -1,0 +1,154 @@
+"""Load figures of the HTTP API against a real ``studio serve`` (uvicorn) on 127.0.0.1.
+
+Prints: the server's start-up time (process start to the first ``/api/health`` answer; target < 3 s), the
+p50/p95 latency of non-learning endpoints with 10 sessions driven concurrently (target p95 < 50 ms), and an
+auto-demonstrate + train + reproduce round trip of the box task (target < 5 s).
+
+Bounded: ``--seconds`` of load (default 10), ``--requests`` per client at most (default 300); loopback only.
+
+    .venv/bin/python benchmarks/bench_api.py [--seconds 10] [--clients 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+
+HOST = "127.0.0.1"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind((HOST, 0))
+        return s.getsockname()[1]
+
+
+def start_server(sessions: Path, port: int) -> tuple[subprocess.Popen, float]:
+    """Start ``python -m studio.serve``; return it and the seconds until /api/health answered."""
+    begin = time.perf_counter()
+    command = [sys.executable, "-m", "studio.serve", "--port", str(port), "--sessions", str(sessions)]
+    server = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    while time.perf_counter() - begin < 30:
+        try:
+            if httpx.get(f"http://{HOST}:{port}/api/health", timeout=1).status_code == 200:
+                return server, time.perf_counter() - begin
+        except httpx.TransportError:
+            time.sleep(0.01)
+    server.kill()
+    raise SystemExit(f"server did not start: {server.stderr.read().decode()[-2000:]}")
+
+
+def client_load(base: str, session: str, seconds: float, requests: int, out: dict[str, list[float]]) -> None:
+    """One client: reads and scene edits of its own session, in a fixed rotation."""
+    with httpx.Client(base_url=base, timeout=30) as c:
+        box = c.get(f"/api/sessions/{session}/scene").json()["objects"][0]
+        calls = [
+            ("GET /api/health", lambda: c.get("/api/health")),
+            ("GET /api/sessions/{id}", lambda: c.get(f"/api/sessions/{session}")),
+            ("GET .../scene", lambda: c.get(f"/api/sessions/{session}/scene")),
+            ("PUT .../scene", lambda: c.put(f"/api/sessions/{session}/scene", json={"objects": [box]})),
+            ("GET .../demonstrations", lambda: c.get(f"/api/sessions/{session}/demonstrations")),
+            ("GET /api/robots", lambda: c.get("/api/robots")),
+            ("GET .../relearning", lambda: c.get(f"/api/sessions/{session}/relearning")),
+        ]
+        end = time.perf_counter() + seconds
+        for i in range(requests):
+            if time.perf_counter() > end:
+                break
+            name, call = calls[i % len(calls)]
+            begin = time.perf_counter()
+            response = call()
+            out.setdefault(name, []).append(time.perf_counter() - begin)
+            assert response.status_code == 200, response.text
+
+
+def round_trip(base: str, components: int | str) -> dict[str, float]:
+    """Create a box session, auto-demonstrate 5, train, reproduce: seconds per step."""
+    times: dict[str, float] = {}
+    with httpx.Client(base_url=base, timeout=300) as c:
+        begin = time.perf_counter()
+        sid = c.post("/api/sessions", json={"robot": "hoap3", "arm": "right", "task": "box"}).json()["id"]
+        steps = [
+            ("auto-demonstrate 5", "demonstrations/auto", {"count": 5, "seed": 1}),
+            (f"train K={components}", "model", {"components": components}),
+            ("reproduce gamma-ik", "reproductions", {"method": "gamma-ik"}),
+        ]
+        for name, path, body in steps:
+            start = time.perf_counter()
+            response = c.post(f"/api/sessions/{sid}/{path}", json=body)
+            assert response.status_code == 201, response.text
+            times[name] = time.perf_counter() - start
+        times["total"] = time.perf_counter() - begin
+        times["success"] = float(response.json()["success"])
+    return times
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--requests", type=int, default=300)
+    parser.add_argument("--clients", type=int, default=10)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as directory:
+        port = free_port()
+        server, startup = start_server(Path(directory), port)
+        base = f"http://{HOST}:{port}"
+        try:
+            print(f"start-up of studio serve: {startup:.2f} s (target < 3 s)")
+            with httpx.Client(base_url=base) as c:
+                sessions = [c.post("/api/sessions", json={}).json()["id"] for _ in range(args.clients)]
+                for sid in sessions:
+                    c.post(f"/api/sessions/{sid}/demonstrations/auto", json={"count": 1, "seed": 1})
+            latencies: list[dict[str, list[float]]] = [{} for _ in sessions]
+            threads = [
+                threading.Thread(target=client_load, args=(base, sid, args.seconds, args.requests, out))
+                for sid, out in zip(sessions, latencies, strict=True)
+            ]
+            begin = time.perf_counter()
+            for t in threads:
+                t.start()
+            for t in threads:
+                t.join()
+            wall = time.perf_counter() - begin
+            merged: dict[str, list[float]] = {}
+            for out in latencies:
+                for name, values in out.items():
+                    merged.setdefault(name, []).extend(values)
+            every = np.concatenate([np.array(v) for v in merged.values()]) * 1000
+            print(
+                f"{args.clients} concurrent clients, {every.size} requests in {wall:.1f} s "
+                f"({every.size / wall:.0f} req/s)"
+            )
+            print(
+                f"  all non-learning endpoints: p50 {np.percentile(every, 50):.1f} ms, "
+                f"p95 {np.percentile(every, 95):.1f} ms (target p95 < 50 ms)"
+            )
+            for name, values in sorted(merged.items()):
+                ms = np.array(values) * 1000
+                print(
+                    f"  {name:28s} n={ms.size:4d}  p50 {np.percentile(ms, 50):6.1f} ms  "
+                    f"p95 {np.percentile(ms, 95):6.1f} ms"
+                )
+            for components in (3, "auto"):
+                times = round_trip(base, components)
+                steps = ", ".join(f"{k} {v:.2f} s" for k, v in times.items() if k not in ("total", "success"))
+                print(
+                    f"round trip (box task, K={components}): {times['total']:.2f} s (target < 5 s): {steps}; "
+                    f"reproduction success {bool(times['success'])}"
+                )
+        finally:
+            server.terminate()
+            server.wait(30)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,107 @@
+"""The FastAPI application of the studio: routers per resource, error handlers, the security guard.
+
+``create_app(settings)`` builds the app; its lifespan opens the :class:`~studio.session.SessionManager` on
+``settings.sessions`` (loading every session) and, on shutdown, stops running jobs (reported
+``interrupted``) and closes the Rerun recordings. While the app runs, BLAS uses one thread: sessions already
+run in parallel threads, and BLAS's own threads on top oversubscribe the cores (measured on 2 cores: one
+GMM training took 0.5-1.5 s instead of 0.06 s).
+"""
+
+from __future__ import annotations
+
+from collections.abc import AsyncIterator, Awaitable, Callable
+from contextlib import asynccontextmanager
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from threadpoolctl import threadpool_limits
+
+from studio import __version__
+from studio.api.routes import ROUTERS
+from studio.api.security import SecurityMiddleware, Settings
+from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, StudioError
+from studio.session import SessionManager
+from studio.store import Store
+
+ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
+    404: {"description": "unknown session, demonstration or job"},
+    409: {"description": "conflicts with the session's state (a job or a recording is running)"},
+    422: {"description": "a field is out of range, malformed or inconsistent; detail names it"},
+}
+_STATUS: tuple[tuple[type[StudioError], int], ...] = (
+    (NotFound, 404),
+    (Conflict, 409),
+    (ModelError, 409),
+    (InvalidInput, 422),
+    (StudioError, 501),
+)
+
+
+def _location(loc: tuple[Any, ...]) -> str:
+    parts = [str(p) for p in loc if p not in ("body",)]
+    return ".".join(parts) or "body"
+
+
+async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
+    assert isinstance(exc, RequestValidationError)
+    messages = []
+    for error in exc.errors()[:10]:
+        if error.get("type") == "json_invalid":
+            messages.append(f"body: malformed JSON ({error.get('ctx', {}).get('error', 'invalid')})")
+        else:
+            messages.append(f"{_location(tuple(error.get('loc', ())))}: {error.get('msg')}")
+    return JSONResponse({"detail": "; ".join(messages)}, status_code=422)
+
+
+def _studio_error(status: int) -> Callable[[Request, Exception], Awaitable[JSONResponse]]:
+    async def handler(request: Request, exc: Exception) -> JSONResponse:
+        field = getattr(exc, "field", None)
+        body: dict[str, Any] = {"detail": str(exc)}
+        if field:
+            body["field"] = field
+        return JSONResponse(body, status_code=status)
+
+    return handler
+
+
+def create_app(settings: Settings | None = None, *, recording: bool = True, rollout: Any = None) -> FastAPI:
+    """The studio's ASGI app, wrapped in :class:`~studio.api.security.SecurityMiddleware`.
+
+    Parameters
+    ----------
+    settings : Settings, optional
+        Served address, sessions directory, token, body caps (default :class:`Settings()`).
+    recording : bool, default True
+        Keep a Rerun recording per session.
+    rollout : object, optional
+        Provider of ``reproduce_ds`` / ``relearning_problem`` (default :mod:`studio.rollout`, lazily).
+    """
+    settings = settings if settings is not None else Settings()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        with threadpool_limits(limits=1, user_api="blas"):
+            app.state.manager = SessionManager(Store(settings.sessions), recording, rollout=rollout)
+            try:
+                yield
+            finally:
+                app.state.manager.close()
+
+    app = FastAPI(
+        title="RbD Studio",
+        version=__version__,
+        summary="Robot programming by demonstration (Guenter, EPFL 2009): sessions, demonstrations, "
+        "learning, reproduction and relearning.",
+        lifespan=lifespan,
+        responses=ERROR_RESPONSES,
+    )
+    app.state.settings = settings
+    for router in ROUTERS:
+        app.include_router(router, prefix="/api")
+    app.add_exception_handler(RequestValidationError, _validation_error)
+    for kind, status in _STATUS:
+        app.add_exception_handler(kind, _studio_error(status))
+    app.add_middleware(SecurityMiddleware, settings=settings)
+    return app

@@ -1,0 +1,28 @@
+"""One router per resource of ../shared/specs/api.md, gathered in :data:`ROUTERS` (order matters: fixed
+paths such as ``/sessions/import`` come before ``/sessions/{session_id}``)."""
+
+from studio.api.routes import (
+    archive,
+    demonstrations,
+    health,
+    model,
+    recording,
+    relearning,
+    reproductions,
+    robots,
+    scene,
+    sessions,
+)
+
+ROUTERS = (
+    health.router,
+    robots.router,
+    archive.router,
+    sessions.router,
+    scene.router,
+    demonstrations.router,
+    recording.router,
+    model.router,
+    reproductions.router,
+    relearning.router,
+)

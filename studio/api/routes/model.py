@@ -1,0 +1,25 @@
+"""The trained model of a session."""
+
+from typing import Any
+
+from fastapi import APIRouter
+
+from studio.api.deps import SessionDep
+from studio.api.schemas import ModelIn, ModelPublic
+from studio.exceptions import NotFound
+
+router = APIRouter(prefix="/sessions/{session_id}/model", tags=["model"])
+
+
+@router.post("", response_model=ModelPublic, status_code=201)
+def train(body: ModelIn, session: SessionDep) -> dict[str, Any]:
+    """Encode the demonstrations per frame (GMM, BIC) and weight the frames (K, BIC, weights)."""
+    return session.train(body.components, body.frames, body.alphas, body.seed)
+
+
+@router.get("", response_model=ModelPublic)
+def read_model(session: SessionDep) -> dict[str, Any]:
+    """The trained model's summary (404 before training)."""
+    if session.model_info is None:
+        raise NotFound(f"session {session.id} has no trained model yet")
+    return session.model_info

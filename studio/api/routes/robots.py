@@ -1,0 +1,43 @@
+"""GET /api/robots: the robots, their arms, joint names and limits."""
+
+from functools import cache
+from typing import Any
+
+from fastapi import APIRouter
+
+from studio.api.schemas import RobotPublic
+from studio.robot import ROBOTS, load_robot
+
+router = APIRouter(tags=["robots"])
+
+
+@router.get("/robots", response_model=list[RobotPublic])
+async def list_robots() -> list[dict[str, Any]]:
+    """Every robot with its arms' joints, limits [rad, rad/s], shoulder and table [m]."""
+    return _robots()
+
+
+@cache
+def _robots() -> list[dict[str, Any]]:
+    out = []
+    for name in ROBOTS:
+        robot = load_robot(name)
+        arms = {
+            side: {
+                "joint_names": list(arm.joint_names),
+                "lower": arm.lower.tolist(),
+                "upper": arm.upper.tolist(),
+                "velocity_limit": arm.velocity_limit.tolist(),
+                "shoulder": arm.shoulder.tolist(),
+            }
+            for side, arm in robot.arms.items()
+        }
+        out.append(
+            {
+                "name": name,
+                "arms": arms,
+                "table_height": robot.table_height,
+                "table_bounds": [list(b) for b in robot.table_bounds],
+            }
+        )
+    return out

@@ -1,0 +1,42 @@
+"""Sessions: create, list, read, reconfigure, delete."""
+
+from typing import Any
+
+from fastapi import APIRouter, Response
+
+from studio.api.deps import ManagerDep, SessionDep
+from studio.api.schemas import SessionCreate, SessionPublic, SessionUpdate
+
+router = APIRouter(prefix="/sessions", tags=["sessions"])
+
+
+@router.post("", response_model=SessionPublic, status_code=201)
+def create_session(body: SessionCreate, manager: ManagerDep) -> dict[str, Any]:
+    """A new session for a robot, an arm and a task (the box task puts a box on the table)."""
+    return manager.create(body.robot, body.arm, body.task).summary()
+
+
+@router.get("", response_model=list[SessionPublic])
+def list_sessions(manager: ManagerDep) -> list[dict[str, Any]]:
+    """Every session, oldest first."""
+    return manager.list()
+
+
+@router.get("/{session_id}", response_model=SessionPublic)
+def read_session(session: SessionDep) -> dict[str, Any]:
+    """The session's robot, scene, demonstrations, model and jobs."""
+    return session.summary()
+
+
+@router.patch("/{session_id}", response_model=SessionPublic)
+def update_session(body: SessionUpdate, session: SessionDep) -> dict[str, Any]:
+    """Choose another robot, arm (only without demonstrations) or task ("none" for a free task)."""
+    task = "keep" if body.task is None else None if body.task == "none" else body.task
+    return session.configure(body.robot, body.arm, task)
+
+
+@router.delete("/{session_id}", status_code=204, response_class=Response)
+def delete_session(session_id: str, session: SessionDep, manager: ManagerDep) -> Response:
+    """Delete the session and its files (running jobs are stopped)."""
+    manager.delete(session.id)
+    return Response(status_code=204)

@@ -1,0 +1,126 @@
+"""``studio serve`` (the HTTP API on uvicorn) and ``studio replay`` (open a session's Rerun recording).
+
+The studio listens on 127.0.0.1 by default; another ``--host`` prints a warning and requires ``--token``
+(:class:`~studio.api.security.Settings` refuses it otherwise).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import socket
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from studio.api.security import Settings
+from studio.exceptions import StudioError
+from studio.store import Store, default_root
+
+
+def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add ``--port --viser-port --sessions --host --token`` and make ``serve`` the parser's handler."""
+    parser.add_argument("--port", type=int, default=8000, help="port of the API (default 8000; 0 = free)")
+    parser.add_argument("--viser-port", type=int, default=8080, help="port of the 3-D studio (default 8080)")
+    parser.add_argument(
+        "--sessions",
+        type=Path,
+        default=None,
+        help="sessions directory (default $STUDIO_SESSIONS or ./sessions)",
+    )
+    parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    parser.add_argument("--token", default=None, help="bearer token every request must carry")
+    parser.set_defaults(handler=serve_command)
+    return parser
+
+
+def add_replay_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Add ``ID`` and ``--sessions`` and make ``replay`` the parser's handler."""
+    parser.add_argument("session_id", metavar="ID", help="the session whose recording to open")
+    parser.add_argument("--sessions", type=Path, default=None, help="sessions directory")
+    parser.set_defaults(handler=replay_command)
+    return parser
+
+
+def settings_from_args(args: argparse.Namespace) -> Settings:
+    """:class:`Settings` from the parsed ``serve`` arguments (validated)."""
+    return Settings(
+        host=args.host,
+        port=args.port,
+        viser_port=args.viser_port,
+        sessions=args.sessions if args.sessions is not None else default_root(),
+        token=args.token,
+    )
+
+
+def address(settings: Settings, port: int | None = None) -> str:
+    """The address to open in a browser (with the token, which sets the cookie)."""
+    host = settings.host if settings.host not in ("0.0.0.0", "::", "") else "127.0.0.1"
+    host = f"[{host}]" if ":" in host else host
+    query = f"?token={settings.token}" if settings.token else ""
+    return f"http://{host}:{settings.port if port is None else port}/{query}"
+
+
+def serve(settings: Settings) -> None:
+    """Run the API on uvicorn until interrupted; print the address to open (and a warning off loopback)."""
+    import uvicorn
+
+    from studio.api.app import create_app
+
+    warning = settings.exposure_warning()
+    if warning is not None:
+        print(warning, file=sys.stderr)
+    family = socket.AF_INET6 if ":" in settings.host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.bind((settings.host, settings.port))
+    port = sock.getsockname()[1]
+    print(f"RbD Studio: open {address(settings, port)}", flush=True)
+    config = uvicorn.Config(create_app(settings), host=settings.host, port=port, log_level="warning")
+    uvicorn.Server(config).run(sockets=[sock])
+
+
+def serve_command(args: argparse.Namespace) -> int:
+    """``studio serve``."""
+    serve(settings_from_args(args))
+    return 0
+
+
+def _viewer_can_run() -> bool:
+    return sys.platform in ("darwin", "win32") or bool(
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    )
+
+
+def replay(session_id: str, sessions_dir: Path | None = None) -> int:
+    """Open the session's recording in the Rerun viewer, or print the command that opens it."""
+    store = Store(sessions_dir)
+    path = store.path_of(session_id, "recording.rrd")
+    if not path.is_file():
+        raise StudioError(f"session {session_id} has no recording at {path} (was recording off?)")
+    rerun = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    if Path(rerun).is_file() and _viewer_can_run():
+        return subprocess.run([rerun, str(path)], check=False).returncode
+    print(f"no display for the Rerun viewer here; open the recording with:\n  rerun {path}")
+    return 0
+
+
+def replay_command(args: argparse.Namespace) -> int:
+    """``studio replay ID``."""
+    return replay(args.session_id, args.sessions)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m studio.serve [options]`` (what ``studio serve`` runs)."""
+    parser = add_serve_arguments(argparse.ArgumentParser(prog="studio serve"))
+    try:
+        return serve_command(parser.parse_args(argv))
+    except StudioError as error:
+        print(f"studio serve: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
