@@ -19,6 +19,7 @@ from fastapi.responses import JSONResponse
 from threadpoolctl import threadpool_limits
 
 from studio import __version__
+from studio.api.docs import mount_docs
 from studio.api.routes import ROUTERS
 from studio.api.security import SecurityMiddleware, Settings
 from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, StudioError
@@ -96,7 +97,10 @@ def create_app(settings: Settings | None = None, *, recording: bool = True, roll
         "learning, reproduction and relearning.",
         lifespan=lifespan,
         responses=ERROR_RESPONSES,
+        docs_url=None,
+        redoc_url=None,
     )
+    mount_docs(app)
     app.state.settings = settings
     for router in ROUTERS:
         app.include_router(router, prefix="/api")
