@@ -41,6 +41,30 @@ def _teach(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_lasa(args: argparse.Namespace) -> int:
+    """Run the LASA handwriting benchmark."""
+    from studio.lab.lasa_bench import main_lasa
+
+    return main_lasa(args)
+
+
+def _add_bench(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="run a benchmark (LASA handwriting, beside SEDS's published figures)")
+    bench = p.add_subparsers(dest="bench", required=True, metavar="BENCH")
+    q = bench.add_parser("lasa", help="LASA handwriting benchmark (ds-opt protocol) beside SEDS's figures")
+    q.add_argument(
+        "--data", required=True, help="folder of the LASA .mat files (read in place, never copied)"
+    )
+    q.add_argument("--out", default="out/lasa", help="output folder for CSV + markdown (default out/lasa)")
+    q.add_argument("--shapes", default=None, help="comma-separated shapes, e.g. Sshape,Angle (default: all)")
+    q.add_argument(
+        "--methods", default=None, help="comma-separated of gmr_vite,learned_ds,gmr_ds (default: all)"
+    )
+    q.add_argument("--workers", type=int, default=1, help="processes, one shape each (default 1)")
+    q.add_argument("--seed", type=int, default=0, help="seed of every EM initialisation (default 0)")
+    q.set_defaults(handler=_bench_lasa)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="studio",
@@ -77,6 +101,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--arm", default="right", choices=["left", "right"], help="arm that is taught")
     p.add_argument("--out", default="demos", help="output folder (default ./demos)")
     p.set_defaults(handler=_teach)
+
+    _add_bench(sub)
     return parser
 
 

@@ -1,0 +1,1 @@
+"""The lab: experiments that rerun the thesis's figures, and the LASA handwriting benchmark."""
