@@ -16,7 +16,6 @@ import io
 import json
 import os
 import re
-import tempfile
 import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
@@ -28,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from studio.exceptions import DemonstrationError
+from studio.files import atomic_write
 
 SCHEMA_VERSION = 1
 MIN_SAMPLES = 10
@@ -253,19 +253,6 @@ def _swap_side(name: str) -> str:
     return re.sub(r"^l_|^r_|left|right", lambda m: swaps[m.group(0)], name)
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    descriptor, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(descriptor, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
-
 def _npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
     """An ``np.savez_compressed``-compatible archive with fixed timestamps (same arrays, same bytes)."""
     buffer = io.BytesIO()
@@ -278,14 +265,17 @@ def _npz_bytes(arrays: Mapping[str, np.ndarray]) -> bytes:
     return buffer.getvalue()
 
 
-def save_demonstration(demo: Demonstration, path_stem: str | os.PathLike[str]) -> Path:
-    """Write ``<stem>.npz`` (arrays) and ``<stem>.json`` (metadata); return the npz path.
+def demonstration_arrays(demo: Demonstration) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The arrays of a demonstration and its JSON-safe description, as files hold them.
 
-    Each file is replaced atomically; the JSON is written last and names the npz's SHA-256.
+    Returns
+    -------
+    arrays : dict
+        ``t``, ``joint_angles``, ``joint_velocities``, ``hand_path``, ``gripper`` and ``objects``
+        (n_objects, T, 3), the objects in the order of ``description["objects"]``.
+    description : dict
+        ``robot``, ``arm``, ``joint_names``, ``objects`` (names) and ``meta``.
     """
-    stem = Path(path_stem)
-    if stem.suffix in (".npz", ".json"):
-        stem = stem.with_suffix("")
     names = list(demo.objects)
     arrays = {
         "t": demo.t,
@@ -295,20 +285,67 @@ def save_demonstration(demo: Demonstration, path_stem: str | os.PathLike[str]) -
         "gripper": demo.gripper,
         "objects": np.stack([demo.objects[n] for n in names]) if names else np.zeros((0, len(demo.t), 3)),
     }
-    payload = _npz_bytes(arrays)
-    header = {
-        "schema_version": SCHEMA_VERSION,
+    description = {
         "robot": demo.robot,
         "arm": demo.arm,
         "joint_names": list(demo.joint_names),
         "objects": names,
-        "samples": len(demo.t),
-        "npz_sha256": hashlib.sha256(payload).hexdigest(),
         "meta": dict(demo.meta),
     }
+    return arrays, description
+
+
+def demonstration_from_arrays(
+    arrays: Mapping[str, np.ndarray], description: Mapping[str, Any]
+) -> Demonstration:
+    """Inverse of :func:`demonstration_arrays` (extra keys of ``description`` are ignored).
+
+    Raises
+    ------
+    DemonstrationError
+        When a key is missing or a value is malformed ("damaged (...)", field "file"), or the arrays do not
+        make a valid :class:`Demonstration`.
+    """
+    try:
+        objects = dict(zip(description["objects"], arrays["objects"], strict=True))
+        return Demonstration(
+            t=arrays["t"],
+            joint_names=tuple(description["joint_names"]),
+            joint_angles=arrays["joint_angles"],
+            joint_velocities=arrays["joint_velocities"],
+            hand_path=arrays["hand_path"],
+            gripper=arrays["gripper"],
+            objects=objects,
+            robot=description["robot"],
+            arm=description["arm"],
+            meta=description["meta"],
+        )
+    except DemonstrationError:
+        raise
+    except (KeyError, TypeError, ValueError) as error:
+        raise DemonstrationError(f"damaged ({type(error).__name__}: {error})", field="file") from None
+
+
+def save_demonstration(demo: Demonstration, path_stem: str | os.PathLike[str]) -> Path:
+    """Write ``<stem>.npz`` (arrays) and ``<stem>.json`` (metadata); return the npz path.
+
+    Each file is replaced atomically; the JSON is written last and names the npz's SHA-256.
+    """
+    stem = Path(path_stem)
+    if stem.suffix in (".npz", ".json"):
+        stem = stem.with_suffix("")
+    arrays, description = demonstration_arrays(demo)
+    payload = _npz_bytes(arrays)
+    header = {
+        "schema_version": SCHEMA_VERSION,
+        **description,
+        "samples": len(demo.t),
+        "npz_sha256": hashlib.sha256(payload).hexdigest(),
+    }
     npz_path, json_path = stem.with_suffix(".npz"), stem.with_suffix(".json")
-    _atomic_write(npz_path, payload)
-    _atomic_write(json_path, (json.dumps(header, indent=2, sort_keys=True) + "\n").encode())
+    header_bytes = (json.dumps(header, indent=2, sort_keys=True) + "\n").encode()
+    atomic_write(npz_path, lambda f: f.write(payload))
+    atomic_write(json_path, lambda f: f.write(header_bytes))
     return npz_path
 
 
@@ -336,19 +373,7 @@ def load_demonstration(path: str | os.PathLike[str]) -> Demonstration:
     try:
         with np.load(io.BytesIO(payload), allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
-        objects = dict(zip(header["objects"], arrays["objects"], strict=True))
-        return Demonstration(
-            t=arrays["t"],
-            joint_names=tuple(header["joint_names"]),
-            joint_angles=arrays["joint_angles"],
-            joint_velocities=arrays["joint_velocities"],
-            hand_path=arrays["hand_path"],
-            gripper=arrays["gripper"],
-            objects=objects,
-            robot=header["robot"],
-            arm=header["arm"],
-            meta=header["meta"],
-        )
+        return demonstration_from_arrays(arrays, header)
     except DemonstrationError as error:
         raise DemonstrationError(f"file {npz_path}: {error}", field=error.field) from None
     except (KeyError, TypeError, ValueError, OSError, zipfile.BadZipFile) as error:

@@ -4,22 +4,7 @@ Rerun's ``set_time`` is thread-local, so every ``log_*`` call only snapshots its
 queue; a single writer thread owns the :class:`rerun.RecordingStream` and does the logging. Recording is best
 effort: a bad call or a Rerun error is logged (``logging``), never raised to the caller.
 
-Entities (``rerun rrd print -v`` lists them)::
-
-    log/commands                          text log of the learner's commands
-    log/results                           text log of reproductions and trials
-    world/scene/<object>                  boxes of the scene objects (cleared and redrawn on each change)
-    world/demonstrations/<k>/hand_path    3-D hand path; .../hand moves along it on the demo_time timeline
-    curves/demonstrations/<k>/joint_angles  joint angles over demo_time [rad]
-    world/gmm/<frame>                     the GMM's Gaussians as 1-sigma ellipsoids (3.19)
-    world/gmr/<frame>/mean, /envelope     GMR mean (3.22), 1-sigma covariance ellipsoids along it (3.24)
-    curves/gmr/<frame>/mean, /std         the same over demo_time
-    world/reproductions/<name>/hand_path  each reproduction; curves/reproductions/<name>/joint_angles
-    world/relearning/<job>/trial          each trial's hand path on the "trial" timeline
-    curves/relearning/<job>/reward, /best_reward   the reward curve over trials
-
-Timelines: ``trial`` (sequence), ``demo_time`` (duration, seconds from the demonstration's start) and
-``wall_clock`` (timestamp of the call).
+What is drawn, and where (the entity paths), is :mod:`studio.record_entities`.
 
 The file gets its footer (and passes ``rerun rrd verify``) when the recorder closes; :meth:`Recorder.snapshot`
 gives a complete copy while recording goes on. A recorder opened on an existing file (a session loaded again,
@@ -40,19 +25,20 @@ from typing import Any
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
-from scipy.spatial.transform import Rotation
+
+from studio.record_entities import (
+    default_blueprint,
+    draw_command,
+    draw_demonstration,
+    draw_gmm,
+    draw_gmr,
+    draw_reproduction,
+    draw_scene,
+    draw_trial,
+)
 
 _log = logging.getLogger(__name__)
 _STOP = object()
-_KIND_COLORS = {
-    "box": (200, 140, 60),
-    "obstacle": (200, 60, 60),
-    "dot": (60, 160, 220),
-    "forbidden": (150, 60, 200),
-}
-_PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75)]
-_SUCCESS_COLORS = {True: (40, 180, 80), False: (220, 50, 50)}
 
 
 class _Request:
@@ -67,46 +53,6 @@ class _Request:
 def rerun_disabled_by_env() -> bool:
     """True when the environment variable ``RERUN`` is ``off`` (or ``0``, ``false``, ``no``)."""
     return os.environ.get("RERUN", "").strip().lower() in ("off", "0", "false", "no")
-
-
-def default_blueprint() -> rrb.Blueprint:
-    """The 3-D scene beside the curves (reward, joint angles, GMR, reproductions) and the text log."""
-    curves = rrb.Tabs(
-        rrb.TimeSeriesView(origin="/curves/relearning", name="Reward per trial"),
-        rrb.TimeSeriesView(origin="/curves/demonstrations", name="Demonstrations"),
-        rrb.TimeSeriesView(origin="/curves/gmr", name="GMR"),
-        rrb.TimeSeriesView(origin="/curves/reproductions", name="Reproductions"),
-    )
-    side = rrb.Vertical(curves, rrb.TextLogView(origin="/log", name="Commands"), row_shares=[3, 1])
-    return rrb.Blueprint(
-        rrb.Horizontal(rrb.Spatial3DView(origin="/world", name="Scene"), side, column_shares=[3, 2])
-    )
-
-
-def _part(name: object) -> str:
-    return rr.escape_entity_path_part(str(name))
-
-
-def _ellipsoids(
-    centers: np.ndarray, covariances: np.ndarray, color: tuple[int, ...], label: str | None = None
-) -> rr.Ellipsoids3D:
-    """1-sigma ellipsoids of Gaussians: axes along the eigenvectors, half sizes sqrt(eigenvalues)."""
-    eigenvalues, eigenvectors = np.linalg.eigh(0.5 * (covariances + np.swapaxes(covariances, -1, -2)))
-    eigenvectors[np.linalg.det(eigenvectors) < 0, :, 0] *= -1.0  # Proper rotations only.
-    return rr.Ellipsoids3D(
-        centers=centers,
-        half_sizes=np.sqrt(np.clip(eigenvalues, 0.0, None)),
-        quaternions=Rotation.from_matrix(eigenvectors).as_quat(),  # xyzw, as Rerun wants.
-        colors=[(*color, 90)],
-        fill_mode="majorwireframe",
-        labels=None if label is None else [label],
-    )
-
-
-def _over_demo_time(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: np.ndarray) -> None:
-    rec.send_columns(
-        entity, indexes=[rr.TimeColumn("demo_time", duration=t)], columns=rr.Scalars.columns(scalars=values)
-    )
 
 
 class Recorder:
@@ -146,25 +92,25 @@ class Recorder:
     # --- public API: every method returns at once --------------------------------------------------------
     def log_command(self, text: str) -> None:
         """A command given by the learner, in the text log."""
-        self._put(self._command, text)
+        self._put(draw_command, text)
 
     def log_scene(self, objects: Sequence[dict[str, Any]]) -> None:
         """The objects on the table: dicts with ``name``, ``kind``, ``position`` (3,), ``size`` (3,) [m]."""
-        self._put(self._scene, objects)
+        self._put(draw_scene, objects)
 
     def log_demonstration(
         self, index: int, t: Any, joint_names: Sequence[str], joint_angles: Any, hand_path: Any
     ) -> None:
         """Demonstration ``index``: times (T,) [s], joint angles (T, n) [rad], hand path (T, 3) [m]."""
-        self._put(self._demonstration, index, t, joint_names, joint_angles, hand_path)
+        self._put(draw_demonstration, index, t, joint_names, joint_angles, hand_path)
 
     def log_gmm(self, frame: str, means: Any, covariances: Any) -> None:
         """The spatial part of a GMM in the world frame: means (K, 3) [m], covariances (K, 3, 3), (3.19)."""
-        self._put(self._gmm, frame, means, covariances)
+        self._put(draw_gmm, frame, means, covariances)
 
     def log_gmr(self, frame: str, t: Any, mean: Any, covariance: Any) -> None:
         """GMR of a frame (world): t (T,) [s], mean (T, 3) [m] (3.22), covariance (T, 3, 3) (3.24)."""
-        self._put(self._gmr, frame, t, mean, covariance)
+        self._put(draw_gmr, frame, t, mean, covariance)
 
     def log_reproduction(
         self,
@@ -177,7 +123,7 @@ class Recorder:
         joint_names: Sequence[str] | None = None,
     ) -> None:
         """A reproduction: t (T,) [s], hand path (T, 3) [m], joint angles (T, n) [rad], success, cost H."""
-        self._put(self._reproduction, name, t, hand_path, joint_angles, success, cost, joint_names)
+        self._put(draw_reproduction, name, t, hand_path, joint_angles, success, cost, joint_names)
 
     def log_trial(self, job: str, index: int, reward: float, success: bool, hand_path: Any) -> None:
         """Trial ``index`` of relearning job ``job``: its reward, success and hand path (T, 3) [m]."""
@@ -288,106 +234,9 @@ class Recorder:
             _log.exception("Rerun: flush failed")
             return False
 
-    @staticmethod
-    def _command(rec: rr.RecordingStream, text: str) -> None:
-        rec.log("log/commands", rr.TextLog(str(text), level=rr.TextLogLevel.INFO))
-
-    @staticmethod
-    def _scene(rec: rr.RecordingStream, objects: Sequence[dict[str, Any]]) -> None:
-        rec.log("world/scene", rr.Clear(recursive=True))
-        for obj in objects:
-            kind = str(obj.get("kind", "box"))
-            rec.log(
-                f"world/scene/{_part(obj['name'])}",
-                rr.Boxes3D(
-                    centers=[np.asarray(obj["position"], float)],
-                    half_sizes=[np.asarray(obj["size"], float) / 2.0],
-                    labels=[f"{obj['name']} ({kind})"],
-                    colors=[_KIND_COLORS.get(kind, (128, 128, 128))],
-                    fill_mode="majorwireframe" if kind == "forbidden" else "solid",
-                ),
-            )
-
-    @staticmethod
-    def _demonstration(
-        rec: rr.RecordingStream,
-        index: int,
-        t: Any,
-        joint_names: Sequence[str],
-        joint_angles: Any,
-        hand_path: Any,
-    ) -> None:
-        t, q, x = (np.asarray(a, float) for a in (t, joint_angles, hand_path))
-        color = _PALETTE[int(index) % len(_PALETTE)]
-        base = f"world/demonstrations/{_part(index)}"
-        rec.log(f"{base}/hand_path", rr.LineStrips3D([x], colors=[color], labels=[f"demonstration {index}"]))
-        rec.send_columns(
-            f"{base}/hand",
-            indexes=[rr.TimeColumn("demo_time", duration=t)],
-            columns=rr.Points3D.columns(positions=x),
-        )
-        curve = f"curves/demonstrations/{_part(index)}/joint_angles"
-        rec.log(curve, rr.SeriesLines(names=[str(n) for n in joint_names]), static=True)
-        _over_demo_time(rec, curve, t, q.reshape(len(t), -1))
-
-    @staticmethod
-    def _gmm(rec: rr.RecordingStream, frame: str, means: Any, covariances: Any) -> None:
-        means, covariances = np.asarray(means, float), np.asarray(covariances, float)
-        rec.log(f"world/gmm/{_part(frame)}", _ellipsoids(means, covariances, (90, 110, 230), f"GMM {frame}"))
-
-    @staticmethod
-    def _gmr(rec: rr.RecordingStream, frame: str, t: Any, mean: Any, covariance: Any) -> None:
-        t, mean, covariance = (np.asarray(a, float) for a in (t, mean, covariance))
-        base = f"gmr/{_part(frame)}"
-        rec.log(f"world/{base}/mean", rr.LineStrips3D([mean], colors=[(20, 20, 20)], labels=[f"GMR {frame}"]))
-        every = np.unique(np.linspace(0, len(t) - 1, min(len(t), 25)).astype(int))
-        rec.log(f"world/{base}/envelope", _ellipsoids(mean[every], covariance[every], (120, 120, 120)))
-        rec.log(f"curves/{base}/mean", rr.SeriesLines(names=["x", "y", "z"]), static=True)
-        rec.log(f"curves/{base}/std", rr.SeriesLines(names=["x", "y", "z"]), static=True)
-        _over_demo_time(rec, f"curves/{base}/mean", t, mean)
-        _over_demo_time(
-            rec, f"curves/{base}/std", t, np.sqrt(np.clip(np.diagonal(covariance, 0, 1, 2), 0, None))
-        )
-
-    @staticmethod
-    def _reproduction(
-        rec: rr.RecordingStream,
-        name: str,
-        t: Any,
-        hand_path: Any,
-        joint_angles: Any,
-        success: bool,
-        cost: float,
-        joint_names: Sequence[str] | None,
-    ) -> None:
-        t, x, q = (np.asarray(a, float) for a in (t, hand_path, joint_angles))
-        q = q.reshape(len(t), -1)
-        outcome = "success" if success else "failure"
-        label = f"{name}: {outcome}, H = {float(cost):.4g}"
-        rec.log(
-            f"world/reproductions/{_part(name)}/hand_path",
-            rr.LineStrips3D([x], colors=[_SUCCESS_COLORS[bool(success)]], labels=[label]),
-        )
-        curve = f"curves/reproductions/{_part(name)}/joint_angles"
-        names = (
-            [str(n) for n in joint_names] if joint_names is not None else [f"q{j}" for j in range(q.shape[1])]
-        )
-        rec.log(curve, rr.SeriesLines(names=names), static=True)
-        _over_demo_time(rec, curve, t, q)
-        rec.log("log/results", rr.TextLog(f"reproduction {label}", level=rr.TextLogLevel.INFO))
-
     def _trial(
         self, rec: rr.RecordingStream, job: str, index: int, reward: float, success: bool, hand_path: Any
     ) -> None:
         reward = float(reward)
-        best = max(self._best.get(job, -np.inf), reward)
-        self._best[job] = best
-        rec.set_time("trial", sequence=int(index))
-        rec.log(
-            f"world/relearning/{_part(job)}/trial",
-            rr.LineStrips3D([np.asarray(hand_path, float)], colors=[_SUCCESS_COLORS[bool(success)]]),
-        )
-        rec.log(f"curves/relearning/{_part(job)}/reward", rr.Scalars(reward))
-        rec.log(f"curves/relearning/{_part(job)}/best_reward", rr.Scalars(best))
-        outcome = "success" if success else "failure"
-        rec.log("log/results", rr.TextLog(f"job {job} trial {index}: reward {reward:.4g}, {outcome}"))
+        self._best[job] = max(self._best.get(job, -np.inf), reward)
+        draw_trial(rec, job, index, reward, self._best[job], success, hand_path)

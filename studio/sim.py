@@ -1,14 +1,14 @@
 """The kinesthetic-teaching world: a simulated arm that a hand drags through a demonstration (thesis 4.6).
 
-The arm behaves as a back-drivable arm pulled by its hand: a drag target moves, and damped-least-squares IK on
-a kinematic shadow of the *commanded* configuration q_cmd (never the measured one, which would ratchet down
-under gravity) moves q_cmd toward it, rate-limited to the joint speed limits and clipped to the joint
-limits; MuJoCo position actuators track ctrl = q_cmd at 500 Hz physics. Arm, hand, table, boxes and
-obstacles collide, so an obstacle stops the hand. In grab-a-link mode a spring force
-F = -k m (p - target) - sqrt(k) m v pulls the grabbed point p while the arm is gravity-compensated and its
-actuators only damp. Recording samples what the robot's encoders gave (table 3.1) at 100 Hz.
+The arm behaves as a back-drivable arm pulled by its hand: a drag target moves, and the drag IK of
+:mod:`studio.drag` moves the commanded configuration q_cmd toward it; MuJoCo position actuators track
+ctrl = q_cmd at 500 Hz physics. Arm, hand, table, boxes and obstacles collide, so an obstacle stops the hand.
+In grab-a-link mode the grab spring of :mod:`studio.drag` pulls the grabbed point while the arm is
+gravity-compensated and its actuators only damp. Recording samples what the robot's encoders gave
+(table 3.1) at 100 Hz.
 
-Only this module touches ``MjData``. A :class:`World` is owned by one thread: call it from that thread only.
+Only this module (and :mod:`studio.drag`, which World calls) touches ``MjData``. A :class:`World` is owned
+by one thread: call it from that thread only.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from studio.demos import Demonstration
+from studio.drag import DragIK, apply_grab_spring
 from studio.exceptions import InvalidInput, RobotError, SceneError
 from studio.robot import load_robot
 from studio.scene import Scene, add_to_spec, arm_bodies, body_name, place, robot_collision_geoms
@@ -28,16 +29,6 @@ TIMESTEP = 0.002
 """Physics time step [s] (500 Hz)."""
 RECORD_EVERY = 5
 """Physics steps per recorded sample (100 Hz)."""
-SPEED_FRACTION = 0.7
-"""Share of each joint's speed limit the drag IK may command, leaving room for the servo's overshoot."""
-DAMPING = 0.02
-"""Damping lambda of the least-squares IK [m]."""
-LIMIT_MARGIN = 0.01
-"""q_cmd stays this far inside the joint limits [rad], so the servo never presses the arm onto a stop."""
-LIMIT_TIME = 0.05
-"""Time constant [s] of q_cmd approaching a joint limit (there its speed is distance / LIMIT_TIME)."""
-REST_GAIN = 2.0
-"""Rate [1/s] at which the null space of the hand draws q_cmd toward the arm's rest posture (3.30, 3.32)."""
 
 
 def _finite(value: npt.ArrayLike, name: str, shape: tuple[int, ...]) -> np.ndarray:
@@ -104,16 +95,22 @@ class World:
         except ValueError as error:
             raise RobotError(f"file {self.robot.scene_file}: {error}", field="robot") from None
         m = self.model
-        self.data, self._shadow = mujoco.MjData(m), mujoco.MjData(m)
+        self.data = mujoco.MjData(m)
         joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in self.arm.joint_names]
         self._qpos = m.jnt_qposadr[joints]
         self._dof = m.jnt_dofadr[joints]
         self._actuator = np.array([self._actuator_of(j) for j in joints])
         self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, self.arm.hand_site)
         self._limits = (np.asarray(self.arm.lower, float), np.asarray(self.arm.upper, float))
-        self._command_limits = (self._limits[0] + LIMIT_MARGIN, self._limits[1] - LIMIT_MARGIN)
-        self._rest = np.asarray(self.arm.rest, float)
-        self._speed = SPEED_FRACTION * np.asarray(self.arm.velocity_limit, float)
+        self._drag = DragIK(
+            m,
+            self._site,
+            self._qpos,
+            self._dof,
+            *self._limits,
+            rest=np.asarray(self.arm.rest, float),
+            velocity_limit=np.asarray(self.arm.velocity_limit, float),
+        )
         self._gripper = None
         if self.arm.gripper_joint is not None:
             g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, self.arm.gripper_joint)
@@ -282,45 +279,14 @@ class World:
     # --- stepping ----------------------------------------------------------------------------------------
 
     def ik_step(self, dt: float = TIMESTEP) -> None:
-        """One damped-least-squares step of q_cmd toward the target, rate- and range-limited.
-
-        dq = J+ (x* - x(q_cmd)) + (I - J+ J) k (q_rest - q_cmd) dt with the damped pseudo-inverse
-        J+ = J^T (J J^T + lambda^2 I)^-1 on the kinematic shadow (3.30 with g of (3.32)), scaled so that
-        |dq_i| <= SPEED_FRACTION * v_max,i * dt; toward a limit a joint moves at most its distance to it over
-        LIMIT_TIME, and q_cmd is clipped to [lower, upper] shrunk by LIMIT_MARGIN.
-        """
-        m, s = self.model, self._shadow
-        s.qpos[:] = self.data.qpos
-        s.qpos[self._qpos] = self._q_cmd
-        mujoco.mj_kinematics(m, s)
-        mujoco.mj_comPos(m, s)
-        jacp = np.zeros((3, m.nv))
-        mujoco.mj_jacSite(m, s, jacp, None, self._site)
-        J = jacp[:, self._dof]  # (3, n)
-        error = self._target - s.site_xpos[self._site]
-        J_pinv = J.T @ np.linalg.inv(J @ J.T + DAMPING**2 * np.eye(3))  # (n, 3)
-        null_space = np.eye(len(self._q_cmd)) - J_pinv @ J  # (n, n)
-        dq = J_pinv @ error + null_space @ (self._rest - self._q_cmd) * (REST_GAIN * dt)
-        dq /= max(1.0, float(np.max(np.abs(dq) / (self._speed * dt))))
-        lower, upper = self._command_limits
-        rate = dt / LIMIT_TIME  # slow down on approaching a limit, so the servo does not overshoot it
-        dq = np.clip(
-            dq, np.minimum(0.0, (lower - self._q_cmd) * rate), np.maximum(0.0, (upper - self._q_cmd) * rate)
-        )
-        self._q_cmd = np.clip(self._q_cmd + dq, lower, upper)
+        """One step of q_cmd toward the drag target (:meth:`studio.drag.DragIK.step`); ctrl follows it."""
+        self._q_cmd = self._drag.step(self.data.qpos, self._q_cmd, self._target, dt)
         self.data.ctrl[self._actuator] = self._q_cmd
 
     def _pull(self) -> None:
-        """Grab mode: spring at the grabbed point (mj_applyFT), gravity compensation, actuators only damp."""
-        m, d = self.model, self.data
-        b, local, target = self._grab
-        d.qfrc_applied[:] = 0.0
-        point = d.xpos[b] + d.xmat[b].reshape(3, 3) @ local
-        jacp = np.zeros((3, m.nv))
-        mujoco.mj_jac(m, d, jacp, None, point, b)
-        k, mass = m.vis.map.stiffness, 1.0 / m.body_invweight0[b, 0]
-        force = -k * mass * (point - target) - np.sqrt(k) * mass * (jacp @ d.qvel)
-        mujoco.mj_applyFT(m, d, force, np.zeros(3), point, b, d.qfrc_applied)
+        """Grab mode: spring at the grabbed point, gravity compensation, actuators only damp."""
+        d = self.data
+        apply_grab_spring(self.model, d, *self._grab)
         d.qfrc_applied[self._dof] += d.qfrc_bias[self._dof]
         d.ctrl[self._actuator] = d.qpos[self._qpos]
 

@@ -8,10 +8,9 @@ Layout of one session (names are checked against :data:`RELPATH_PATTERN`; user t
     sessions/<id>/runs/<job>.json         one relearning run
     sessions/<id>/recording.rrd           the Rerun recording (studio.record)
 
-Every write goes to a temporary file in the same directory, is flushed and fsynced, replaces the target
-with :func:`os.replace` and fsyncs the directory, so a crash leaves either the old file or the new one, never
-half of one. Files in an archive or on disk are validated when read; a bad file raises :class:`InvalidInput`
-naming it and nothing is overwritten.
+Every write goes through :func:`studio.files.atomic_write`, so a crash leaves either the old file or the new
+one, never half of one; archives are packed and checked by :mod:`studio.archive`. Files in an archive or on
+disk are validated when read; a bad file raises :class:`InvalidInput` naming it and nothing is overwritten.
 """
 
 from __future__ import annotations
@@ -23,23 +22,21 @@ import os
 import re
 import secrets
 import shutil
-import stat
-import tempfile
 import time
 import zipfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 import numpy as np
 
+from studio.archive import ARCHIVE_SUFFIXES, install_directory, pack_archive, read_archive
 from studio.exceptions import InvalidInput, NotFound
+from studio.files import RELPATH_PATTERN, atomic_write, check_relpath, fsync_dir
 
 SCHEMA_VERSION = 1
 SESSION_FILE = "session.json"
 ID_PATTERN = re.compile(r"[0-9a-f]{12}")
-RELPATH_PATTERN = re.compile(r"(?:[a-z][a-z0-9_-]{0,31}/)?[A-Za-z0-9][A-Za-z0-9_-]{0,63}\.(?:json|npz|rrd)")
-ARCHIVE_SUFFIXES = (".json", ".npz")  # the recording is not carried by archives: it is rebuilt, not trusted.
 META_KEY = "__meta__"
 MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {}
 """``MIGRATIONS[v]`` upgrades a session.json of version ``v`` to ``v + 1`` (none yet: 1 is the first)."""
@@ -55,49 +52,6 @@ def check_id(session_id: object) -> str:
     if not isinstance(session_id, str) or not ID_PATTERN.fullmatch(session_id):
         raise NotFound(f"session id {str(session_id)[:40]!r} is not a session id (12 lowercase hex digits)")
     return session_id
-
-
-def check_relpath(relpath: object) -> str:
-    """Return ``relpath`` if it names a session file allowed by :data:`RELPATH_PATTERN`, else raise.
-
-    Accepted: ``name.ext`` or ``dir/name.ext`` with ``dir`` lowercase ``[a-z][a-z0-9_-]*``, ``name`` of
-    letters, digits, ``_`` and ``-`` (not starting with either), ``ext`` in json, npz, rrd. No ``..``, no
-    absolute path, no backslash, no hidden file.
-    """
-    if not isinstance(relpath, str) or not RELPATH_PATTERN.fullmatch(relpath):
-        raise InvalidInput(
-            f"file name {str(relpath)[:80]!r} is not accepted: use 'name.ext' or 'dir/name.ext' with "
-            "letters, digits, '_' or '-' and ext in json, npz, rrd",
-            field="relpath",
-        )
-    return relpath
-
-
-def atomic_write(path: Path, write: Callable[[IO[bytes]], None]) -> None:
-    """Write ``path`` atomically: ``write(f)`` into a temporary sibling, fsync, :func:`os.replace`, fsync dir.
-
-    If ``write`` (or anything before the rename) raises, the temporary file is removed and ``path`` is
-    untouched.
-    """
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=path.suffix)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    _fsync_dir(path.parent)
-
-
-def _fsync_dir(directory: Path) -> None:
-    fd = os.open(directory, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def _reject_constant(name: str) -> None:
@@ -236,7 +190,7 @@ class Store:
         directory = self.session_dir(session_id)
         trash = self.root / f".deleted-{session_id}-{secrets.token_hex(4)}"
         os.replace(directory, trash)
-        _fsync_dir(self.root)
+        fsync_dir(self.root)
         shutil.rmtree(trash, ignore_errors=True)
 
     # --- files ----------------------------------------------------------------------------------------------
@@ -335,7 +289,7 @@ class Store:
         if not path.is_file():
             raise NotFound(f"{session_id}/{relpath} not found")
         path.unlink()
-        _fsync_dir(path.parent)
+        fsync_dir(path.parent)
 
     def _read(self, session_id: str, relpath: str) -> bytes:
         path = self.path_of(session_id, relpath)
@@ -347,80 +301,34 @@ class Store:
     # --- archives -------------------------------------------------------------------------------------------
     def export(self, session_id: str) -> bytes:
         """A zip archive of the session's JSON and .npz files (names relative to the session directory)."""
-        buffer = io.BytesIO()
-        with zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as z:
-            for relpath in self.files(session_id):
-                if relpath.endswith(ARCHIVE_SUFFIXES):
-                    z.writestr(relpath, self._read(session_id, relpath))
-        return buffer.getvalue()
+        return pack_archive(
+            {
+                relpath: self._read(session_id, relpath)
+                for relpath in self.files(session_id)
+                if relpath.endswith(ARCHIVE_SUFFIXES)
+            }
+        )
 
     def import_archive(self, data: bytes) -> str:
         """Validate an archive made by :meth:`export` and store it as a new session; return the new id.
 
-        Checked: the archive size, member names (:func:`check_relpath`, JSON or .npz only, no duplicates,
-        no directories or symlinks), member and total sizes, every JSON parses, every .npz loads without
-        pickle with finite arrays, and session.json has a known schema version. On any failure nothing is
-        written.
+        Checked: the archive itself as :func:`studio.archive.read_archive` says, every JSON parses, every
+        .npz loads without pickle with finite arrays, and session.json has a known schema version. On any
+        failure nothing is written.
         """
-        members = self._read_archive(data)
+        members = read_archive(
+            data, SESSION_FILE, max_file_bytes=self.max_file_bytes, max_archive_bytes=self.max_archive_bytes
+        )
         meta = migrate(loads_json(members.pop(SESSION_FILE), SESSION_FILE), f"archive {SESSION_FILE}")
         for name, content in members.items():
             if name.endswith(".json"):
                 loads_json(content, f"archive member {name}")
             else:
                 self.parse_array_bundle(content, f"archive member {name}", require_meta=False)
-        staging = Path(tempfile.mkdtemp(dir=self.root, prefix=".import-"))
-        try:
-            for name, content in members.items():
-                target = staging / name
-                target.parent.mkdir(exist_ok=True)
-                atomic_write(target, lambda f, content=content: f.write(content))
-            session_id = secrets.token_hex(6)
-            meta = {**meta, "imported_from": meta.get("id"), "id": session_id, "updated": time.time()}
-            meta_bytes = dumps_json(meta, SESSION_FILE)
-            atomic_write(staging / SESSION_FILE, lambda f: f.write(meta_bytes))
-            os.rename(staging, self.root / session_id)  # Fails rather than merges if the id exists.
-            _fsync_dir(self.root)
-        except BaseException:
-            shutil.rmtree(staging, ignore_errors=True)
-            raise
+        session_id = secrets.token_hex(6)
+        meta = {**meta, "imported_from": meta.get("id"), "id": session_id, "updated": time.time()}
+        install_directory(self.root / session_id, {**members, SESSION_FILE: dumps_json(meta, SESSION_FILE)})
         return session_id
-
-    def _read_archive(self, data: bytes) -> dict[str, bytes]:
-        if len(data) > self.max_archive_bytes:
-            raise InvalidInput(
-                f"archive: {len(data)} bytes, at most {self.max_archive_bytes}", field="archive"
-            )
-        try:
-            z = zipfile.ZipFile(io.BytesIO(data))
-        except zipfile.BadZipFile as exc:
-            raise InvalidInput(f"archive: not a zip file ({exc})", field="archive") from exc
-        members: dict[str, bytes] = {}
-        total = 0
-        with z:
-            for info in z.infolist():
-                name = info.filename
-                if stat.S_ISLNK(info.external_attr >> 16) or info.is_dir():
-                    raise InvalidInput(f"archive member {name[:80]!r}: links and directories are refused")
-                check_relpath(name)
-                if not name.endswith(ARCHIVE_SUFFIXES) or name in members:
-                    raise InvalidInput(
-                        f"archive member {name!r}: only unique .json and .npz files are accepted"
-                    )
-                total += info.file_size
-                if info.file_size > self.max_file_bytes or total > self.max_archive_bytes:
-                    raise InvalidInput(
-                        f"archive member {name!r}: over the size cap ({self.max_file_bytes} bytes per file, "
-                        f"{self.max_archive_bytes} in all)",
-                        field="archive",
-                    )
-                try:
-                    members[name] = z.read(info)
-                except (zipfile.BadZipFile, OSError, EOFError, RuntimeError) as exc:
-                    raise InvalidInput(f"archive member {name!r}: cannot be read ({exc})") from exc
-        if SESSION_FILE not in members:
-            raise InvalidInput(f"archive: no {SESSION_FILE}", field="archive")
-        return members
 
 
 def migrate(meta: Any, name: str) -> dict[str, Any]:

@@ -60,7 +60,7 @@ def reach_model() -> TaskModel:
 
 def test_hand_frame_constant_joints_vary() -> None:
     """Same hand path with different elbow angles: the hand frame matters and the reproduction follows it."""
-    demos = [_reach(_right(), CUP, alpha) for alpha in (0.0, 0.35, 0.7, 1.05)]
+    demos = [_reach(_right(), CUP, alpha) for alpha in (0.45, 0.8, 1.15, 1.5)]
     model = fit_task_model(demos, frames=("joints", "hand"), n_components=4, alphas=(0.5, 0.5, 0.0))
     assert model.frame_weights["hand"] > model.frame_weights["joints"] + 0.3
     arms = {"right": _right(RIGHT_SHOULDER + [0.02, 0.0, 0.02])}  # moved: the two frames now disagree

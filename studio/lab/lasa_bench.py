@@ -1,16 +1,7 @@
 """The LASA handwriting benchmark under ds-opt's protocol (Figueroa & Billard 2018): train on demos 1-4,
 test on demos 5-7, the same setting for every shape, with SEDS's published means beside ours.
 
-Methods (:data:`METHODS`):
-
-- ``gmr_vite``: time-indexed GMR + VITE (thesis 4.4): a GMM on [t, xi] (each demo's time scaled to the mean
-  duration), the derivative of its GMR mean is the velocity profile xi.^m that modulates the VITE DS (4.1-4.3,
-  gamma version 2, tau = 35, alpha = 10, beta = 2.5 [1/s]) towards the origin; the reproduction starts at
-  rest at each demo's start.
-- ``learned_ds``: the learned DS of 5.4: a GMM on [xi, xi., xi..] (no time column, K by BIC), the acceleration
-  by GMR given [xi; xi.] (5.8), integrated step by step from rest (5.5).
-- ``gmr_ds``: the peer baseline, a first-order DS xi. = E[xi. | xi] by GMR, fitted and evaluated with the
-  maintained ``gmr`` package (A. Fabisch, PyPI ``gmr``); it is SEDS without SEDS's stability constraints.
+The methods are :mod:`studio.lab.lasa_methods`.
 
 Data and units are the dataset's (positions [mm], velocities [mm/s]), at ds-opt's sampling: every 2nd sample
 (500 per demo, dt doubled). Velocity metrics on f(x_demo) exist only for a first-order method; for the two
@@ -36,17 +27,9 @@ from sklearn.exceptions import ConvergenceWarning
 
 from studio.exceptions import InvalidInput
 from studio.lab.lasa import SINGLE_PATTERN_SHAPES, LasaDemo, list_shapes, load_shape
+from studio.lab.lasa_methods import FITTERS, METHODS, FittedMethod, Step
 from studio.lab.metrics import direction_error, dtw_distance, swept_error_area, velocity_rmse
-from studio.learn.dynamics import Context, ModulatedDS
-from studio.learn.gmm import GMM
-from studio.learn.gmr import condition
-from studio.learn.learned_ds import LearnedDS
 
-METHODS: dict[str, str] = {
-    "gmr_vite": "time-indexed GMR + VITE (4.4)",
-    "learned_ds": "learned DS, GMM on [xi, xi., xi..] (5.4)",
-    "gmr_ds": "first-order GMR DS xi -> xi. (gmr package)",
-}
 SEDS_PUBLISHED: dict[tuple[str, str], float] = {
     ("vel_rmse", "train"): 3.58, ("vel_rmse", "test"): 6.34,
     ("dir_err", "train"): 0.066, ("dir_err", "test"): 0.099,
@@ -57,9 +40,7 @@ SEDS_PUBLISHED: dict[tuple[str, str], float] = {
 SAMPLE_STEP = 2  # ds-opt's sub-sampling of LASA
 TRAIN, TEST = range(4), range(4, 7)  # ds-opt's split: demos 1-4 train, 5-7 test
 HORIZON = 2.0  # rollout length in demo durations
-GMR_DS_COMPONENTS = 8  # K of the peer (the gmr package has no model selection)
 METRICS = ("vel_rmse_field", "dir_err_field", "vel_rmse_rollout", "dir_err_rollout", "dtw", "sea")
-Step = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 ProgressCallback = Callable[[int, int, dict[str, Any]], None]
 
 
@@ -81,16 +62,6 @@ class LasaResults:
     files: dict[str, Path]
 
 
-@dataclass(frozen=True)
-class _Fitted:
-    """A fitted method: ``stepper(demo)`` is the step ``(xi, xi.) -> (xi, xi.)`` of a rollout from that
-    demo's start at its dt; ``field(x) -> xi.`` for a first-order method, else None."""
-
-    stepper: Callable[[LasaDemo], Step]
-    field: Callable[[np.ndarray], np.ndarray] | None
-    n_components: int
-
-
 def _roll(step: Step, x0: np.ndarray, n_steps: int, bound: float) -> tuple[np.ndarray, np.ndarray, bool]:
     """Run ``step(x, v) -> (x, v)`` from rest; stop (hold) where the state leaves |x|_inf <= bound."""
     x, v = x0.copy(), np.zeros_like(x0)
@@ -110,74 +81,6 @@ def _roll(step: Step, x0: np.ndarray, n_steps: int, bound: float) -> tuple[np.nd
     return np.array(positions), np.array(velocities), False
 
 
-def _fit_gmr_vite(train: Sequence[LasaDemo], seed: int) -> _Fitted:
-    duration = float(np.mean([d.t[-1] for d in train]))
-    gmm = GMM("auto", random_state=seed).fit_demonstrations(
-        None, [(d.t / d.t[-1] * duration, d.pos) for d in train]
-    )
-    trajectory = condition(gmm, [0], [1, 2])
-
-    def stepper(demo: LasaDemo) -> Step:
-        t = np.arange(0.0, duration + 0.5 * demo.dt, demo.dt)
-        profile = np.gradient(trajectory.predict(t).mean, demo.dt, axis=0)  # xi.^m (4.3)
-        ds, goal = ModulatedDS(modulation=profile, dt=demo.dt), Context(np.zeros(2))
-        state = ds.initial_state(demo.pos[0])
-
-        def step(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            nonlocal state
-            state = ds.step(state, goal)
-            return state.position, state.velocity
-
-        return step
-
-    return _Fitted(stepper, None, gmm.n_components_)
-
-
-def _fit_learned_ds(train: Sequence[LasaDemo], seed: int) -> _Fitted:
-    X = np.concatenate([np.column_stack([d.pos, d.vel, np.gradient(d.vel, d.dt, axis=0)]) for d in train])
-    groups = np.concatenate([np.full(len(d.pos), n) for n, d in enumerate(train)])
-    gmm = GMM("auto", time_column=None, random_state=seed).fit(X, groups)
-    goal = Context(np.zeros(2))
-
-    def stepper(demo: LasaDemo) -> Step:
-        ds = LearnedDS(gmm, dt=demo.dt)
-
-        def step(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            state = ds.step(ds.initial_state(x, v), goal)
-            return state.position, state.velocity
-
-        return step
-
-    return _Fitted(stepper, None, gmm.n_components_)
-
-
-def _fit_gmr_ds(train: Sequence[LasaDemo], seed: int) -> _Fitted:
-    import gmr  # The peer's own package (PyPI gmr), only needed for this method.
-
-    X = np.concatenate([np.column_stack([d.pos, d.vel]) for d in train])
-    model = gmr.GMM(n_components=GMR_DS_COMPONENTS, random_state=seed).from_samples(X, init_params="kmeans++")
-    position = np.array([0, 1])
-
-    def field(x: np.ndarray) -> np.ndarray:
-        return model.predict(position, x)
-
-    def stepper(demo: LasaDemo) -> Step:
-        def step(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            v = field(x[None])[0]
-            return x + demo.dt * v, v
-
-        return step
-
-    return _Fitted(stepper, field, GMR_DS_COMPONENTS)
-
-
-_FITTERS: dict[str, Callable[[Sequence[LasaDemo], int], _Fitted]] = {
-    "gmr_vite": _fit_gmr_vite,
-    "learned_ds": _fit_learned_ds,
-    "gmr_ds": _fit_gmr_ds,
-}
-
-
 def evaluate_shape(
     data_dir: str | Path, shape: str, methods: Sequence[str], seed: int
 ) -> list[dict[str, Any]]:
@@ -188,7 +91,7 @@ def evaluate_shape(
     for method in methods:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
-            fitted = _FITTERS[method]([demos[n] for n in TRAIN], seed)
+            fitted = FITTERS[method]([demos[n] for n in TRAIN], seed)
         for split, indices in (("train", TRAIN), ("test", TEST)):
             scores = _score(fitted, [demos[n] for n in indices], bound)
             rows.append({"shape": shape, "method": method, "split": split} | scores
@@ -196,7 +99,7 @@ def evaluate_shape(
     return rows
 
 
-def _score(fitted: _Fitted, demos: Sequence[LasaDemo], bound: float) -> dict[str, Any]:
+def _score(fitted: FittedMethod, demos: Sequence[LasaDemo], bound: float) -> dict[str, Any]:
     """Metrics over the demos of one split: velocity ones over all samples, DTW and area per demo, meaned."""
     field_v, rollout_v, demo_v, dtw, sea, diverged = [], [], [], [], [], 0
     for demo in demos:

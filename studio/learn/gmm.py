@@ -1,8 +1,7 @@
 """Gaussian Mixture Model of demonstrations, (3.18)-(3.21), fitted by EM (scikit-learn) on standardised data.
 
 Samples are rows ``[t, xi]`` (time in column 0 by convention). The number of states K is given, or chosen
-by BIC on data subsampled per demonstration (densely sampled trajectories are autocorrelated and make BIC
-over-pick K), or by the likelihood of left-out demonstrations.
+by :mod:`studio.learn.selection`; EM runs are :func:`studio.learn.em.best_of_em`.
 """
 
 import warnings
@@ -17,10 +16,10 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import GaussianMixture
 
 from studio.exceptions import DemonstrationError, InvalidInput, ModelError
+from studio.learn.em import best_of_em
+from studio.learn.selection import SELECTIONS, bic_scores, heldout_scores, subsample_demonstrations
 
 SCHEMA_VERSION = 1
-_SELECTIONS = ("bic", "heldout")
-_HELDOUT_FOLDS = 5
 
 
 class GMM(BaseEstimator):
@@ -295,9 +294,9 @@ class GMM(BaseEstimator):
             raise InvalidInput(
                 f"samples_per_demo must be >= 2, got {self.samples_per_demo}", field="samples_per_demo"
             )
-        if self.selection not in _SELECTIONS:
+        if self.selection not in SELECTIONS:
             raise InvalidInput(
-                f"selection must be one of {_SELECTIONS}, got {self.selection!r}", field="selection"
+                f"selection must be one of {SELECTIONS}, got {self.selection!r}", field="selection"
             )
         if not (self.reg_covar > 0 and self.tol > 0):
             raise InvalidInput("reg_covar and tol must be > 0", field="reg_covar")
@@ -313,69 +312,26 @@ class GMM(BaseEstimator):
         return np.concatenate([[0], np.cumsum(np.diff(X[:, self.time_column]) < 0)])
 
     def _em(self, Z: np.ndarray, K: int) -> GaussianMixture:
-        """Best of `n_init` EM runs on standardised data (the time-binned start first, then k-means++)."""
-        best, best_score = None, -np.inf
-        for i in range(self.n_init):
-            init = _time_binned_init(Z, K, self.time_column, self.reg_covar) if i == 0 else {}
-            gm = GaussianMixture(
-                K,
-                covariance_type="full",
-                reg_covar=self.reg_covar,
-                max_iter=self.max_iter,
-                tol=self.tol,
-                init_params="k-means++",
-                random_state=self.random_state + i,
-                **init,
-            )
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", ConvergenceWarning)
-                try:
-                    gm.fit(Z)
-                except ValueError as error:  # Ill-defined covariance in scikit-learn's EM.
-                    raise ModelError(
-                        f"EM failed for K={K}: increase reg_covar or lower n_components"
-                    ) from error
-            score = gm.score(Z)
-            if score > best_score:
-                best, best_score = gm, score
-        return best
+        """Best of `n_init` EM runs on standardised data Z."""
+        return best_of_em(
+            Z,
+            K,
+            n_init=self.n_init,
+            reg_covar=self.reg_covar,
+            max_iter=self.max_iter,
+            tol=self.tol,
+            time_column=self.time_column,
+            random_state=self.random_state,
+        )
 
     def _select(self, Z: np.ndarray, groups: np.ndarray, log_scale: float) -> int:
-        """K by BIC or held-out likelihood on `samples_per_demo` points per demonstration.
-
-        Scores are computed on standardised data, reported in the data's units (`log_scale` = sum log scale).
-        """
-        keep = np.concatenate(
-            [
-                idx[
-                    np.unique(
-                        np.linspace(0, len(idx) - 1, min(len(idx), self.samples_per_demo)).round().astype(int)
-                    )
-                ]
-                for idx in (np.flatnonzero(groups == g) for g in np.unique(groups))
-            ]
-        )
-        Zs, gs = Z[keep], groups[keep]
+        """K by BIC or held-out likelihood on `samples_per_demo` points per demonstration."""
+        keep = subsample_demonstrations(groups, self.samples_per_demo)
         if self.selection == "bic":
-            k_max = min(self.max_components, len(np.unique(Zs, axis=0)))
-            self.bic_ = {
-                K: float(self._em(Zs, K).bic(Zs) + 2 * len(Zs) * log_scale) for K in range(1, k_max + 1)
-            }
+            self.bic_ = bic_scores(self._em, Z[keep], self.max_components, log_scale)
             self.heldout_ = {}
             return min(self.bic_, key=self.bic_.get)
-        labels = np.unique(gs, return_inverse=True)[1]
-        folds = labels % _HELDOUT_FOLDS if labels.max() >= 1 else np.arange(len(Zs)) % _HELDOUT_FOLDS
-        folds = np.unique(folds, return_inverse=True)[1]
-        k_max = min(
-            [self.max_components] + [len(np.unique(Zs[folds != f], axis=0)) for f in range(folds.max() + 1)]
-        )
-        self.heldout_ = {
-            K: float(
-                np.mean([self._em(Zs[folds != f], K).score(Zs[folds == f]) for f in range(folds.max() + 1)])
-                - log_scale
-            )
-            for K in range(1, k_max + 1)
-        }
+        self.heldout_ = heldout_scores(self._em, Z[keep], groups[keep], self.max_components, log_scale)
         self.bic_ = {}
         return max(self.heldout_, key=self.heldout_.get)
 
@@ -393,27 +349,6 @@ def _check_samples(X: ArrayLike, minimum: int = 2) -> np.ndarray:
 
 def _n_parameters(K: int, D: int) -> int:
     return K - 1 + K * D + K * D * (D + 1) // 2
-
-
-def _time_binned_init(
-    Z: np.ndarray, K: int, time_column: int | None, reg_covar: float
-) -> dict[str, np.ndarray]:
-    """Weights, means and precisions of K equal time slices (equal-count slices if one is empty)."""
-    if time_column is None:
-        return {}
-    t = Z[:, time_column]
-    labels = np.minimum(((t - t.min()) / max(np.ptp(t), 1e-300) * K).astype(int), K - 1)
-    if len(np.unique(labels)) < K:
-        labels = np.minimum(np.argsort(np.argsort(t, kind="stable")) * K // len(t), K - 1)
-    D = Z.shape[1]
-    weights, means, precisions = np.empty(K), np.empty((K, D)), np.empty((K, D, D))
-    for k in range(K):
-        Zk = Z[labels == k]
-        weights[k] = len(Zk) / len(Z)
-        means[k] = Zk.mean(axis=0)
-        diff = Zk - means[k]
-        precisions[k] = np.linalg.inv(diff.T @ diff / len(Zk) + reg_covar * np.eye(D))
-    return {"weights_init": weights, "means_init": means, "precisions_init": precisions}
 
 
 def precision_cholesky(covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -18,10 +18,10 @@ from studio.exceptions import InvalidInput, RobotError
 
 HOAP3_UPPER_ARM = 0.111  # [m] shoulder to elbow
 HOAP3_FOREARM = 0.0478 + 0.1232  # [m] elbow to hand point, along the forearm
-HOAP3_LOWER = np.deg2rad(
-    [-91.0, -30.0, -100.0, -115.0]
-)  # [rad] pitch, roll (+ outward), yaw, elbow (- flexes)
-HOAP3_UPPER = np.deg2rad([151.0, 95.0, 100.0, 0.0])
+# Left-arm limits [rad] of pitch, roll (+ outward), yaw, elbow (- flexes): the manual's -91..151, -1..96,
+# -91..91, -115..1 deg (specs/robots.md), 1 deg inside as in the simulated robot.
+HOAP3_LOWER = np.deg2rad([-90.0, 0.0, -90.0, -114.0])
+HOAP3_UPPER = np.deg2rad([150.0, 95.0, 90.0, 0.0])
 HOAP3_VELOCITY_LIMIT = np.full(4, 6.0)  # [rad/s]
 HOAP_MIRROR_SIGN = np.array([1.0, -1.0, -1.0, 1.0])  # roll and yaw flip sign between the left and right arms
 

@@ -1,0 +1,104 @@
+"""Kinesthetic drag of a simulated arm: damped-least-squares IK on the commanded configuration, grab spring.
+
+The hand pulls the arm in one of two ways. By its hand: :class:`DragIK` moves the commanded configuration
+q_cmd (never the measured one, which would ratchet down under gravity) toward the drag target, rate-limited
+to the joint speed limits and kept inside the joint limits, and position actuators track it. By a link:
+:func:`apply_grab_spring` pulls the grabbed point with a spring. Both work on the ``MjData`` of a
+:class:`studio.sim.World`, from the thread that owns it.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+SPEED_FRACTION = 0.7
+"""Share of each joint's speed limit the drag IK may command, leaving room for the servo's overshoot."""
+DAMPING = 0.02
+"""Damping lambda of the least-squares IK [m]."""
+LIMIT_MARGIN = 0.01
+"""q_cmd stays this far inside the joint limits [rad], so the servo never presses the arm onto a stop."""
+LIMIT_TIME = 0.05
+"""Time constant [s] of q_cmd approaching a joint limit (there its speed is distance / LIMIT_TIME)."""
+REST_GAIN = 2.0
+"""Rate [1/s] at which the null space of the hand draws q_cmd toward the arm's rest posture (3.30, 3.32)."""
+
+
+class DragIK:
+    """Damped-least-squares IK of one arm's hand site, on a kinematic shadow of the commanded configuration.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    site : int
+        Id of the hand site.
+    qpos_adr, dof : ndarray of shape (n,)
+        qpos addresses and dof indices of the arm's joints.
+    lower, upper : ndarray of shape (n,)
+        Joint limits [rad]; q_cmd stays LIMIT_MARGIN inside them.
+    rest : ndarray of shape (n,)
+        Rest posture [rad] the null space is drawn toward.
+    velocity_limit : ndarray of shape (n,)
+        Joint speed limits [rad/s]; q_cmd moves at most SPEED_FRACTION of them.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        site: int,
+        qpos_adr: np.ndarray,
+        dof: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        rest: np.ndarray,
+        velocity_limit: np.ndarray,
+    ) -> None:
+        self.model = model
+        self._shadow = mujoco.MjData(model)
+        self._site, self._qpos, self._dof = site, qpos_adr, dof
+        self._limits = (lower + LIMIT_MARGIN, upper - LIMIT_MARGIN)
+        self._rest = rest
+        self._speed = SPEED_FRACTION * velocity_limit
+
+    def step(self, qpos: np.ndarray, q_cmd: np.ndarray, target: np.ndarray, dt: float) -> np.ndarray:
+        """The next q_cmd: one step from ``q_cmd`` toward ``target`` [m], other joints at ``qpos``.
+
+        dq = J+ (x* - x(q_cmd)) + (I - J+ J) k (q_rest - q_cmd) dt with the damped pseudo-inverse
+        J+ = J^T (J J^T + lambda^2 I)^-1 on the kinematic shadow (3.30 with g of (3.32)), scaled so that
+        |dq_i| <= SPEED_FRACTION * v_max,i * dt; toward a limit a joint moves at most its distance to it over
+        LIMIT_TIME, and q_cmd is clipped to [lower, upper] shrunk by LIMIT_MARGIN.
+        """
+        m, s = self.model, self._shadow
+        s.qpos[:] = qpos
+        s.qpos[self._qpos] = q_cmd
+        mujoco.mj_kinematics(m, s)
+        mujoco.mj_comPos(m, s)
+        jacp = np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, s, jacp, None, self._site)
+        J = jacp[:, self._dof]  # (3, n)
+        error = target - s.site_xpos[self._site]
+        J_pinv = J.T @ np.linalg.inv(J @ J.T + DAMPING**2 * np.eye(3))  # (n, 3)
+        null_space = np.eye(len(q_cmd)) - J_pinv @ J  # (n, n)
+        dq = J_pinv @ error + null_space @ (self._rest - q_cmd) * (REST_GAIN * dt)
+        dq /= max(1.0, float(np.max(np.abs(dq) / (self._speed * dt))))
+        lower, upper = self._limits
+        rate = dt / LIMIT_TIME  # slow down on approaching a limit, so the servo does not overshoot it
+        dq = np.clip(dq, np.minimum(0.0, (lower - q_cmd) * rate), np.maximum(0.0, (upper - q_cmd) * rate))
+        return np.clip(q_cmd + dq, lower, upper)
+
+
+def apply_grab_spring(
+    model: mujoco.MjModel, data: mujoco.MjData, body: int, local: np.ndarray, target: np.ndarray
+) -> None:
+    """Set ``data.qfrc_applied`` to the spring pulling point ``local`` of ``body`` toward ``target`` [m].
+
+    F = -k m (p - target) - sqrt(k) m v at the grabbed point p (world frame), with k MuJoCo's mouse-spring
+    stiffness and m the body's effective mass, applied with ``mj_applyFT``.
+    """
+    data.qfrc_applied[:] = 0.0
+    point = data.xpos[body] + data.xmat[body].reshape(3, 3) @ local
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jac(model, data, jacp, None, point, body)
+    k, mass = model.vis.map.stiffness, 1.0 / model.body_invweight0[body, 0]
+    force = -k * mass * (point - target) - np.sqrt(k) * mass * (jacp @ data.qvel)
+    mujoco.mj_applyFT(model, data, force, np.zeros(3), point, body, data.qfrc_applied)

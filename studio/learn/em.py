@@ -1,0 +1,77 @@
+"""Expectation-maximisation of a full-covariance Gaussian mixture (scikit-learn), best of several starts.
+
+The first start slices the data into K equal time intervals (when a time column is given), so that the
+states come out ordered in time; the others are k-means++ seeds.
+"""
+
+import warnings
+
+import numpy as np
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.mixture import GaussianMixture
+
+from studio.exceptions import ModelError
+
+
+def best_of_em(
+    Z: np.ndarray,
+    K: int,
+    *,
+    n_init: int,
+    reg_covar: float,
+    max_iter: int,
+    tol: float,
+    time_column: int | None,
+    random_state: int,
+) -> GaussianMixture:
+    """Best of `n_init` EM runs on standardised data Z (the time-binned start first, then k-means++).
+
+    Raises
+    ------
+    ModelError
+        When scikit-learn's EM meets an ill-defined covariance.
+    """
+    best, best_score = None, -np.inf
+    for i in range(n_init):
+        init = time_binned_init(Z, K, time_column, reg_covar) if i == 0 else {}
+        gm = GaussianMixture(
+            K,
+            covariance_type="full",
+            reg_covar=reg_covar,
+            max_iter=max_iter,
+            tol=tol,
+            init_params="k-means++",
+            random_state=random_state + i,
+            **init,
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            try:
+                gm.fit(Z)
+            except ValueError as error:  # Ill-defined covariance in scikit-learn's EM.
+                raise ModelError(f"EM failed for K={K}: increase reg_covar or lower n_components") from error
+        score = gm.score(Z)
+        if score > best_score:
+            best, best_score = gm, score
+    return best
+
+
+def time_binned_init(
+    Z: np.ndarray, K: int, time_column: int | None, reg_covar: float
+) -> dict[str, np.ndarray]:
+    """Weights, means and precisions of K equal time slices (equal-count slices if one is empty)."""
+    if time_column is None:
+        return {}
+    t = Z[:, time_column]
+    labels = np.minimum(((t - t.min()) / max(np.ptp(t), 1e-300) * K).astype(int), K - 1)
+    if len(np.unique(labels)) < K:
+        labels = np.minimum(np.argsort(np.argsort(t, kind="stable")) * K // len(t), K - 1)
+    D = Z.shape[1]
+    weights, means, precisions = np.empty(K), np.empty((K, D)), np.empty((K, D, D))
+    for k in range(K):
+        Zk = Z[labels == k]
+        weights[k] = len(Zk) / len(Z)
+        means[k] = Zk.mean(axis=0)
+        diff = Zk - means[k]
+        precisions[k] = np.linalg.inv(diff.T @ diff / len(Zk) + reg_covar * np.eye(D))
+    return {"weights_init": weights, "means_init": means, "precisions_init": precisions}
