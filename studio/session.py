@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from studio.demos import Demonstration
+from studio.demos import Demonstration, demonstration_arrays, demonstration_from_arrays
 from studio.exceptions import Conflict, DemonstrationError, InvalidInput, ModelError, NotFound, StudioError
 from studio.jobs import (
     Event,
@@ -70,44 +70,8 @@ def box_scene(robot_name: str, arm: str) -> Scene:
 
 def demonstration_bundle(demo: Demonstration, index: int) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """Arrays and metadata of ``demonstrations/<index>.npz``."""
-    names = list(demo.objects)
-    arrays = {
-        "t": demo.t,
-        "joint_angles": demo.joint_angles,
-        "joint_velocities": demo.joint_velocities,
-        "hand_path": demo.hand_path,
-        "gripper": demo.gripper,
-        "objects": np.stack([demo.objects[n] for n in names]) if names else np.zeros((0, len(demo.t), 3)),
-    }
-    meta = {
-        "index": index,
-        "robot": demo.robot,
-        "arm": demo.arm,
-        "joint_names": list(demo.joint_names),
-        "objects": names,
-        "meta": dict(demo.meta),
-    }
-    return arrays, meta
-
-
-def demonstration_from_bundle(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any]) -> Demonstration:
-    """Inverse of :func:`demonstration_bundle` (validated by :class:`Demonstration`)."""
-    try:
-        objects = dict(zip(meta["objects"], arrays["objects"], strict=True))
-        return Demonstration(
-            t=arrays["t"],
-            joint_names=tuple(meta["joint_names"]),
-            joint_angles=arrays["joint_angles"],
-            joint_velocities=arrays["joint_velocities"],
-            hand_path=arrays["hand_path"],
-            gripper=arrays["gripper"],
-            objects=objects,
-            robot=meta["robot"],
-            arm=meta["arm"],
-            meta=meta["meta"],
-        )
-    except (KeyError, TypeError, ValueError) as error:
-        raise DemonstrationError(f"demonstration file: damaged ({error})", field="file") from None
+    arrays, description = demonstration_arrays(demo)
+    return arrays, {"index": index, **description}
 
 
 def _numbers(value: Any, name: str) -> np.ndarray:
@@ -287,7 +251,7 @@ class Session:
         self.demonstrations: dict[int, Demonstration] = {}
         for k in meta.get("demonstrations", []):
             arrays, bundle_meta = store.load_array_bundle(session_id, f"demonstrations/{int(k)}.npz")
-            self.demonstrations[int(k)] = demonstration_from_bundle(arrays, bundle_meta)
+            self.demonstrations[int(k)] = demonstration_from_arrays(arrays, bundle_meta)
         self.model: TaskModel | None = None
         if self.model_info is not None:
             self.model = TaskModel.from_dict(store.load_json(session_id, "model.json"))
