@@ -133,6 +133,14 @@ class RolloutAdapter:
         return self.function("relearning_problem")(**kwargs)
 
 
+METHOD_SETTINGS: dict[str, dict[str, Any]] = {
+    # On the box task, action-space exploration with the angle test alone had not updated the policy after
+    # 400 episodes; parameter-space exploration with an update forced every 30 episodes solves it in ~50-200.
+    "nac": {"exploration": "parameter", "max_episodes": 30},
+}
+"""Settings of each relearning method for the simulated arm's reaching problem (the rest are defaults)."""
+
+
 def new_job_id() -> str:
     """A fresh job id: 8 lowercase hex digits."""
     return secrets.token_hex(4)
@@ -264,6 +272,7 @@ class RelearningJob:
                 cancel=self.cancel_event,
                 stop_on_success=bool(options.get("stop_on_success", True)),
                 reward_threshold=options.get("reward_threshold"),
+                **METHOD_SETTINGS.get(self.state["method"], {}),
             )
             reason = result.reason
             if reason == "cancelled":

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from studio.demos import Demonstration, demonstration_arrays, demonstration_from_arrays
+from studio.ds_model import DSModel, fit_ds_model
 from studio.exceptions import Conflict, DemonstrationError, InvalidInput, ModelError, NotFound, StudioError
 from studio.jobs import (
     Event,
@@ -40,10 +41,13 @@ from studio.robot import ROBOTS, Arm, load_robot
 from studio.scene import Scene, SceneObject, place
 from studio.sim import World
 from studio.store import Store
-from studio.teacher import BOX_REGION, BOX_SIZE, GOAL_HEIGHT, demonstrate_box
+from studio.tasks import TASKS as TASK_REGISTRY
+from studio.tasks import get_task
+from studio.teacher import GOAL_HEIGHT
 
 _log = logging.getLogger(__name__)
-TASKS: tuple[str, ...] = ("box",)
+TASKS: tuple[str, ...] = tuple(TASK_REGISTRY)
+MAX_BUDGET = 10_000  # the thesis capped its runs at 10 000 trials (4.6.1)
 REPRODUCTION_METHODS = ("gamma-ik", "constraint-ik", "ds", "potential-field", "learned-ds")
 SIM_METHODS = ("ds", "potential-field", "learned-ds")
 RELEARNING_METHODS = ("nac", "taguchi", "cmaes")
@@ -60,12 +64,12 @@ def _choice(value: object, options: Sequence[object], name: str) -> None:
         raise InvalidInput(f"{name}: {value!r}, expected one of {list(options)}", field=name)
 
 
-def box_scene(robot_name: str, arm: str) -> Scene:
-    """The box task's table: one box in the middle of the region the scripted teacher draws from (4.6)."""
-    (x0, x1), (y0, y1) = BOX_REGION
-    sign = 1.0 if arm == "right" else -1.0
-    box = SceneObject("box", "box", [(x0 + x1) / 2, sign * (y0 + y1) / 2, 0.0], BOX_SIZE)
-    return place(Scene((box,)), load_robot(robot_name))
+def task_scene(task: str | None, robot_name: str, arm: str) -> Scene:
+    """The task's objects where ``arm`` reaches them, less its obstacles: the learner adds those (ux.md)."""
+    if task is None:
+        return Scene()
+    scene = get_task(task).default_scene(robot_name, arm)
+    return Scene(tuple(o for o in scene if o.kind != "obstacle"))
 
 
 def demonstration_bundle(demo: Demonstration, index: int) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
@@ -253,8 +257,11 @@ class Session:
             arrays, bundle_meta = store.load_array_bundle(session_id, f"demonstrations/{int(k)}.npz")
             self.demonstrations[int(k)] = demonstration_from_arrays(arrays, bundle_meta)
         self.model: TaskModel | None = None
+        self.ds_model: DSModel | None = None
         if self.model_info is not None:
             self.model = TaskModel.from_dict(store.load_json(session_id, "model.json"))
+            if store.path_of(session_id, "ds_model.json").is_file():
+                self.ds_model = DSModel.from_dict(store.load_json(session_id, "ds_model.json"))
         self.jobs: dict[str, RelearningJob] = {}
         self.past_jobs: dict[str, dict[str, Any]] = {}
         for job_id in meta.get("jobs", []):
@@ -348,10 +355,14 @@ class Session:
                 raise Conflict(
                     "robot/arm: the demonstrations were recorded on another arm; delete them first"
                 )
-            moved = (robot, arm) != (self.robot, self.arm)  # The box goes where the new arm reaches.
-            scene = Scene(tuple(o for o in self.scene if o.kind != "box" or (task == "box" and not moved)))
-            if task == "box" and not any(o.kind == "box" for o in scene):
-                scene = Scene((*box_scene(robot, arm), *scene))
+            # A new task, robot or arm brings the task's objects where the arm reaches them; the learner's
+            # own objects stay.
+            scene = self.scene
+            if (robot, arm, task) != (self.robot, self.arm, self.task):
+                ours = task_scene(task, robot, arm)
+                theirs = task_scene(self.task, self.robot, self.arm).names
+                kept = tuple(o for o in self.scene if o.name not in theirs and o.name not in ours)
+                scene = Scene((*ours, *kept))
             scene = place(scene, load_robot(robot))
             world = World(robot, arm, scene)
             self.robot, self.arm, self.task, self.scene, self._world = robot, arm, task, world.scene, world
@@ -392,21 +403,20 @@ class Session:
         return view
 
     def auto_demonstrate(self, count: int = 4, seed: int = 1) -> list[dict[str, Any]]:
-        """Record ``count`` demonstrations of the box task with the scripted teacher through the sim arm."""
+        """Record ``count`` demonstrations of the session's task by its scripted teacher through a sim arm.
+
+        The teacher works on its own world (the task's table, varied object positions and starts, as in the
+        thesis), so the learner's obstacles never get in its way.
+        """
         with self._lock:
             self._idle("auto-demonstrating")
-            if self.task != "box" or "box" not in self.scene:
-                raise Conflict("auto-demonstrate: the scripted teacher knows the box task only (task 'box')")
+            if self.task is None:
+                raise Conflict(f"auto-demonstrate: choose a task first (one of {list(TASKS)})")
             if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 100:
                 raise InvalidInput(f"count: {count!r}, expected an integer in [1, 100]", field="count")
             if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
                 raise InvalidInput(f"seed: {seed!r}, expected an integer >= 0", field="seed")
-            world = self.world()
-            try:
-                demos = demonstrate_box(count, seed, world=world)
-            finally:
-                world.reset()
-                world.set_object_position("box", self.scene["box"].position)
+            demos = get_task(self.task).demonstrate(self.robot, self.arm, count, seed)
             return [self._add_demonstration(d) for d in demos]
 
     def upload_demonstration(self, payload: Mapping[str, Any]) -> dict[str, Any]:
@@ -510,9 +520,16 @@ class Session:
                 targets = [o.name for o in self.scene if o.kind in ("box", "dot") and o.name in shared]
                 frames = ["joints", "hand", *(f"object:{n}" for n in targets)]
             model = fit_task_model(demos, frames, components, tuple(a / a.sum()), seed)
+            # The dynamical systems of chapters 4-5 reach the box: their speed profiles and goal frame are
+            # fitted on the same demonstrations, once here rather than at every reproduction or trial.
+            ds_model = fit_ds_model(demos, seed=seed) if all("box" in d.objects for d in demos) else None
             info = model_summary(model, sorted(self.demonstrations), seed)
+            if ds_model is not None:
+                self.store.save_json(self.id, "ds_model.json", ds_model.to_dict())
+            elif self.store.path_of(self.id, "ds_model.json").is_file():
+                self.store.delete_file(self.id, "ds_model.json")
             self.store.save_json(self.id, "model.json", model.to_dict())
-            self.model, self.model_info = model, info
+            self.model, self.ds_model, self.model_info = model, ds_model, info
             self._save()
             self._emit("model_trained", info, model_arrays(model, self.scene))
             return info
@@ -605,7 +622,7 @@ class Session:
             "arm": self.arm,
             "scene": self.scene,
             "demonstrations": [self.demonstrations[k] for k in sorted(self.demonstrations)],
-            "model": self.model,
+            "model": self.ds_model if self.ds_model is not None else self.model,
         }
 
     # --- commands: relearning ----------------------------------------------------------------------------
@@ -634,8 +651,10 @@ class Session:
         with self._lock:
             self._idle("relearning")
             _choice(method, RELEARNING_METHODS, "method")
-            if isinstance(budget, bool) or not isinstance(budget, int) or not 1 <= budget <= 1000:
-                raise InvalidInput(f"budget: {budget!r}, expected an integer in [1, 1000]", field="budget")
+            if isinstance(budget, bool) or not isinstance(budget, int) or not 1 <= budget <= MAX_BUDGET:
+                raise InvalidInput(
+                    f"budget: {budget!r}, expected an integer in [1, {MAX_BUDGET}]", field="budget"
+                )
             if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
                 raise InvalidInput(f"seed: {seed!r}, expected an integer >= 0", field="seed")
             if reward_threshold is not None and not np.isfinite(reward_threshold):
@@ -735,7 +754,7 @@ class SessionManager:
         _choice(robot, ROBOTS, "robot")
         _choice(arm, ("left", "right"), "arm")
         _choice(task, (*TASKS, None), "task")
-        scene = box_scene(robot, arm) if task == "box" else Scene()
+        scene = task_scene(task, robot, arm)
         session_id = self.store.create({"robot": robot, "arm": arm, "task": task, "scene": scene.to_dict()})
         session = self._open(session_id)
         with self._lock:

@@ -94,7 +94,7 @@ def minimum_jerk_via(
     return path
 
 
-def _smooth_noise(rng: np.random.Generator, t: np.ndarray, duration: float) -> np.ndarray:
+def smooth_noise(rng: np.random.Generator, t: np.ndarray, duration: float) -> np.ndarray:
     """A few millimetres of low-frequency tremor, vanishing at the start and the end, shape (len(t), 3)."""
     frequency = rng.uniform(0.4, 1.6, size=(3, 3))
     phase = rng.uniform(0.0, 2 * np.pi, size=(3, 3))
@@ -161,7 +161,7 @@ def _demonstrate(world: World, seed: int, index: int) -> Demonstration:
         world.set_gripper(True)
         world.step(SETTLE_TIME)
         ticks = np.arange(1, round(MOTION_TIME * DRAG_RATE) + 1) / DRAG_RATE
-        targets = path(ticks) + _smooth_noise(rng, ticks, MOTION_TIME)
+        targets = path(ticks) + smooth_noise(rng, ticks, MOTION_TIME)
         world.start_recording()
         for target in targets:
             world.set_target(target)

@@ -47,7 +47,7 @@ def rollout_ready() -> bool:
 
 HAS_ROLLOUT = rollout_ready()
 NEEDS_ROLLOUT = "the obstacle part needs studio.rollout (reproduce_ds, relearning_problem), not written yet"
-OBSTACLE = {"name": "wall", "kind": "obstacle", "position": [0.175, -0.235, 0.0], "size": [0.02, 0.02, 0.15]}
+OBSTACLE = {"name": "wall", "kind": "obstacle", "position": [0.18, -0.2, 0.0], "size": [0.1, 0.03, 0.1]}
 
 
 class Api:
@@ -124,8 +124,8 @@ def test_readme_walkthrough(tmp_path: Path) -> None:
             assert entity in printed.stdout, entity
         if not HAS_ROLLOUT:
             pytest.xfail(NEEDS_ROLLOUT)
-        fails = ok(api("POST", f"/api/sessions/{sid}/reproductions", json={"method": "potential-field"}), 201)
-        assert not fails["success"]
+        fails = ok(api("POST", f"/api/sessions/{sid}/reproductions", json={"method": "ds"}), 201)
+        assert not fails["success"], {k: v for k, v in fails.items() if not isinstance(v, list)}
         body = {"method": "taguchi", "budget": 60, "seed": 1}
         job = ok(api("POST", f"/api/sessions/{sid}/relearning", json=body), 202)
         events = api("GET", f"/api/sessions/{sid}/relearning/{job['id']}/events").text

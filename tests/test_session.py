@@ -19,7 +19,7 @@ import pytest
 
 from studio.exceptions import Conflict, DemonstrationError, ModelError, NotFound, SceneError, StudioError
 from studio.learn.improve.base import Rollout
-from studio.learn.reproduce import reproduce
+from studio.learn.reproduce import fit_task_model, reproduce
 from studio.robot import load_robot
 from studio.session import SessionManager
 from studio.store import Store
@@ -61,7 +61,8 @@ def toy_rollout(delay: float = 0.0) -> SimpleNamespace:
         objects = {o.name: o.position for o in kwargs["scene"]}
         starts = None if start is None else {arm: start}
         kin = {arm: load_robot(kwargs["robot"]).arm(arm)}
-        return reproduce(kwargs["model"], kin, starts, objects, "constraint-ik")
+        model = fit_task_model(kwargs["demonstrations"], n_components=1)  # The DS model is the rollout's.
+        return reproduce(model, kin, starts, objects, "constraint-ik")
 
     def relearning_problem(**kwargs: Any) -> ReachProblem:
         assert set(kwargs) == set(ROLLOUT_INPUTS)

@@ -231,7 +231,9 @@ class ReproductionPublic(Public):
 
 class RelearningIn(Request):
     method: Literal["nac", "taguchi", "cmaes"] = "taguchi"
-    budget: int = Field(30, ge=1, le=1000, description="most rollouts (trials)")
+    budget: int = Field(
+        30, ge=1, le=10_000, description="most rollouts (trials); the thesis capped runs at 10 000"
+    )
     seed: Seed = 0
     start: StartIn | None = None
     stop_on_success: bool = True

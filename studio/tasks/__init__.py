@@ -6,8 +6,13 @@ from __future__ import annotations
 from studio.exceptions import InvalidInput
 from studio.tasks.base import Task
 from studio.tasks.box import BOX
+from studio.tasks.bucket import BUCKET
+from studio.tasks.chess import CHESS
+from studio.tasks.dots import DOTS
+from studio.tasks.stirring import STIRRING
+from studio.tasks.sugar import SUGAR
 
-TASKS: dict[str, Task] = {BOX.name: BOX}
+TASKS: dict[str, Task] = {t.name: t for t in (BOX, CHESS, SUGAR, BUCKET, STIRRING, DOTS)}
 """The tasks by name."""
 
 

@@ -26,7 +26,8 @@ class Task:
         ``demonstrate(robot: str, arm: str, count: int, seed: int) -> list[Demonstration]``, the scripted
         teacher dragging the simulated arm.
     success : callable
-        ``success(hand_path: (T, 3), scene: Scene, collided: bool) -> bool``.
+        ``success(hand_path, scene: Scene, collided: bool) -> bool``; ``hand_path`` is ``(T, 3)``, or
+        ``(T, 6)`` (right hand, then left) for the two-arm bucket task.
     alphas : tuple of float
         Default weights alpha_1..3 of the reproduction (5.1 for the potential field).
     method : str
