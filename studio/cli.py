@@ -41,6 +41,24 @@ def _teach(args: argparse.Namespace) -> int:
     return 0
 
 
+def _experiment(args: argparse.Namespace) -> int:
+    """Rerun thesis experiments; write CSV, PNG and markdown (report.md for `all`)."""
+    from studio.lab.experiments import main_experiment
+
+    return main_experiment(args)
+
+
+def _add_experiment(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("experiment", help="rerun a thesis experiment: tables, plots and a report section")
+    p.add_argument("name", help="experiment name (reaching-dot, stirring, cost-maps, ...) or all")
+    p.add_argument("--quick", action="store_true", help="reduced version (coarse grids, few demonstrations)")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default min(2, CPUs))")
+    p.add_argument("--out", default="lab-report", help="output folder (default ./lab-report)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address; run the sweep on that cluster")
+    p.add_argument("--seed", type=int, default=1, help="experiment seed (default 1)")
+    p.set_defaults(handler=_experiment)
+
+
 def _bench_lasa(args: argparse.Namespace) -> int:
     """Run the LASA handwriting benchmark."""
     from studio.lab.lasa_bench import main_lasa
@@ -102,6 +120,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="demos", help="output folder (default ./demos)")
     p.set_defaults(handler=_teach)
 
+    _add_experiment(sub)
     _add_bench(sub)
     return parser
 

@@ -23,7 +23,13 @@ from studio.store import Store, default_root
 def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """Add ``--port --viser-port --sessions --host --token`` and make ``serve`` the parser's handler."""
     parser.add_argument("--port", type=int, default=8000, help="port of the API (default 8000; 0 = free)")
-    parser.add_argument("--viser-port", type=int, default=8080, help="port of the 3-D studio (default 8080)")
+    parser.add_argument(
+        "--viser-port",
+        type=int,
+        default=8080,
+        help="loopback port of the 3-D studio's viser server (default 8080; browsers reach it through the "
+        "studio's own address, behind the same checks)",
+    )
     parser.add_argument(
         "--sessions",
         type=Path,
@@ -77,7 +83,13 @@ def serve(settings: Settings) -> None:
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
     sock.bind((settings.host, settings.port))
     port = sock.getsockname()[1]
-    print(f"RbD Studio: open {address(settings, port)}", flush=True)
+    home = address(settings, port)
+    print(f"RbD Studio: open {home}", flush=True)
+    print(
+        f"  3-D studio: {home.split('?')[0]}viser/ (each browser gets its own session; add "
+        "?session=ID&watch=1 to follow one read-only)",
+        flush=True,
+    )
     config = uvicorn.Config(create_app(settings), host=settings.host, port=port, log_level="warning")
     uvicorn.Server(config).run(sockets=[sock])
 

@@ -25,6 +25,8 @@ from studio.api.security import SecurityMiddleware, Settings
 from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, StudioError
 from studio.session import SessionManager
 from studio.store import Store
+from studio.ui import app_shell, gate
+from studio.ui.studio import StudioUI
 
 ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
     404: {"description": "unknown session, demonstration or job"},
@@ -85,9 +87,16 @@ def create_app(settings: Settings | None = None, *, recording: bool = True, roll
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         with threadpool_limits(limits=1, user_api="blas"):
             app.state.manager = SessionManager(Store(settings.sessions), recording, rollout=rollout)
+            # The 3-D studio: viser on an internal loopback port, reached only through the gate's relay,
+            # which sits behind the same security middleware as the API (studio/ui/gate.py).
+            viser_server = app_shell.start_viser("127.0.0.1", settings.viser_port)
+            app.state.studio_ui = StudioUI(app.state.manager, viser_server, token=settings.token)
+            app.state.studio_ui.start()
             try:
                 yield
             finally:
+                app.state.studio_ui.close()
+                viser_server.stop()
                 app.state.manager.close()
 
     app = FastAPI(
@@ -104,6 +113,8 @@ def create_app(settings: Settings | None = None, *, recording: bool = True, roll
     app.state.settings = settings
     for router in ROUTERS:
         app.include_router(router, prefix="/api")
+    app.include_router(app_shell.landing_router(gate.studio_url))  # / -> Start -> /studio -> /viser/
+    app.include_router(gate.router(lambda: app.state.studio_ui))
     app.add_exception_handler(RequestValidationError, _validation_error)
     for kind, status in _STATUS:
         app.add_exception_handler(kind, _studio_error(status))

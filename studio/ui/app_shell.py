@@ -8,6 +8,8 @@ as a function of the request (the host the browser used, the viser port, a token
 
 from __future__ import annotations
 
+import contextlib
+import io
 from collections.abc import Callable
 from pathlib import Path
 
@@ -38,7 +40,10 @@ def start_viser(host: str = "127.0.0.1", port: int = 8080, *, label: str = TITLE
     label : str
         Title shown at the top of the control panel.
     """
-    server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
+    # Viser prints a banner with its own address even when not verbose; the studio's address is the one to
+    # give people (viser is reached through it), so the banner is kept off the terminal.
+    with contextlib.redirect_stdout(io.StringIO()):
+        server = viser.ViserServer(host=host, port=port, label=label, verbose=False)
     server.gui.configure_theme(
         titlebar_content=None, show_logo=False, show_share_button=False, brand_color=BRAND_COLOUR
     )

@@ -1,0 +1,145 @@
+"""The chapter-3 experiments' sweep jobs (3.4.1, 3.4.3, 3.4.5), on HOAP-2 (the thesis's robot) and HOAP-3.
+
+Each job makes its own demonstrations (:mod:`studio.lab.ch3_demos`) and fits its own task model from its seed,
+so it gives the same result in a process pool, on a Dask cluster or serially.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from studio.lab.ch3_demos import (
+    anatomical,
+    carry_demos,
+    pan_location,
+    reaching_demos,
+    stirring_demos,
+    task_layout,
+)
+from studio.learn.reproduce import Reproduction, reproduce
+from studio.learn.task_model import fit_task_model
+from studio.robot import load_robot
+
+ROBOTS_CH3 = ("hoap2", "hoap3")
+"""The chapter-3 experiments run on HOAP-2, the thesis's robot there, and on HOAP-3."""
+CARRY_TASKS = ("chess", "sugar", "bucket")
+REACH_ALPHAS = (1 / 7, 2 / 7, 4 / 7)
+"""alpha_1..3 of the reaching experiment (3.4.3, 1st experiment): the dot counts twice the hand path."""
+
+
+def _curve(rep: Reproduction) -> list[tuple[float, float]]:
+    """The (gamma, H) points the gamma search evaluated (the crosses of figs. 3.7-3.9)."""
+    s = rep.search
+    return [(float(g), float(h)) for g, h in zip(s.explored_gamma, s.explored_cost, strict=True)]
+
+
+def smallest_sufficient_gamma(curve: Sequence[tuple[float, float]], tolerance: float = 0.03) -> float:
+    """The smallest gamma whose H is within ``tolerance`` of the lowest H explored.
+
+    Where H(gamma) is flat, every balance reproduces the task as well, and the gesture alone is enough (3.4.3,
+    location A): this reads gamma* there as 0 rather than as wherever the search happened to stop.
+    """
+    g, h = np.asarray(curve, float).T
+    return float(g[h <= h.min() + tolerance].min())
+
+
+def reaching_job(robot: str, dot: bool, n_demos: int, seed: int) -> dict:
+    """H(gamma) of the right arm (the contralateral gesture as shown) and of the left arm (ipsilateral)."""
+    r = load_robot(robot)
+    demos, target = reaching_demos(robot, dot, n_demos, seed)
+    objects = {"dot": target} if dot else {}
+    out: dict = {"robot": robot, "dot": dot, "target": target.tolist(), "arms": {}}
+    for side, arm_demos in (("right", demos), ("left", anatomical(demos))):
+        model = fit_task_model(arm_demos, alphas=REACH_ALPHAS, n_components=4, seed=seed)
+        rep = reproduce(model, {side: r.arm(side)}, objects=objects)
+        out["arms"][side] = {
+            "H": rep.H,
+            "gamma": rep.gamma,
+            "gamma_star": smallest_sufficient_gamma(_curve(rep)),
+            "H_per_frame": rep.H_per_frame,
+            "end": rep.hand_path[-1].tolist(),
+            "curve": _curve(rep),
+        }
+    out["chosen"] = min(out["arms"], key=lambda side: out["arms"][side]["H"])
+    return out
+
+
+def stirring_job(robot: str, location: str, n_demos: int, seed: int) -> dict:
+    """gamma* and H(gamma) of the right arm stirring with the saucepan at ``location`` (fig. 3.9)."""
+    frames = ("joints", "object:saucepan")  # the hand-position constraint moves with the saucepan (3.4.3)
+    model = fit_task_model(stirring_demos(robot, n_demos, seed), frames, 8, {f: 0.5 for f in frames}, seed)
+    pan = pan_location(robot, location)
+    rep = reproduce(model, {"right": load_robot(robot).arm("right")}, objects={"saucepan": pan})
+    return {
+        "robot": robot,
+        "location": location,
+        "pan": pan.tolist(),
+        "gamma": rep.gamma,
+        "H": rep.H,
+        "H_per_frame": rep.H_per_frame,
+        "curve": _curve(rep),
+    }
+
+
+def cost_map_job(
+    robot: str, task: str, xs: Sequence[float], ys: Sequence[float], n_demos: int, seed: int
+) -> dict:
+    """H of the best reproduction (constraint-based IK, 3.47) for the object at every (x, y) of the grid.
+
+    chess: one model of the right arm, reproduced by either arm (mirrored for the left); sugar: one model per
+    arm from its own demonstrations, the lower H chosen; bucket: both arms at once, H their mean.
+    """
+    r = load_robot(robot)
+    models = {
+        side: fit_task_model(carry_demos(robot, task, side, n_demos, seed), n_components=5, seed=seed)
+        for side in (("right",) if task == "chess" else ("right", "left"))
+    }
+    z = task_layout(robot, task)["object"][2]
+    rows = []
+    for x in xs:
+        for y in ys:
+            objects = {task: np.array([x, y, z])}
+            if task == "chess":
+                per_arm = reproduce(
+                    models["right"], r.arms, objects=objects, method="constraint-ik"
+                ).per_arm_H
+            else:
+                per_arm = {
+                    side: reproduce(m, {side: r.arm(side)}, objects=objects, method="constraint-ik").H
+                    for side, m in models.items()
+                }
+            best = min(per_arm, key=per_arm.get)
+            h = float(np.mean(list(per_arm.values()))) if task == "bucket" else per_arm[best]
+            rows.append(
+                {
+                    "x": float(x),
+                    "y": float(y),
+                    "H_right": per_arm["right"],
+                    "H_left": per_arm["left"],
+                    "H": h,
+                    "arm": best,
+                }
+            )
+    return {"robot": robot, "task": task, "rows": rows}
+
+
+def y_switch(ys: Sequence[float], h_right: Sequence[float], h_left: Sequence[float]) -> float | None:
+    """Where along y the lower-H arm changes from right to left (linear interpolation), or None."""
+    d = np.asarray(h_left, float) - np.asarray(h_right, float)  # > 0 where the right arm is better
+    ys = np.asarray(ys, float)
+    for i in range(len(d) - 1):
+        if d[i] > 0 >= d[i + 1] or d[i] >= 0 > d[i + 1]:
+            return float(ys[i] + (ys[i + 1] - ys[i]) * d[i] / (d[i] - d[i + 1]))
+    return None
+
+
+def map_grid(robot: str, nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
+    """Object positions of the cost maps: x from 0.35 to 0.75 reach in front of the shoulder, |y| within
+    1.2 shoulder half-widths."""
+    arm = load_robot(robot).arm("right")
+    reach = float(np.linalg.norm(arm.hand_position(np.zeros(arm.n)) - arm.shoulder))
+    half = float(abs(arm.shoulder[1]))
+    xs = arm.shoulder[0] + reach * np.linspace(0.35, 0.75, nx)
+    return xs, np.linspace(-1.2 * half, 1.2 * half, ny)

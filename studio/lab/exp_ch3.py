@@ -1,0 +1,418 @@
+"""The chapter-3 experiments: H(gamma) with and without the dot (figs. 3.7-3.8), gamma* at the stirring
+locations A-D (fig. 3.9) and the cost maps of chess, sugar and bucket (figs. 3.17, 3.20, 3.23).
+
+Each ``run_*`` builds its sweep of :mod:`studio.lab.ch3_jobs`, runs it, writes CSV tables and a PNG under
+``out / name`` and returns its :class:`~studio.lab.report.Section` with the thesis's result beside ours.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from studio.lab.ch3_demos import STIR_LOCATIONS, task_layout
+from studio.lab.ch3_jobs import (
+    CARRY_TASKS,
+    ROBOTS_CH3,
+    cost_map_job,
+    map_grid,
+    reaching_job,
+    smallest_sufficient_gamma,
+    stirring_job,
+    y_switch,
+)
+from studio.lab.report import Comparison, Section, new_figure, save_figure, write_csv
+from studio.lab.sweep import Job, JobResult, ProgressBar, run_jobs, spawn_seeds
+
+
+def _sweep(jobs: list[Job], workers: int, scheduler: str | None, label: str) -> list[JobResult]:
+    return run_jobs(jobs, workers=workers, scheduler=scheduler, on_progress=ProgressBar(label))
+
+
+def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
+    """Figs. 3.7-3.8: H(gamma) of each arm for a contralateral reach, with and without the target dot."""
+    start = time.perf_counter()
+    folder = Path(out) / "reaching-dot"
+    n_demos = 8 if quick else 12
+    seeds = dict(zip(ROBOTS_CH3, spawn_seeds(seed, len(ROBOTS_CH3)), strict=True))
+    jobs = [
+        Job(
+            reaching_job, {"robot": robot, "dot": dot, "n_demos": n_demos}, seeds[robot], f"{robot} dot={dot}"
+        )
+        for robot in ROBOTS_CH3
+        for dot in (True, False)
+    ]
+    results = _sweep(jobs, workers, scheduler, "reaching-dot")
+    rows, curves = [], []
+    figure = new_figure(2, 2)
+    for ax, res in zip(figure.axes, results, strict=True):
+        v = res.value
+        for side, arm in v["arms"].items():
+            pf = arm["H_per_frame"]
+            rows.append(
+                [
+                    v["robot"],
+                    v["dot"],
+                    side,
+                    arm["H"],
+                    arm["gamma"],
+                    arm["gamma_star"],
+                    v["chosen"] == side,
+                    pf.get("joints", 0.0),
+                    pf.get("hand", 0.0),
+                    pf.get("object:dot", float("nan")),
+                    res.seed,
+                ]
+            )
+            curves += [[v["robot"], v["dot"], side, g, h] for g, h in arm["curve"]]
+            g, h = np.asarray(arm["curve"]).T
+            ax.plot(g, h, "x-", ms=4, label=f"{side} arm ({'ipsi' if side == 'left' else 'contra'}lateral)")
+            ax.plot([arm["gamma"]], [arm["H"]], "o", color=ax.lines[-1].get_color())
+        ax.set(title=f"{v['robot']}, {'with' if v['dot'] else 'without'} the dot", xlabel="gamma", ylabel="H")
+        ax.legend(fontsize=8)
+    tables = [
+        write_csv(
+            folder / "reaching.csv",
+            [
+                "robot",
+                "dot",
+                "arm",
+                "H",
+                "gamma_search",
+                "gamma_star",
+                "chosen",
+                "H_joints",
+                "H_hand",
+                "H_dot",
+                "seed",
+            ],
+            rows,
+        ),
+        write_csv(folder / "reaching_curves.csv", ["robot", "dot", "arm", "gamma", "H"], curves),
+    ]
+    figures = [save_figure(figure, folder / "reaching_H_gamma.png")]
+    by = {(r.value["robot"], r.value["dot"]): r.value for r in results}
+    comparisons = []
+    for robot in ROBOTS_CH3:
+        with_dot, without = by[(robot, True)], by[(robot, False)]
+        g = with_dot["arms"]["left"]["gamma_star"]
+        g_right = without["arms"]["right"]["gamma_star"]
+        comparisons += [
+            Comparison(
+                f"{robot}: arm chosen with the dot",
+                "left (ipsilateral substitution)",
+                f"{with_dot['chosen']} (H right {with_dot['arms']['right']['H']:.3f}, "
+                f"left {with_dot['arms']['left']['H']:.3f})",
+                with_dot["chosen"] == "left",
+            ),
+            Comparison(
+                f"{robot}: gamma* of the ipsilateral reach", "toward the hand path", f"{g:.2f}", g > 0.5
+            ),
+            Comparison(
+                f"{robot}: arm chosen without the dot",
+                "right (the gesture copied)",
+                f"{without['chosen']} (H right {without['arms']['right']['H']:.3f}, "
+                f"left {without['arms']['left']['H']:.3f})",
+                without["chosen"] == "right",
+            ),
+            Comparison(
+                f"{robot}: gamma* of the contralateral reach without the dot",
+                "toward the joint angles (the gesture copied)",
+                f"{g_right:.2f}",
+                g_right < 0.5,
+            ),
+        ]
+    summary = (
+        f"A right-hand reach from the middle of the body to the left side ({n_demos} demonstrations per "
+        "condition, made by the private demonstrator of `studio/lab/ch3_demos.py` with a human shoulder "
+        "roll of 45 deg inward, where the robots stop at 0), with the dot aimed at, and without it as a "
+        "joint-space gesture. alpha = (1/7, 2/7, 4/7) as in the thesis (without the dot the object term is "
+        "missing and the others are rescaled). The right arm reproduces the demonstrated (contralateral) "
+        "gesture; the left arm keeps the Cartesian goals and maps the joint angles anatomically (roll and "
+        "yaw change sign). "
+        "gamma-ik (3.33) with the search of (3.34)-(3.40); crosses are the points the search evaluated. "
+        "gamma* is the smallest gamma within 0.03 of the lowest H (the search's own minimum is in the CSV)."
+    )
+    verdict = _verdict(
+        comparisons,
+        "the dot makes the left arm's ipsilateral reach cheaper, as in the thesis",
+        "where the right arm's shortfall is small, the hand-path term (2/3 without the dot) can "
+        "still favour the left arm: the switch depends on how far the dot lies beyond reach",
+    )
+    return Section(
+        "reaching-dot",
+        "Contralateral reaching with and without the dot (figs. 3.7-3.8)",
+        summary,
+        comparisons,
+        verdict,
+        tables,
+        figures,
+        time.perf_counter() - start,
+        seed,
+        quick,
+    )
+
+
+def run_stirring(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
+    """Fig. 3.9: gamma* of stirring the fondue with the saucepan at locations A-D."""
+    start = time.perf_counter()
+    folder = Path(out) / "stirring"
+    n_demos = 4 if quick else 6
+    seeds = dict(zip(ROBOTS_CH3, spawn_seeds(seed, len(ROBOTS_CH3)), strict=True))
+    jobs = [
+        Job(
+            stirring_job,
+            {"robot": robot, "location": loc, "n_demos": n_demos},
+            seeds[robot],
+            f"{robot} {loc}",
+        )
+        for robot in ROBOTS_CH3
+        for loc in STIR_LOCATIONS
+    ]
+    results = _sweep(jobs, workers, scheduler, "stirring")
+    figure = new_figure(2, 1)
+    rows, curves = [], []
+    for res in results:
+        v = res.value
+        ax = figure.axes[ROBOTS_CH3.index(v["robot"])]
+        g, h = np.asarray(v["curve"]).T
+        ax.plot(g, h, "x-", ms=4, label=f"location {v['location']}")
+        ax.set(title=v["robot"], xlabel="gamma", ylabel="H")
+        ax.legend(fontsize=8)
+        v["gamma_sufficient"] = smallest_sufficient_gamma(v["curve"])
+        v["gesture_excess"] = float(h[0] - h.min())  # H(0) - H(gamma*): what copying the gesture costs
+        pf = v["H_per_frame"]
+        rows.append(
+            [
+                v["robot"],
+                v["location"],
+                *v["pan"],
+                v["gamma"],
+                v["gamma_sufficient"],
+                v["H"],
+                v["gesture_excess"],
+                pf["joints"],
+                pf["object:saucepan"],
+                res.seed,
+            ]
+        )
+        curves += [[v["robot"], v["location"], gg, hh] for gg, hh in v["curve"]]
+    tables = [
+        write_csv(
+            folder / "stirring.csv",
+            [
+                "robot",
+                "location",
+                "x",
+                "y",
+                "z",
+                "gamma_search",
+                "gamma_star",
+                "H",
+                "H0_minus_H",
+                "H_joints",
+                "H_saucepan",
+                "seed",
+            ],
+            rows,
+        ),
+        write_csv(folder / "stirring_curves.csv", ["robot", "location", "gamma", "H"], curves),
+    ]
+    figures = [save_figure(figure, folder / "stirring_H_gamma.png")]
+    thesis = {
+        "A": ("-> 0", lambda g: g < 0.25),
+        "B": ("-> 0.5", lambda g: 0.25 <= g <= 0.75),
+        "C": ("-> 1", lambda g: g > 0.75),
+        "D": ("-> 0.5", lambda g: 0.25 <= g <= 0.75),
+    }
+    comparisons = []
+    for res in results:
+        v = res.value
+        text, check = thesis[v["location"]]
+        comparisons.append(
+            Comparison(
+                f"{v['robot']}: gamma* at {v['location']}",
+                text,
+                f"{v['gamma_sufficient']:.2f} (H {v['H']:.3f}, H(0) - H {v['gesture_excess']:.3f})",
+                check(v["gamma_sufficient"]),
+            )
+        )
+    for robot in ROBOTS_CH3:
+        h = {r.value["location"]: r.value["H"] for r in results if r.value["robot"] == robot}
+        worst = max(h, key=h.get)
+        comparisons.append(
+            Comparison(
+                f"{robot}: location with the largest H", "C", f"{worst} (H {h[worst]:.3f})", worst == "C"
+            )
+        )
+    summary = (
+        f"Stirring (a reach into the saucepan, then two circles of 2 cm radius) demonstrated {n_demos} times "
+        "with the right arm at A, in front of the right shoulder (private demonstrator, "
+        "`studio/lab/ch3_demos.py`); reproduced with the saucepan at A, B (6 cm toward the middle), C (8 cm "
+        "toward the middle and 6 cm higher) and D (5 cm forward, 3 cm outward). As in the thesis the hand "
+        "constraint is transposed with the saucepan: the frames are the joint angles and the hand relative "
+        "to the saucepan, with equal alphas. gamma* is the smallest gamma within 0.03 (3% of the range of H) "
+        "of the lowest H (H is flat at A: the gesture alone is enough); the search's own minimum is in the "
+        "CSV, and H(0) - H is what copying the gesture costs."
+    )
+    verdict = _verdict(
+        comparisons,
+        "gamma* goes to 0 at A, where the gesture already puts the hand in the "
+        "saucepan, and to 1 at C, as in the thesis",
+        "at the side-shifted locations our H(gamma) is lowest at an end rather than near 0.5: "
+        "mixing the two velocity fields (3.33) part-way makes the hand drift off both targets",
+    )
+    return Section(
+        "stirring",
+        "Stirring the fondue at locations A-D (fig. 3.9)",
+        summary,
+        comparisons,
+        verdict,
+        tables,
+        figures,
+        time.perf_counter() - start,
+        seed,
+        quick,
+    )
+
+
+def _verdict(comparisons: Sequence[Comparison], agreement: str, difference: str) -> str:
+    agreed = sum(c.agrees for c in comparisons)
+    if agreed == len(comparisons):
+        return f"All {agreed} comparisons agree: {agreement}."
+    return f"{agreed} of {len(comparisons)} comparisons agree: {agreement}; where we differ, {difference}."
+
+
+def run_cost_maps(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
+    """Figs. 3.17, 3.20, 3.23: H of the best reproduction over object positions, and the arm chosen."""
+    start = time.perf_counter()
+    folder = Path(out) / "cost-maps"
+    n_demos, (nx, ny) = (5, (3, 5)) if quick else (8, (9, 17))
+    seeds = dict(zip(ROBOTS_CH3, spawn_seeds(seed, len(ROBOTS_CH3)), strict=True))
+    grids = {robot: map_grid(robot, nx, ny) for robot in ROBOTS_CH3}
+    jobs = [
+        Job(
+            cost_map_job,
+            {
+                "robot": robot,
+                "task": task,
+                "xs": grids[robot][0].tolist(),
+                "ys": grids[robot][1].tolist(),
+                "n_demos": n_demos,
+            },
+            seeds[robot],
+            f"{robot} {task}",
+        )
+        for robot in ROBOTS_CH3
+        for task in CARRY_TASKS
+    ]
+    results = _sweep(jobs, workers, scheduler, "cost-maps")
+    rows, switches = [], []
+    figure = new_figure(len(CARRY_TASKS), len(ROBOTS_CH3), size=(4.0, 3.4))
+    for i, robot in enumerate(ROBOTS_CH3):
+        xs, ys = grids[robot]
+        for j, task in enumerate(CARRY_TASKS):
+            res = next(r for r in results if r.value["robot"] == robot and r.value["task"] == task)
+            grid = [res.value["rows"][k * len(ys) : (k + 1) * len(ys)] for k in range(len(xs))]  # (nx, ny)
+            h = np.array([[row["H"] for row in line] for line in grid])
+            left = np.array([[row["arm"] == "left" for row in line] for line in grid])
+            rows += [
+                [
+                    robot,
+                    task,
+                    row["x"],
+                    row["y"],
+                    row["H_right"],
+                    row["H_left"],
+                    row["H"],
+                    row["arm"],
+                    res.seed,
+                ]
+                for row in res.value["rows"]
+            ]
+            for x, line in zip(xs, grid, strict=True):
+                s = y_switch(ys, [row["H_right"] for row in line], [row["H_left"] for row in line])
+                switches.append([robot, task, float(x), float("nan") if s is None else s])
+            ax = figure.axes[i * len(CARRY_TASKS) + j]
+            image = ax.pcolormesh(
+                ys, xs, h, shading="nearest", cmap="viridis", vmin=0, vmax=max(0.5, h.max())
+            )
+            if task != "bucket":
+                ax.contour(ys, xs, left.astype(float), levels=[0.5], colors="w", linewidths=1.5)
+            ax.set(title=f"{robot} {task}", xlabel="y [m]", ylabel="x [m]")
+            figure.colorbar(image, ax=ax, label="H")
+    tables = [
+        write_csv(
+            folder / "cost_maps.csv",
+            ["robot", "task", "x", "y", "H_right", "H_left", "H", "arm", "seed"],
+            rows,
+        ),
+        write_csv(folder / "switch.csv", ["robot", "task", "x", "y_switch"], switches),
+    ]
+    figures = [save_figure(figure, folder / "cost_maps.png")]
+    comparisons = []
+    for robot in ROBOTS_CH3:
+        ys = grids[robot][1]
+        sugar = [s[3] for s in switches if s[0] == robot and s[1] == "sugar" and np.isfinite(s[3])]
+        mean_switch = float(np.mean(sugar)) if sugar else float("nan")
+        extent = float(ys[-1] - ys[0])
+        comparisons.append(
+            Comparison(
+                f"{robot}: sugar, y where the left arm takes over",
+                "x_1 = 0 (the symmetry axis)",
+                f"{mean_switch * 1000:.1f} mm (grid {extent * 1000:.0f} mm wide)",
+                bool(sugar) and abs(mean_switch) < 0.1 * extent,
+            )
+        )
+        chess = [r for r in rows if r[0] == robot and r[1] == "chess"]
+        best = min(chess, key=lambda r: r[6])
+        layout = task_layout(robot, "chess")["object"]
+        comparisons.append(
+            Comparison(
+                f"{robot}: chess, lowest H",
+                "piece in front of the right arm",
+                f"H {best[6]:.3f} at ({best[2]:.3f}, {best[3]:.3f}) m, demonstrated at "
+                f"({layout[0]:.3f}, {layout[1]:.3f})",
+                best[7] == "right" and best[3] < 0,
+            )
+        )
+        bucket = [r for r in rows if r[0] == robot and r[1] == "bucket"]
+        best = min(bucket, key=lambda r: r[6])
+        comparisons.append(
+            Comparison(
+                f"{robot}: bucket, lowest H",
+                "bucket near the demonstrated place (in the middle)",
+                f"H {best[6]:.3f} at ({best[2]:.3f}, {best[3]:.3f}) m",
+                abs(best[3]) <= 0.25 * extent,
+            )
+        )
+    summary = (
+        f"Pick-and-carry tasks demonstrated {n_demos} times each by the private demonstrator "
+        "(`studio/lab/ch3_demos.py`; no torso DOF): chess (a piece in front of the right arm moved one "
+        "square forward-left; one model, reproduced by either arm, mirrored for the left), sugar (taught "
+        "separately with the right hand on the right half of a box in the middle and with the left hand on "
+        "its left half, brought to the mouth; one model per arm, the lower H chosen), bucket (both hands at "
+        f"the handles, H the mean of the two arms). Object positions on a {nx} x {ny} grid; constraint-based "
+        "IK (3.47); the white line is where the left arm's H becomes the lower."
+    )
+    verdict = _verdict(
+        comparisons,
+        "the sugar task switches arms on the symmetry axis and each map is lowest "
+        "near where its object was demonstrated",
+        "see the CSV for the maps",
+    )
+    return Section(
+        "cost-maps",
+        "Cost maps for chess, bucket and sugar (figs. 3.17, 3.20, 3.23)",
+        summary,
+        comparisons,
+        verdict,
+        tables,
+        figures,
+        time.perf_counter() - start,
+        seed,
+        quick,
+    )

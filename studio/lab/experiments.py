@@ -1,0 +1,92 @@
+"""The registry of the lab's experiments and the ``studio experiment`` command.
+
+An experiment is a name, a title and ``run(out, quick, workers, scheduler, seed) -> Section``; it writes
+its CSV tables and PNG plots under ``out / name`` and returns its part of the report. Registering one is
+one line::
+
+    register("stirring", "Stirring the fondue at locations A-D (fig. 3.9)", exp_ch3.run_stirring)
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from studio.exceptions import InvalidInput
+from studio.lab import exp_ch3
+from studio.lab.report import Section, write_report, write_section
+from studio.lab.sweep import default_workers
+
+Runner = Callable[[Path, bool, int, "str | None", int], Section]
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A named experiment: ``run(out, quick, workers, scheduler, seed) -> Section``."""
+
+    name: str
+    title: str
+    run: Runner
+
+
+EXPERIMENTS: dict[str, Experiment] = {}
+"""Every registered experiment by name, in registration order (the order of the report)."""
+
+
+def register(name: str, title: str, run: Runner) -> Experiment:
+    """Add an experiment to :data:`EXPERIMENTS`; a name can be registered once (InvalidInput otherwise)."""
+    if name in EXPERIMENTS or name == "all":
+        raise InvalidInput(f"experiment name {name!r} is taken (or reserved)", field="name")
+    EXPERIMENTS[name] = Experiment(name, title, run)
+    return EXPERIMENTS[name]
+
+
+register(
+    "reaching-dot",
+    "Contralateral reaching with and without the dot (figs. 3.7-3.8)",
+    exp_ch3.run_reaching_dot,
+)
+register("stirring", "Stirring the fondue at locations A-D (fig. 3.9)", exp_ch3.run_stirring)
+register("cost-maps", "Cost maps for chess, bucket and sugar (figs. 3.17, 3.20, 3.23)", exp_ch3.run_cost_maps)
+
+
+def run_experiments(
+    names: list[str],
+    out: Path,
+    *,
+    quick: bool = False,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    seed: int = 1,
+) -> list[Section]:
+    """Run the named experiments (or every one for ``["all"]``) and return their sections."""
+    chosen = list(EXPERIMENTS) if names == ["all"] else names
+    unknown = [n for n in chosen if n not in EXPERIMENTS]
+    if unknown:
+        raise InvalidInput(
+            f"experiment must be one of {['all', *EXPERIMENTS]}, got {unknown}", field="experiment"
+        )
+    workers = default_workers() if workers is None else workers
+    return [EXPERIMENTS[n].run(Path(out), quick, workers, scheduler, seed) for n in chosen]
+
+
+def main_experiment(args: argparse.Namespace) -> int:
+    """``studio experiment NAME [--quick] [--workers N] [--out DIR] [--scheduler ADDRESS] [--seed S]``.
+
+    NAME ``all`` writes the whole report to ``DIR/report.md``; one experiment writes ``DIR/NAME.md``.
+    """
+    out = Path(args.out)
+    sections = run_experiments(
+        [args.name], out, quick=args.quick, workers=args.workers, scheduler=args.scheduler, seed=args.seed
+    )
+    for s in sections:
+        print(
+            f"{s.name}: {sum(c.agrees for c in s.comparisons)}/{len(s.comparisons)} agree with the thesis, "
+            f"{s.wall_s:.1f} s"
+        )
+    path = write_report(out, sections) if args.name == "all" else write_section(out, sections[0])
+    print(f"wrote {path}", file=sys.stderr)
+    return 0

@@ -1,0 +1,143 @@
+"""Writing an experiment's results: CSV tables, PNG plots and a markdown section, thesis beside ours.
+
+Figures use matplotlib's object interface (``matplotlib.figure.Figure`` drawn by the Agg canvas), so nothing
+depends on a display or on pyplot's global state. :func:`write_report` assembles the sections into report.md.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One row of a section's table: a quantity, the thesis's value and ours, and whether they agree."""
+
+    quantity: str
+    thesis: str
+    ours: str
+    agrees: bool
+
+
+@dataclass(frozen=True)
+class Section:
+    """An experiment's part of the report.
+
+    Attributes
+    ----------
+    name, title : registry name and heading
+    summary : markdown paragraph: what was run, on what, and how the demonstrations were made
+    comparisons : the thesis-vs-ours rows
+    verdict : one sentence on agreement or difference (and why)
+    tables, figures : files written (CSV, PNG)
+    wall_s : wall time of the experiment [s]
+    seed : the experiment's seed; each job's own seed is in its CSV rows
+    quick : whether the reduced version ran
+    """
+
+    name: str
+    title: str
+    summary: str
+    comparisons: Sequence[Comparison]
+    verdict: str
+    tables: Sequence[Path] = field(default_factory=tuple)
+    figures: Sequence[Path] = field(default_factory=tuple)
+    wall_s: float = 0.0
+    seed: int = 0
+    quick: bool = False
+
+    @property
+    def agrees(self) -> bool:
+        """Whether every comparison agrees with the thesis."""
+        return all(c.agrees for c in self.comparisons)
+
+    def markdown(self, relative_to: Path) -> str:
+        """The section as markdown, with links relative to ``relative_to`` (the report's folder)."""
+        lines = [f"## {self.title}", "", self.summary, "", comparison_table(self.comparisons), ""]
+        lines += [f"**Agreement.** {self.verdict}", ""]
+        for figure in self.figures:
+            lines.append(f"![{figure.stem}]({_relative(figure, relative_to)})")
+        if self.figures:
+            lines.append("")
+        if self.tables:
+            links = ", ".join(f"[{t.name}]({_relative(t, relative_to)})" for t in self.tables)
+            lines += [f"Tables: {links}.", ""]
+        version = "quick" if self.quick else "full"
+        lines += [f"*{version} run, seed {self.seed}, wall time {self.wall_s:.1f} s.*", ""]
+        return "\n".join(lines)
+
+
+def _relative(path: Path, base: Path) -> str:
+    return Path(os.path.relpath(Path(path).resolve(), Path(base).resolve())).as_posix()
+
+
+def comparison_table(rows: Iterable[Comparison]) -> str:
+    """Markdown table with the columns Quantity | Thesis | Ours | Agrees."""
+    lines = ["| Quantity | Thesis | Ours | Agrees |", "|---|---|---|---|"]
+    for row in rows:
+        lines.append(f"| {row.quantity} | {row.thesis} | {row.ours} | {'yes' if row.agrees else 'no'} |")
+    return "\n".join(lines)
+
+
+def write_csv(path: Path, header: Sequence[str], rows: Iterable[Sequence[Any]]) -> Path:
+    """Write a CSV table (floats with 6 significant digits); creates the folder. Returns ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        for row in rows:
+            writer.writerow([f"{v:.6g}" if isinstance(v, float) else v for v in row])
+    return path
+
+
+def new_figure(ncols: int = 1, nrows: int = 1, size: tuple[float, float] = (5.0, 3.6)) -> Figure:
+    """A Figure with an Agg canvas and ``nrows x ncols`` axes of ``size`` inches each."""
+    figure = Figure(figsize=(size[0] * ncols, size[1] * nrows), layout="constrained")
+    FigureCanvasAgg(figure)
+    figure.subplots(nrows, ncols, squeeze=False)
+    return figure
+
+
+def save_figure(figure: Figure, path: Path, dpi: int = 110) -> Path:
+    """Save a figure as PNG; creates the folder. Returns ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=dpi)
+    return path
+
+
+def write_section(out: Path, section: Section) -> Path:
+    """Write one section alone to ``out / f"{section.name}.md"``. Returns the path."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"{section.name}.md"
+    path.write_text(section.markdown(out))
+    return path
+
+
+def write_report(
+    out_dir: Path, sections: Sequence[Section], title: str = "RbD Studio: the lab report"
+) -> Path:
+    """Assemble the sections into ``out_dir / "report.md"`` with a summary table of wall times.
+
+    Returns the path of report.md.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    lines = [f"# {title}", "", "| Experiment | Agrees with the thesis | Wall time [s] |", "|---|---|---|"]
+    for s in sections:
+        lines.append(f"| {s.title} | {'yes' if s.agrees else 'partly'} | {s.wall_s:.1f} |")
+    lines.append("")
+    lines += [s.markdown(out_dir) for s in sections]
+    path = out_dir / "report.md"
+    path.write_text("\n".join(lines))
+    return path

@@ -1,0 +1,206 @@
+"""The door to the 3-D studio: viser behind the API's own address, token and Origin check.
+
+Viser 1.1.1 has no authentication, does not check ``Origin`` and offers no hook before a websocket is
+accepted. So viser listens on an internal loopback port, and the studio's public address serves it:
+
+- ``GET /viser/`` creates a session and redirects to ``/viser/s/<id>/`` (the id in the URL: a reload
+  returns to the same session); ``/viser/?session=<id>[&watch=1]`` redirects to ``/viser/s/<id>/`` or
+  ``/viser/s/<id>/watch/`` (read-only join); these pages are viser's own bundled ``index.html``;
+- the page's websocket (``ws://<host>/viser/s/<id>[/watch]``, viser's client derives it from the page
+  address) is relayed to viser, with a secret path prefix that tells the studio which session it shows.
+
+Both are routes of the FastAPI app, so :class:`studio.api.security.SecurityMiddleware` checks them like any
+API call: ``Host``, ``Origin`` (a page of another site is refused) and the token (the cookie set by
+``/?token=...``). :func:`guard` closes, right after the handshake and before a single message, every
+connection to viser's own port that does not carry the secret (when a token is set) or that comes from a
+page of another origin.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import gzip
+import logging
+import re
+import secrets
+from collections.abc import Callable
+from functools import cache
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlsplit
+
+import viser
+import websockets.asyncio.client
+from fastapi import APIRouter, HTTPException, Request, WebSocket, WebSocketDisconnect
+from fastapi.responses import RedirectResponse, Response
+
+from studio.api.security import is_loopback
+from studio.exceptions import NotFound
+
+PREFIX = "/viser"
+"""Where the 3-D studio is served on the API's address."""
+SUBPROTOCOL = f"viser-v{viser.__version__}"
+_ID = re.compile(r"[A-Za-z0-9_-]{1,64}")
+_log = logging.getLogger(__name__)
+INDEX = Path(viser.__file__).resolve().parent / "client" / "build" / "index.html"
+
+
+@cache
+def _page() -> tuple[bytes, bytes]:
+    raw = INDEX.read_bytes()
+    return raw, gzip.compress(raw)
+
+
+def connection_request(server: viser.ViserServer, client_id: int) -> tuple[str, str | None]:
+    """Path and ``Origin`` header of the websocket handshake of viser client ``client_id``.
+
+    Viser 1.1.1 (pinned exactly) keeps the raw connection in ``WebsockServer._live_connections``; there is
+    no public accessor, so this one function reads it.
+    """
+    connection = server._websock_server._live_connections.get(client_id)  # noqa: SLF001
+    if connection is None or connection.request is None:
+        return "/", None
+    return connection.request.path, connection.request.headers.get("Origin")
+
+
+def guard(server: viser.ViserServer, secret: str, *, gated: bool) -> None:
+    """Refuse viser connections not made through the gate (``gated``) or from a foreign page.
+
+    Runs as viser's transport-level connect callback, after the handshake and before viser sends anything;
+    a refused connection is closed with code 1008 (policy violation).
+    """
+    own_port = server.get_port()
+
+    async def check(connection: Any) -> None:
+        path, origin = connection_request(server, connection.client_id)
+        through_gate = path.startswith(f"/{secret}/")
+        direct_ok = not gated and (origin is None or is_loopback_origin(origin, own_port))
+        if through_gate or direct_ok:
+            return
+        raw = server._websock_server._live_connections.get(connection.client_id)  # noqa: SLF001
+        _log.warning("refused a viser connection (origin %r, gated %s)", origin, gated)
+        if raw is not None:
+            await raw.close(1008, "connect through the studio's own page")
+
+    server._websock_server.on_client_connect(check)  # noqa: SLF001
+
+
+def binding(path: str, secret: str) -> tuple[str | None, bool]:
+    """(session id or None for a new session, watch) from a relayed connection's path."""
+    parts = [p for p in path.split("?")[0].split("/") if p]
+    if parts[:1] != [secret]:
+        return None, False
+    rest = parts[1:]
+    if len(rest) >= 2 and rest[0] == "s" and _ID.fullmatch(rest[1]):
+        return rest[1], rest[2:3] == ["watch"]
+    return None, False
+
+
+def studio_url(request: Request) -> str:
+    """The 3-D studio's address for the landing page's Start button (same origin as the API)."""
+    token = request.query_params.get("token")
+    return f"{PREFIX}/" + (f"?token={token}" if token else "")
+
+
+def router(get_ui: Callable[[], Any]) -> APIRouter:
+    """Routes of the 3-D studio, to include in the API app (inside its security middleware).
+
+    Parameters
+    ----------
+    get_ui : callable
+        Returns the running :class:`studio.ui.studio.StudioUI` (created in the app's lifespan).
+    """
+    routes = APIRouter(include_in_schema=False)
+
+    def page(request: Request) -> Response:
+        raw, zipped = _page()
+        if "gzip" in request.headers.get("accept-encoding", ""):
+            return Response(zipped, media_type="text/html", headers={"content-encoding": "gzip"})
+        return Response(raw, media_type="text/html")
+
+    @routes.get(PREFIX)
+    @routes.get(f"{PREFIX}/")
+    def start(request: Request, session: str | None = None, watch: bool = False) -> RedirectResponse:
+        ui = get_ui()
+        if session is None:  # a new learner: a new session (watching needs a session to watch)
+            session, watch = ui.manager.create().id, False
+        try:
+            ui.manager.get(session)
+        except NotFound as error:
+            raise HTTPException(404, detail=str(error)) from None
+        return RedirectResponse(f"{PREFIX}/s/{session}/" + ("watch/" if watch else ""), status_code=303)
+
+    @routes.get(PREFIX + "/s/{session}/")
+    @routes.get(PREFIX + "/s/{session}/watch/")
+    def studio_page(request: Request, session: str) -> Response:
+        try:
+            get_ui().manager.get(session)
+        except NotFound as error:
+            raise HTTPException(404, detail=str(error)) from None
+        return page(request)
+
+    @routes.websocket(PREFIX)
+    @routes.websocket(PREFIX + "/s/{session}")
+    @routes.websocket(PREFIX + "/s/{session}/watch")
+    async def relay(websocket: WebSocket) -> None:
+        ui = get_ui()
+        if SUBPROTOCOL not in websocket.scope.get("subprotocols", []):
+            await websocket.close(1002, f"expected subprotocol {SUBPROTOCOL}")
+            return
+        tail = websocket.url.path.removeprefix(PREFIX)
+        upstream_url = f"ws://127.0.0.1:{ui.server.get_port()}/{ui.secret}{tail or '/'}"
+        async with websockets.asyncio.client.connect(
+            upstream_url,
+            subprotocols=[SUBPROTOCOL],  # type: ignore[list-item]
+            max_size=None,
+            compression=None,
+        ) as upstream:
+            await websocket.accept(subprotocol=SUBPROTOCOL)
+            await _pump(websocket, upstream)
+
+    return routes
+
+
+async def _pump(websocket: WebSocket, upstream: Any) -> None:
+    async def down() -> None:
+        async for frame in upstream:
+            if isinstance(frame, bytes):
+                await websocket.send_bytes(frame)
+            else:
+                await websocket.send_text(frame)
+
+    async def up() -> None:
+        while True:
+            message = await websocket.receive()
+            if message["type"] == "websocket.disconnect":
+                return
+            await upstream.send(message.get("bytes") or message.get("text") or b"")
+
+    tasks = [asyncio.create_task(down()), asyncio.create_task(up())]
+    try:
+        await asyncio.wait(tasks, return_when=asyncio.FIRST_COMPLETED)
+    except (WebSocketDisconnect, websockets.exceptions.ConnectionClosed):
+        pass
+    finally:
+        for task in tasks:
+            task.cancel()
+        await asyncio.gather(*tasks, return_exceptions=True)
+        await upstream.close()
+        try:
+            await websocket.close()
+        except (RuntimeError, WebSocketDisconnect):  # Already closed by the browser.
+            pass
+
+
+def new_secret() -> str:
+    """A fresh path secret for the gate's relayed connections."""
+    return secrets.token_urlsafe(18)
+
+
+def is_loopback_origin(origin: str, port: int) -> bool:
+    """Whether ``origin`` is viser's own page: http on a loopback address and viser's ``port``."""
+    parts = urlsplit(origin)
+    try:
+        return parts.scheme in ("http", "https") and parts.port == port and is_loopback(parts.hostname or "")
+    except ValueError:
+        return False

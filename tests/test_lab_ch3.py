@@ -1,0 +1,82 @@
+"""The quick chapter-3 experiments reproduce the thesis's qualitative results and write their files."""
+
+import argparse
+import csv
+
+import numpy as np
+import pytest
+
+from studio.exceptions import InvalidInput
+from studio.lab.exp_ch3 import smallest_sufficient_gamma, y_switch
+from studio.lab.experiments import EXPERIMENTS, main_experiment, register, run_experiments
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("lab")
+    args = argparse.Namespace(name="all", quick=True, workers=2, out=str(out), scheduler=None, seed=1)
+    assert main_experiment(args) == 0
+    return out
+
+
+def _rows(path):
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+def test_files_are_written(report):
+    text = (report / "report.md").read_text()
+    for name in ("reaching-dot", "stirring", "cost-maps"):
+        folder = report / name
+        assert list(folder.glob("*.csv")) and list(folder.glob("*.png")), name
+        assert all(p.stat().st_size > 1000 for p in folder.glob("*.png"))
+    assert "| Quantity | Thesis | Ours | Agrees |" in text
+    assert text.count("**Agreement.**") == 3 and "reaching-dot/reaching_H_gamma.png" in text
+
+
+def test_ipsilateral_substitution_with_the_dot_and_not_without(report):
+    rows = _rows(report / "reaching-dot" / "reaching.csv")
+    chosen = {(r["robot"], r["dot"]): r["arm"] for r in rows if r["chosen"] == "True"}
+    gamma = {(r["robot"], r["dot"], r["arm"]): float(r["gamma_star"]) for r in rows}
+    for robot in ("hoap2", "hoap3"):
+        assert chosen[(robot, "True")] == "left"  # with the dot: the other arm, ipsilaterally
+        assert gamma[(robot, "True", "left")] > 0.5  # ... following the Cartesian goals
+    assert chosen[("hoap3", "False")] == "right"  # without it the gesture is copied ...
+    assert gamma[("hoap3", "False", "right")] < 0.5  # ... by following the joint angles
+    assert len({r["seed"] for r in rows if r["robot"] == "hoap3"}) == 1  # seed recorded per job
+
+
+def test_gamma_star_near_zero_at_location_a(report):
+    rows = {(r["robot"], r["location"]): r for r in _rows(report / "stirring" / "stirring.csv")}
+    for robot in ("hoap2", "hoap3"):
+        assert float(rows[(robot, "A")]["gamma_star"]) < 0.25
+        excess = {loc: float(rows[(robot, loc)]["H0_minus_H"]) for loc in "ABCD"}
+        assert excess["A"] < min(excess[loc] for loc in "CD")  # copying the gesture costs least at A
+
+
+def test_sugar_switches_arm_near_the_symmetry_axis(report):
+    rows = _rows(report / "cost-maps" / "cost_maps.csv")
+    switch = _rows(report / "cost-maps" / "switch.csv")
+    for robot in ("hoap2", "hoap3"):
+        sugar = [r for r in rows if r["robot"] == robot and r["task"] == "sugar"]
+        ys = sorted({float(r["y"]) for r in sugar})
+        extent = ys[-1] - ys[0]
+        assert {r["arm"] for r in sugar if float(r["y"]) == ys[0]} == {"right"}
+        assert {r["arm"] for r in sugar if float(r["y"]) == ys[-1]} == {"left"}
+        y = [float(s["y_switch"]) for s in switch if s["robot"] == robot and s["task"] == "sugar"]
+        assert np.all(np.isfinite(y)) and abs(np.mean(y)) < 0.1 * extent
+
+
+def test_helpers_read_flat_curves_and_switches():
+    assert smallest_sufficient_gamma([(0.0, 0.05), (0.5, 0.04), (1.0, 0.2)]) == 0.0
+    assert smallest_sufficient_gamma([(0.0, 0.5), (0.5, 0.04), (1.0, 0.2)]) == 0.5
+    assert y_switch([-1.0, 0.0, 1.0], [0.1, 0.3, 0.5], [0.5, 0.2, 0.1]) == pytest.approx(-0.2)
+    assert y_switch([0.0, 1.0], [0.1, 0.1], [0.2, 0.2]) is None
+
+
+def test_registry_rejects_unknown_and_duplicate_names(tmp_path):
+    assert {"reaching-dot", "stirring", "cost-maps"} <= set(EXPERIMENTS)
+    with pytest.raises(InvalidInput, match="experiment must be one of"):
+        run_experiments(["nope"], tmp_path)
+    with pytest.raises(InvalidInput, match="taken"):
+        register("stirring", "again", EXPERIMENTS["stirring"].run)

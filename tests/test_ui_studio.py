@@ -1,0 +1,282 @@
+"""The browser studio driven by fake browsers (tests/ui_client.py); the assertions are on the sessions."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import msgspec
+import numpy as np
+import pytest
+import ui_client
+import viser
+import websockets.sync.client
+from fastapi import FastAPI, WebSocketDisconnect
+from fastapi.testclient import TestClient
+from test_session import toy_rollout
+from ui_client import FakeBrowser
+
+from studio.api.security import SecurityMiddleware, Settings
+from studio.session import Session, SessionManager
+from studio.store import Store
+from studio.ui import app_shell, gate
+from studio.ui.panels import normalised
+from studio.ui.studio import StudioUI
+from studio.ui.teach import HANDLE, OBJECT_HANDLES, ray_on_table
+
+OWN_PAGE = {"host": "127.0.0.1:8000", "cookie": "studio_token=secret-token"}
+"""What the browser sends with the page's websocket once ``/viser/?token=...`` has set the cookie."""
+
+
+def wait_for(condition, timeout: float = 20.0) -> None:  # noqa: ANN001
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, "condition not met in time"
+        time.sleep(0.02)
+
+
+@pytest.fixture
+def manager(tmp_path: Path) -> Iterator[SessionManager]:
+    m = SessionManager(Store(tmp_path), recording=False, rollout=toy_rollout(delay=0.05))
+    yield m
+    m.close()
+
+
+@pytest.fixture
+def studio(manager: SessionManager) -> Iterator[StudioUI]:
+    server = app_shell.start_viser("127.0.0.1", 0)
+    ui = StudioUI(manager, server)
+    ui.start()
+    yield ui
+    ui.close()
+    server.stop()
+
+
+def close_code(server: viser.ViserServer, origin: str | None) -> int | None:
+    """The close code viser's own port answers a websocket from ``origin`` with before any message."""
+    url = f"ws://127.0.0.1:{server.get_port()}/"
+    with websockets.sync.client.connect(url, subprotocols=[gate.SUBPROTOCOL], origin=origin) as connection:
+        try:
+            connection.recv(timeout=5.0)
+        except websockets.exceptions.ConnectionClosed as closed:
+            return None if closed.rcvd is None else closed.rcvd.code
+    return None
+
+
+def open_browser(ui: StudioUI, path: str = "") -> FakeBrowser:
+    browser = FakeBrowser.connect(f"ws://127.0.0.1:{ui.server.get_port()}{path}")
+    browser.wait_for_gui("Expert" if "watch" in path else "Record", timeout=20.0)
+    return browser
+
+
+def session_of(ui: StudioUI, browser: FakeBrowser) -> Session:
+    browser.wait_until(lambda: any("Session `" in str(e.get("_markdown")) for e in browser.gui.values()))
+    info = next(e["_markdown"] for e in browser.gui.values() if "Session `" in str(e.get("_markdown")))
+    session_id = info.split("`")[1]
+    wait_for(lambda: session_id in ui.lives and ui.lives[session_id].views)
+    return ui.manager.get(session_id)
+
+
+def test_dragging_the_hand_records_the_dragged_path(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        browser.wait_until(lambda: HANDLE in browser.owners)
+        with session.lock:
+            hand = session.world().hand_position()
+        path = np.linspace(hand, hand + [0.0, -0.04, -0.05], 24)  # outwards and down: reachable
+        browser.drag(HANDLE, path, rate_hz=20.0)
+        wait_for(lambda: len(session.demonstrations) == 1)
+        demo = session.demonstrations[0]
+        assert demo.meta["source"] == "kinesthetic" and demo.t.size > 50  # 100 Hz for over a second
+        assert np.linalg.norm(demo.hand_path[0] - hand) < 0.01
+        # The hand followed the drag: it moved towards the last target by most of the way.
+        travelled = np.dot(demo.hand_path[-1] - hand, path[-1] - hand) / np.sum((path[-1] - hand) ** 2)
+        assert travelled > 0.5
+        assert studio.lives[session.id].frames_sent > 10  # the arm was redrawn while it moved
+
+
+def test_record_stop_slider_dropdown_and_relearn(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        browser.click_button("Record")
+        wait_for(lambda: session.recording_state()["recording"])
+        browser.set_gui_value("r_elbow [deg]", -60.0)  # a joint slider moves the hand
+        time.sleep(0.6)
+        browser.click_button("Stop")
+        wait_for(lambda: len(session.demonstrations) == 1)
+        assert not session.recording_state()["recording"]
+        assert np.ptp(session.demonstrations[0].joint_angles[:, 3]) > 0.1  # the elbow moved
+        browser.click_button("Delete demonstration")
+        wait_for(lambda: len(session.demonstrations) == 0)
+
+        browser.click_button("Show me (auto-demonstrate)")
+        wait_for(lambda: len(session.demonstrations) == 4, timeout=60.0)
+        browser.set_gui_value("Weight: hand path", 0.6)  # the other two rescale to sum 1
+        uuids = [browser.gui_uuid(label) for label in ("Weight: posture", "Weight: hand to objects")]
+        browser.wait_until(
+            lambda: all(browser.gui[u]["value"] == pytest.approx(0.2, abs=0.01) for u in uuids)
+        )
+        browser.set_gui_value("Gaussians (K)", "3")
+        browser.click_button("Teach")
+        wait_for(lambda: session.model is not None, timeout=60.0)
+        assert set(session.model_info["components"].values()) == {3}
+        assert session.model_info["alphas"]["hand"] == pytest.approx(0.6, abs=0.02)
+
+        box = session.scene["box"].position.copy()
+        start = len(browser.messages)
+        gizmo = f"{OBJECT_HANDLES}/box"
+        browser.drag(gizmo, np.linspace(box, box + [0.03, -0.03, 0.0], 6), rate_hz=20.0)
+        browser.wait_for(lambda m: m.get("name") == "/plan", start=start)  # the plan followed the box live
+        wait_for(lambda: len(session.reproductions) == 1)  # on release: stored and reproduced
+        assert session.scene["box"].position[:2] == pytest.approx(box[:2] + [0.03, -0.03], abs=1e-6)
+        assert session.reproductions[0]["method"] == "potential-field"
+
+        browser.set_gui_value("Trials", 40)
+        browser.click_button("Let it practise")
+        wait_for(lambda: session.list_jobs())
+        job = session.list_jobs()[-1]
+        assert job["status"] == "running" and job["budget"] == 40
+        wait_for(lambda: browser.gui[browser.gui_uuid("Cancel")].get("disabled") is False)
+        wait_for(lambda: len(session.job(job["id"])["trials"]) >= 2)
+        browser.click_button("Cancel")
+        wait_for(lambda: session.job(job["id"])["status"] in ("cancelled", "done"))
+        trials = len(session.job(job["id"])["trials"])
+    with open_browser(studio, f"/{studio.secret}/s/{session.id}") as reloaded:  # a reload: the same session
+        assert session_of(studio, reloaded).id == session.id
+
+        def curve_length() -> int | None:
+            curves = [e for e in reloaded.gui.values() if e.get("title") == "Reward per trial"]
+            return len(curves[0]["data"][1]) if curves else None
+
+        reloaded.wait_until(lambda: curve_length() == trials)  # the reward curve is redrawn from the session
+
+
+def test_two_browsers_get_two_sessions_and_a_watcher_mirrors_its_owner(studio: StudioUI) -> None:
+    with open_browser(studio) as first, open_browser(studio) as second:
+        one, two = session_of(studio, first), session_of(studio, second)
+        assert one.id != two.id
+        with open_browser(studio, f"/{studio.secret}/s/{one.id}/watch") as watcher:
+            assert not any(e.get("label") == "Record" for e in watcher.gui.values())  # read-only
+            assert HANDLE not in watcher.nodes
+            start = len(watcher.messages)
+            one.auto_demonstrate(2, seed=3)
+            watcher.wait_for(lambda m: m.get("name") == "/demonstrations/path1", start=start)
+            assert "/demonstrations/path1" not in second.nodes  # the other session saw nothing
+            hand = np.asarray(one.recording_state()["hand"])
+            first.drag(HANDLE, np.linspace(hand, hand + [0.0, 0.03, 0.0], 6), rate_hz=20.0)
+            watcher.wait_for(lambda m: m["type"] == "SetPositionMessage" and m["name"].startswith("/robot/"))
+
+
+def test_compare_runs_the_three_methods_and_export_downloads(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        session.auto_demonstrate(2, seed=2)
+        session.train(components=2)
+        browser.set_gui_value("Trials", 4)
+        browser.click_button("Compare methods")
+        wait_for(
+            lambda: (
+                len(session.list_jobs()) == 3 and all(j["status"] != "running" for j in session.list_jobs())
+            )
+        )
+        assert [j["method"] for j in session.list_jobs()] == [
+            "taguchi",
+            "nac",
+            "cmaes",
+        ]  # one after the other
+        assert all(len(j["trials"]) >= 1 for j in session.list_jobs())
+        browser.wait_until(  # the curves of the three methods, together
+            lambda: any(
+                e.get("title") == "Compare methods" and e.get("visible") for e in browser.gui.values()
+            )
+        )
+        start = len(browser.messages)
+        browser.click_button("Export session")
+        download = browser.wait_for(lambda m: m["type"] == "FileTransferStartDownload", start=start)
+        assert download["filename"] == f"rbd-session-{session.id}.zip" and download["size_bytes"] > 1000
+
+
+def test_clicking_the_table_places_an_obstacle(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        browser.set_gui_value("Place on click", "obstacle")
+        browser.click_scene((0.8, -0.1, 0.9), (-0.6, 0.0, -0.8))  # meets the table top at x = 0.36
+        wait_for(lambda: "obstacle" in session.scene)
+        obstacle = session.scene["obstacle"]
+        assert obstacle.kind == "obstacle" and obstacle.position[:2] == pytest.approx(
+            [0.3575, -0.1], abs=0.01
+        )
+        selected = browser.gui_uuid("Object")
+        browser.wait_until(lambda: browser.gui[selected]["value"] == "obstacle")  # the new object is selected
+        browser.set_gui_value("Size [m]", (0.05, 0.05, 0.1))
+        wait_for(lambda: np.allclose(session.scene["obstacle"].size, (0.05, 0.05, 0.1)))
+        browser.click_button("Delete object")
+        wait_for(lambda: "obstacle" not in session.scene)
+
+
+def test_the_robot_dropdown_reconfigures_the_session_and_redraws(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        start = len(browser.messages)
+        browser.set_gui_value("Robot", "HOAP-2")
+        wait_for(lambda: session.robot == "hoap2")
+        browser.wait_for(
+            lambda m: m.get("name") == HANDLE and m["type"] == "TransformControlsMessage", start=start
+        )
+        browser.wait_for_gui("Record")
+        assert session.arm == "right" and "box" in session.scene  # the box moved where HOAP-2's arm reaches
+
+
+def test_normalised_weights_and_the_table_ray() -> None:
+    assert normalised([1 / 3, 1 / 3, 1 / 3], 0, 0.5) == pytest.approx([0.5, 0.25, 0.25])
+    assert normalised([0.5, 0.5, 0.0], 1, 1.0) == pytest.approx([0.0, 1.0, 0.0])
+    assert sum(normalised([0.2, 0.3, 0.5], 2, 0.1)) == pytest.approx(1.0)
+    point = ray_on_table(np.array([1.0, 0.0, 1.0]), np.array([-0.6, 0.0, -0.8]), 0.2)
+    assert point == pytest.approx([0.4, 0.0, 0.2])
+    assert ray_on_table(np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.2) is None
+
+
+def test_the_gate_serves_the_studio_behind_the_token_and_origin(manager: SessionManager) -> None:
+    server = app_shell.start_viser("127.0.0.1", 0)
+    ui = StudioUI(manager, server, token="secret-token")
+    ui.start()
+    app = FastAPI()
+    app.include_router(gate.router(lambda: ui))
+    settings = Settings(token="secret-token", port=0)
+    guarded = SecurityMiddleware(app, settings=settings)
+    try:
+        client = TestClient(guarded, base_url="http://127.0.0.1:8000")
+        assert client.get("/viser/", follow_redirects=False).status_code == 401
+        start = client.get("/viser/?token=secret-token", follow_redirects=False)
+        assert start.status_code == 303 and start.headers["location"].startswith("/viser/s/")
+        session_id = start.headers["location"].split("/")[3]
+        page = client.get(start.headers["location"])  # the cookie set by ?token= carries on
+        assert page.status_code == 200 and "<html" in page.text[:500].lower()
+        with client.websocket_connect(
+            f"/viser/s/{session_id}",
+            subprotocols=[gate.SUBPROTOCOL],
+            headers={**OWN_PAGE, "origin": "http://127.0.0.1:8000"},
+        ) as ws:
+            ws.send_bytes(msgspec.msgpack.encode(ui_client._CAMERA.as_serializable_dict()))
+            assert len(ws.receive_bytes()) > 16  # viser's first batch, relayed
+        with pytest.raises(WebSocketDisconnect):  # another site's page
+            with client.websocket_connect(
+                f"/viser/s/{session_id}",
+                subprotocols=[gate.SUBPROTOCOL],
+                headers={**OWN_PAGE, "origin": "http://evil.test"},
+            ) as ws:
+                ws.receive_bytes()
+        # viser's own port refuses a page that did not come through the gate (token set)
+        assert close_code(server, origin="http://evil.test") == 1008
+        assert close_code(server, origin=None) == 1008  # not through the gate
+    finally:
+        ui.close()
+        server.stop()
+
+
+def test_a_connection_from_another_site_is_refused_without_token(studio: StudioUI) -> None:
+    assert close_code(studio.server, origin="http://evil.test") == 1008
+    own = f"http://127.0.0.1:{studio.server.get_port()}"
+    with FakeBrowser.connect(f"ws://127.0.0.1:{studio.server.get_port()}/", origin=own) as browser:
+        browser.wait_for_gui("Record", timeout=20.0)  # viser's own page is served
