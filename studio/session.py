@@ -24,7 +24,15 @@ import numpy as np
 
 from studio.demos import Demonstration, demonstration_arrays, demonstration_from_arrays
 from studio.ds_model import DSModel, fit_ds_model
-from studio.exceptions import Conflict, DemonstrationError, InvalidInput, ModelError, NotFound, StudioError
+from studio.exceptions import (
+    Conflict,
+    DemonstrationError,
+    InvalidInput,
+    ModelError,
+    NotFound,
+    SceneError,
+    StudioError,
+)
 from studio.jobs import (
     Event,
     EventBus,
@@ -35,6 +43,7 @@ from studio.jobs import (
     new_job_id,
     record_event,
 )
+from studio.learn.correspondence import arm_length_ratio, joint_map, rescale_path, retarget
 from studio.learn.reproduce import TaskModel, fit_task_model, reproduce
 from studio.record import Recorder
 from studio.robot import ROBOTS, Arm, load_robot
@@ -50,6 +59,8 @@ TASKS: tuple[str, ...] = tuple(TASK_REGISTRY)
 MAX_BUDGET = 10_000  # the thesis capped its runs at 10 000 trials (4.6.1)
 REPRODUCTION_METHODS = ("gamma-ik", "constraint-ik", "ds", "potential-field", "learned-ds")
 SIM_METHODS = ("ds", "potential-field", "learned-ds")
+IMITATOR_METHODS = ("gamma-ik", "constraint-ik")
+"""Methods that reproduce on an imitator robot other than the demonstrator (chapter 3, 3.4.1)."""
 RELEARNING_METHODS = ("nac", "taguchi", "cmaes")
 MAX_REPRODUCTIONS = 50
 """Reproductions kept per session (the oldest are removed)."""
@@ -199,6 +210,42 @@ def model_arrays(model: TaskModel, scene: Scene) -> dict[str, np.ndarray]:
     return out
 
 
+def task_goal(task: str | None, scene: Scene, model: TaskModel | None) -> np.ndarray:
+    """Where the hand must end: over the box (4.6) for the box task, else the learned hand path's end."""
+    if task == "box" and "box" in scene:
+        box = scene["box"]
+        return np.array([*box.position[:2], box.position[2] + box.half_size[2] + GOAL_HEIGHT])
+    if model is None:
+        raise ModelError("goal: train a model first")
+    return model.generalized["hand"].mean[-1].copy()
+
+
+def arm_reach(arm: Arm) -> float:
+    """Shoulder-to-hand length of the stretched arm [m] (every arm's zero pose is stretched)."""
+    return float(np.linalg.norm(arm.hand_position(np.zeros(arm.n)) - arm.shoulder))
+
+
+def imitator_scene(scene: Scene, demonstrator: Arm, imitator: Arm, ratio: float) -> Scene:
+    """The scene rescaled about the shoulders to the imitator's workspace (3.4.3), set on its table."""
+    low, high = 0.006, 0.29
+    objects = tuple(
+        SceneObject(
+            o.name,
+            o.kind,
+            rescale_path(o.position[None], demonstrator.shoulder, imitator.shoulder, ratio)[0],
+            np.clip(ratio * o.size, low, high),
+        )
+        for o in scene
+    )
+    try:
+        return place(Scene(objects), load_robot(imitator.robot))
+    except SceneError as error:
+        raise InvalidInput(
+            f"imitator: the scene rescaled to {imitator.robot}'s workspace does not fit there: {error}",
+            field="imitator",
+        ) from None
+
+
 def evaluate(world: World, joint_angles: np.ndarray, dt: float, goal: np.ndarray) -> dict[str, Any]:
     """Play a joint trajectory back on the simulated arm and judge it against ``goal`` (3,) [m].
 
@@ -270,6 +317,7 @@ class Session:
             if state != stored:
                 store.save_json(session_id, f"runs/{job_id}.json", state)
         self._world: World | None = None
+        self._imitations: dict[tuple[str, float], TaskModel] = {}
         self._recording, self._recording_since = False, 0.0
         self.recorder = Recorder(store.path_of(session_id, "recording.rrd"), session_id, enabled=recording)
         self.events.subscribe(lambda event: record_event(self.recorder, event))
@@ -523,7 +571,10 @@ class Session:
             # The dynamical systems of chapters 4-5 reach the box: their speed profiles and goal frame are
             # fitted on the same demonstrations, once here rather than at every reproduction or trial.
             ds_model = fit_ds_model(demos, seed=seed) if all("box" in d.objects for d in demos) else None
-            info = model_summary(model, sorted(self.demonstrations), seed)
+            info = {
+                **model_summary(model, sorted(self.demonstrations), seed),
+                "requested_components": components,
+            }
             if ds_model is not None:
                 self.store.save_json(self.id, "ds_model.json", ds_model.to_dict())
             elif self.store.path_of(self.id, "ds_model.json").is_file():
@@ -536,17 +587,12 @@ class Session:
 
     def goal(self) -> np.ndarray:
         """Where the hand must end: over the box (4.6) for the box task, else the learned hand path's end."""
-        if self.task == "box" and "box" in self.scene:
-            box = self.scene["box"]
-            return np.array([*box.position[:2], box.position[2] + box.half_size[2] + GOAL_HEIGHT])
-        if self.model is None:
-            raise ModelError("goal: train a model first")
-        return self.model.generalized["hand"].mean[-1].copy()
+        return task_goal(self.task, self.scene, self.model)
 
-    def _start(self, start: Mapping[str, Any] | None) -> np.ndarray | None:
+    def _start(self, start: Mapping[str, Any] | None, robot: str | None = None) -> np.ndarray | None:
         if not start or start.get("joint_angles") is None:
             return None
-        arm = load_robot(self.robot).arm(self.arm)
+        arm = load_robot(robot or self.robot).arm(self.arm)
         q = np.asarray(start["joint_angles"], dtype=float)
         if q.shape != (arm.n,) or not np.all(np.isfinite(q)):
             raise InvalidInput(f"start.joint_angles: {arm.n} finite angles [rad]", field="start.joint_angles")
@@ -558,36 +604,91 @@ class Session:
             )
         return q
 
-    def reproduce(self, method: str = "gamma-ik", start: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    def _imitation(self, imitator: str, model: TaskModel, info: Mapping[str, Any]) -> tuple[TaskModel, Scene]:
+        """The task seen by ``imitator`` (3.4.1): the demonstrations retargeted and the scene rescaled.
+
+        Each demonstration's shoulder angles and elbow are mapped to the imitator's joints and clipped to
+        its limits (:func:`~studio.learn.correspondence.joint_map`), its hand path and objects rescaled
+        about the shoulders by the ratio of the arm lengths; a task model is fitted on them with the
+        session's training settings (frames, K, alphas, seed), cached until the next training.
+        """
+        demonstrator = load_robot(self.robot).arm(self.arm)
+        arm = load_robot(imitator).arm(self.arm)
+        ratio = arm_length_ratio(arm_reach(demonstrator), arm_reach(arm))
+        key = (imitator, float(info["trained"]))
+        if key not in self._imitations:
+            mapping = joint_map(self.robot, imitator, self.arm)
+            demos = [
+                retarget(d, mapping, arm.lower, arm.upper, demonstrator.shoulder, arm.shoulder, ratio)
+                for k, d in sorted(self.demonstrations.items())
+                if k in info["demonstrations"]
+            ]
+            if not demos:
+                raise ModelError("imitator: the trained demonstrations were deleted; record, train again")
+            kept = {k: m for k, m in self._imitations.items() if k[1] == key[1]}  # this training's
+            self._imitations = {
+                **kept,
+                key: fit_task_model(
+                    demos,
+                    model.frames,
+                    info.get("requested_components", "auto"),
+                    dict(model.alphas),
+                    int(info["seed"]),
+                ),
+            }
+        return self._imitations[key], imitator_scene(self.scene, demonstrator, arm, ratio)
+
+    def reproduce(
+        self, method: str = "gamma-ik", start: Mapping[str, Any] | None = None, imitator: str | None = None
+    ) -> dict[str, Any]:
         """Reproduce the task in the current scene and play it back on the simulated arm.
 
         ``method``: "gamma-ik" (3.33-3.40), "constraint-ik" (3.47), or "ds", "potential-field",
-        "learned-ds" (chapters 4-5, from :mod:`studio.rollout`). ``start``: ``{"joint_angles": (n,)}`` or
-        None (the weighted compromise of the frames at t = 0). Returns the trajectory, the cost H (3.29),
-        success and the distance the simulated hand ended from the goal.
+        "learned-ds" (chapters 4-5, from :mod:`studio.rollout`). ``start``: ``{"joint_angles": (n,)}`` of
+        the reproducing arm or None (the weighted compromise of the frames at t = 0). ``imitator``: a robot
+        other than the session's (the demonstrator) reproduces the retargeted task on its own arm, in the
+        scene rescaled to its workspace (:meth:`_imitation`; methods :data:`IMITATOR_METHODS`); None or the
+        session's robot: the demonstrator. Returns the trajectory, the cost H (3.29) and H per frame of the
+        robot that reproduced, success and the distance the simulated hand ended from the goal.
         """
         with self._lock:
             self._idle("reproducing")
             _choice(method, REPRODUCTION_METHODS, "method")
+            imitator = None if imitator in (None, self.robot) else imitator
+            if imitator is not None:
+                _choice(imitator, ROBOTS, "imitator")
+                if method not in IMITATOR_METHODS:
+                    raise InvalidInput(
+                        f"imitator: {imitator!r} reproduces with the methods {list(IMITATOR_METHODS)}, not "
+                        f"{method!r} (the dynamical systems run on the demonstrator {self.robot!r})",
+                        field="imitator",
+                    )
             if self.model is None:
                 raise ModelError("reproduce: train a model first (POST .../model)")
-            q0 = self._start(start)
-            arm = load_robot(self.robot).arm(self.arm)
+            robot = imitator or self.robot
+            q0 = self._start(start, robot)
+            arm = load_robot(robot).arm(self.arm)
+            model, scene = self.model, self.scene
+            if imitator is not None:
+                model, scene = self._imitation(imitator, self.model, self.model_info or {})
             if method in SIM_METHODS:
                 result = self.rollout.reproduce_ds(**self._rollout_inputs(), method=method, start=q0, seed=0)
             else:
-                objects = {o.name: o.position for o in self.scene}
+                objects = {o.name: o.position for o in scene}
                 result = reproduce(
-                    self.model, {self.arm: arm}, None if q0 is None else {self.arm: q0}, objects, method
+                    model, {self.arm: arm}, None if q0 is None else {self.arm: q0}, objects, method
                 )
             q = np.asarray(result.joint_angles, float)
             t = np.asarray(result.t, float)
-            outcome = evaluate(self.world(), q, float(t[1] - t[0]), self.goal())
+            world = self.world() if imitator is None else World(robot, self.arm, scene)
+            outcome = evaluate(world, q, float(t[1] - t[0]), task_goal(self.task, scene, model))
             r = self._next_reproduction
             view = {
                 "id": r,
                 "method": method,
                 "arm": self.arm,
+                "robot": robot,
+                "imitator": imitator,
                 "H": float(result.H),
                 "H_per_frame": {f: float(h) for f, h in result.H_per_frame.items()},
                 "gamma": None if result.gamma is None else float(result.gamma),

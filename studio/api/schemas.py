@@ -207,15 +207,26 @@ class StartIn(Request):
 
 class ReproductionIn(Request):
     method: Literal["gamma-ik", "constraint-ik", "ds", "potential-field", "learned-ds"] = "gamma-ik"
-    start: StartIn | None = None
+    start: StartIn | None = Field(None, description="start posture of the reproducing (imitator's) arm")
+    imitator: Literal["hoap3", "hoap2", "robota2"] | None = Field(
+        None,
+        description="robot that reproduces the task when it differs from the session's (the demonstrator): "
+        "the demonstrations are retargeted to it (shoulder and elbow angles mapped to its joints and clipped "
+        "to its limits, hand path and objects rescaled to its workspace, 3.4.1) and the task refitted with "
+        'the session\'s training settings; methods "gamma-ik" and "constraint-ik"; null: the demonstrator',
+    )
 
 
 class ReproductionPublic(Public):
     id: int
     method: str
     arm: str
+    robot: str = Field(description="the robot that reproduced: the imitator, or the session's robot")
+    imitator: str | None = Field(
+        None, description="the imitator robot, null when the demonstrator reproduced"
+    )
     H: float = Field(description="cost H (3.29), in [0, 1]")
-    H_per_frame: dict[str, float]
+    H_per_frame: dict[str, float] = Field(description="H_f (3.26) per frame, on the robot that reproduced")
     gamma: float | None
     success: bool
     reached_distance: float = Field(description="distance of the simulated hand's end from the goal [m]")

@@ -11,11 +11,17 @@ up):
 
 With these, the Robota chain R_y(-f) R_x(a) R_z(-r) R_y(-e) applied to the hanging arm equals HOAP's chain
 R_y(pi/2 - f) R_z(a) R_x(r) R_y(-e) applied to the forward arm, so pitch = pi/2 - flexion, roll = abduction,
-yaw = humeral rotation and elbow = -elbow (:data:`ROBOTA2_TO_HOAP`). The hand path is rescaled about the
-shoulder by the ratio of the arm lengths.
+yaw = humeral rotation and elbow = -elbow (:data:`ROBOTA2_TO_HOAP`, the analytic chains of
+:mod:`studio.learn.kinematics`). The MJCF arms of ``robots/`` keep each joint's sign per side instead of
+mirroring it, so HOAP's right roll and Robota II's left humeral rotation turn the other way there
+(:data:`ROBOTA2_TO_HOAP_ARMS`, one map per arm; :func:`joint_map` picks it for a demonstrator / imitator pair,
+HOAP-3 and HOAP-2 share their joints, HOAP to Robota II is the inverse map). The hand path is rescaled about
+the shoulder by the ratio of the arm lengths.
 """
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -42,8 +48,44 @@ class JointMap:
         if len(self.sign) != len(self.offset) or not all(s in (-1.0, 1.0) for s in self.sign):
             raise InvalidInput("sign must be +-1 per joint and offset as long as sign", field="sign")
 
+    def inverse(self) -> "JointMap":
+        """The map back: q_demonstrator = sign * (q_imitator - offset) (sign = 1 / sign for +-1)."""
+        return JointMap(self.sign, tuple(-s * o for s, o in zip(self.sign, self.offset, strict=True)))
+
 
 ROBOTA2_TO_HOAP = JointMap(sign=(-1.0, 1.0, 1.0, -1.0), offset=(np.pi / 2, 0.0, 0.0, 0.0))
+ROBOTA2_TO_HOAP_ARMS: Mapping[str, JointMap] = MappingProxyType(
+    {
+        "right": JointMap(sign=(-1.0, -1.0, 1.0, -1.0), offset=(np.pi / 2, 0.0, 0.0, 0.0)),
+        "left": JointMap(sign=(-1.0, 1.0, -1.0, -1.0), offset=(np.pi / 2, 0.0, 0.0, 0.0)),
+    }
+)
+"""Robota II -> HOAP-3/HOAP-2 per arm for the MJCF models of ``robots/`` (pitch = pi/2 - flexion, roll =
+-+abduction, yaw = +-humeral rotation, elbow = -elbow): with the elbows straight the hand points the same
+way from both shoulders."""
+HOAP_FAMILY = ("hoap3", "hoap2")
+"""Robots with the same four arm joints (shoulder pitch, roll, yaw, elbow): the identity maps them."""
+
+
+def joint_map(demonstrator: str, imitator: str, side: str) -> JointMap:
+    """The joint correspondence of ``side``'s arm from ``demonstrator`` to ``imitator`` (robot names).
+
+    Identity within the HOAP family and for the same robot, :data:`ROBOTA2_TO_HOAP_ARMS` from Robota II to
+    HOAP and its inverse back; any other pair is refused naming the pairs known.
+    """
+    if side not in ROBOTA2_TO_HOAP_ARMS:
+        raise InvalidInput(f"arm: {side!r}, expected one of {list(ROBOTA2_TO_HOAP_ARMS)}", field="arm")
+    family = (*HOAP_FAMILY, "robota2")
+    if demonstrator not in family or imitator not in family:
+        raise InvalidInput(
+            f"imitator: no joint correspondence from {demonstrator!r} to {imitator!r}; known robots "
+            f"{list(family)}",
+            field="imitator",
+        )
+    if demonstrator == imitator or {demonstrator, imitator} <= set(HOAP_FAMILY):
+        return JointMap(sign=(1.0,) * 4, offset=(0.0,) * 4)
+    to_hoap = ROBOTA2_TO_HOAP_ARMS[side]
+    return to_hoap if demonstrator == "robota2" else to_hoap.inverse()
 
 
 def map_joints(

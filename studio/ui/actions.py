@@ -14,9 +14,11 @@ import numpy as np
 
 from studio.exceptions import InvalidInput
 from studio.scene import SceneObject
+from studio.session import IMITATOR_METHODS
 from studio.ui.panels import (
     COMPONENT_OPTIONS,
     DEG,
+    IMITATOR_LABELS,
     METHOD_LABELS,
     RELEARNING_LABELS,
     ROBOT_LABELS,
@@ -196,10 +198,22 @@ class Actions:
         if not self.view.watch:
             self.c["learned"].content = text
 
+    def imitator(self) -> str | None:
+        """The imitator robot chosen in the dropdown, None for the demonstrator (the session's robot)."""
+        robot = None if self.view.watch else IMITATOR_LABELS[self.c["imitator"].value]
+        return None if robot == self.session.robot else robot
+
     def reproduce(self) -> None:
+        imitator = self.imitator()
+        method = METHOD_LABELS[self.c["method"].value] if not self.view.watch else "gamma-ik"
+        if (
+            imitator is not None
+        ):  # The imitator starts from its own compromise posture, with a chapter-3 method.
+            method = method if method in IMITATOR_METHODS else IMITATOR_METHODS[0]
+            self.session.reproduce(method=method, start=None, imitator=imitator)
+            return
         with self.session.lock:
             start = {"joint_angles": self.session.world().joint_positions().tolist()}
-        method = METHOD_LABELS[self.c["method"].value] if not self.view.watch else "gamma-ik"
         try:
             self.session.reproduce(method=method, start=start)
         except InvalidInput as error:  # The arm rests against an object: start where the demonstrations did.
@@ -211,6 +225,13 @@ class Actions:
         verdict = "It worked." if data["success"] else f"Missed by {100 * data['reached_distance']:.1f} cm"
         hit = f" It touched {', '.join(data['collided_with'])}." if data.get("collided_with") else ""
         text = f"**{verdict}**{hit} Cost H = {data['H']:.3f} ({data['method']})."
+        if data.get("imitator"):
+            who = _label_of(IMITATOR_LABELS, data["imitator"])
+            costs = ", ".join(f"{frame_words(f)} {h:.2f}" for f, h in data["H_per_frame"].items())
+            text = (
+                f"**{who} imitated the teacher** ({_label_of(IMITATOR_LABELS, self.session.robot)}); its "
+                f"hand path is drawn. {text} How far it is from each view (0 = as taught): {costs}."
+            )
         if not data["success"]:
             text += " Press **Let it practise** (Practise tab)."
         self.view.panels.status.content = text

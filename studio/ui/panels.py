@@ -14,6 +14,8 @@ import numpy as np
 import viser
 
 ROBOT_LABELS = {"HOAP-3": "hoap3", "HOAP-2": "hoap2", "Robota II": "robota2"}
+IMITATOR_LABELS = {"same as the teacher": None, **ROBOT_LABELS}
+"""The robot that reproduces (3.4.1): the demonstrator, or another robot the task is retargeted to."""
 TASK_LABELS = {"Put the hand in the box": "box", "Free (no task)": None}
 PLACE_LABELS = {
     "nothing (move the view)": None,
@@ -121,8 +123,9 @@ def build_panels(gui: viser.GuiApi, joint_names: tuple[str, ...], lower: np.ndar
                 c["arm"] = gui.add_dropdown("Arm", ("right", "left"))
                 c["task"] = gui.add_dropdown("Task", tuple(TASK_LABELS))
                 c["imitator"] = gui.add_dropdown(
-                    "Imitator robot", ("same as the teacher",), disabled=True,
-                    hint="Reproducing on another robot than the demonstrator needs session support",
+                    "Imitator robot", tuple(IMITATOR_LABELS),
+                    hint="Teach on one robot, let another reproduce (Try it): the posture is mapped to its "
+                    "joints and the hand path rescaled to its reach (3.4.1)",
                 )  # fmt: skip
         with tabs.add_tab("Scene", icon=viser.Icon.BOX):
             gui.add_markdown("Choose what to place, then click the table. Drag the arrows to move an object.")

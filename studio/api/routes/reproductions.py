@@ -12,6 +12,10 @@ router = APIRouter(prefix="/sessions/{session_id}/reproductions", tags=["reprodu
 
 @router.post("", response_model=ReproductionPublic, status_code=201)
 def reproduce(body: ReproductionIn, session: SessionDep) -> dict[str, Any]:
-    """Reproduce with a method from a start, play it on the simulated arm: trajectory, H, success."""
+    """Reproduce with a method from a start, play it on the simulated arm: trajectory, H, success.
+
+    With ``imitator`` another robot than the session's reproduces the task demonstrated on the session's
+    robot (the correspondence problem, 3.4.1), in the scene rescaled to its workspace.
+    """
     start = None if body.start is None else body.start.model_dump()
-    return session.reproduce(body.method, start)
+    return session.reproduce(body.method, start, imitator=body.imitator)
