@@ -152,8 +152,12 @@ def main() -> None:
     args = parser.parse_args()
     wall = time.perf_counter()
     demos = demonstrate(ROBOT, ARM, 6 if args.quick else 26, 1)
+    fitted = time.perf_counter()
     model = fit_ds_model(demos)
-    print(f"{len(demos)} scripted demonstrations and the DS model: {time.perf_counter() - wall:.1f} s")
+    print(
+        f"{len(demos)} scripted demonstrations: {fitted - wall:.1f} s; the DS model (GMM fits, EM on one BLAS"
+        f" thread): {time.perf_counter() - fitted:.2f} s"
+    )
     timings(model)
     experiment(model, 200 if args.quick else 1000, 2 if args.quick else 5, args.workers)
     if args.quick:

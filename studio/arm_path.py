@@ -14,7 +14,7 @@ where it was, as an obstacle blocks the arm.
 from __future__ import annotations
 
 import copy
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,13 +23,14 @@ import numpy as np
 
 from studio.ds_model import DSModel, as_ds_model
 from studio.exceptions import InvalidInput
-from studio.learn.dynamics import Context, DSState, Dynamics, Repulsor
+from studio.learn.dynamics import Context, DSState, Dynamics, ModulatedDS, Repulsor
 from studio.robot import Arm
 from studio.scene import Scene, SceneObject, arm_bodies, body_name, robot_collision_geoms
 from studio.sim import World
 
 IK_DAMPING = 0.02
 """Damping lambda of the least-squares IK [m] (as the kinesthetic world's)."""
+_IK_REGULARISER = IK_DAMPING**2 * np.eye(3)
 CONTACT_MARGIN = 0.003
 """The kinematic test counts arm geoms closer than this to an object or the table as a contact [m]: the
 played arm sags and lags by about this much under gravity (measured 2 mm at the hand), so a kinematic
@@ -77,6 +78,10 @@ class ArmCollision:
         robot_roots = m.body_rootid[m.geom_bodyid[robot_collision_geoms(m)]]
         self._touchable = collides & ~np.isin(m.body_rootid[m.geom_bodyid], robot_roots)
         m.geom_margin[self._arm] = margin
+        _only_arm_against_touchable(m, self._arm, self._touchable)
+        first = int(self._qpos[0])
+        contiguous = np.array_equal(self._qpos, np.arange(first, first + len(self._qpos)))
+        self._qslice = slice(first, first + len(self._qpos)) if contiguous else self._qpos
         self._mocap = {
             o.name: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_name(o.name))])
             for o in world.scene
@@ -100,6 +105,8 @@ class ArmCollision:
         """``"arm geom/other geom"`` of the first contact of the arm where :meth:`place` put it, else None."""
         m, d = self.model, self.data
         mujoco.mj_collision(m, d)
+        if not d.ncon:
+            return None
         for g1, g2 in d.contact.geom[: d.ncon]:
             for mine, other in ((g1, g2), (g2, g1)):
                 if self._arm[mine] and self._touchable[other]:
@@ -112,6 +119,44 @@ class ArmCollision:
         self.place(q)
         return self.contact()
 
+    def sweep(
+        self, rows: Iterable[np.ndarray], test: Sequence[bool]
+    ) -> tuple[np.ndarray, int | None, str | None]:
+        """Put the arm at each of the S joint vectors ``rows`` (n,) in turn (read one by one, so they may be
+        made on the way), testing for contact where ``test`` (S,) holds.
+
+        Returns the hand positions (S, 3) [m] (rows from the first contact on are not set), the index of
+        the first row in contact (None if none) and that contact (:meth:`contact`). Equal to
+        :meth:`place` then :meth:`contact` row by row, without the per-row Python work.
+        """
+        m, d = self.model, self.data
+        qpos, index, site = d.qpos, self._qslice, d.site_xpos[self._site]
+        kinematics = mujoco.mj_kinematics
+        hands = np.empty((len(test), 3))
+        for j, (tested, q) in enumerate(zip(test, rows, strict=True)):
+            qpos[index] = q
+            kinematics(m, d)
+            if tested:
+                found = self.contact()
+                if found is not None:
+                    return hands, j, found
+            hands[j] = site
+        return hands, None, None
+
+
+def _only_arm_against_touchable(model: mujoco.MjModel, arm: np.ndarray, touchable: np.ndarray) -> None:
+    """Restrict ``model``'s collision masks to the pairs (arm geom, touchable geom), the only contacts that
+    :meth:`ArmCollision.contact` counts, so that ``mj_collision`` skips every other pair. Left as it is when
+    some such pair does not collide under the model's own masks (the restriction would then add it)."""
+    contype, conaffinity = model.geom_contype, model.geom_conaffinity
+    a, o = np.flatnonzero(arm), np.flatnonzero(touchable)
+    allowed = contype[a][:, None] & conaffinity[o][None, :] | contype[o][None, :] & conaffinity[a][:, None]
+    if model.npair or not np.all(allowed):
+        return
+    contype[:], conaffinity[:] = 0, 0
+    contype[a], conaffinity[a] = 1, 2
+    contype[o], conaffinity[o] = 2, 1
+
 
 def ik_step(arm: Arm, q: np.ndarray, target: np.ndarray, dt: float) -> np.ndarray:
     """One damped-least-squares step of the joints ``q`` (n,) toward the hand ``target`` (3,) [m].
@@ -120,7 +165,7 @@ def ik_step(arm: Arm, q: np.ndarray, target: np.ndarray, dt: float) -> np.ndarra
     joint limits (3.3 with damping).
     """
     x, J = arm.forward(q)
-    dq = J.T @ np.linalg.solve(J @ J.T + IK_DAMPING**2 * np.eye(3), target - x)
+    dq = J.T @ np.linalg.solve(J @ J.T + _IK_REGULARISER, target - x)
     dq /= max(1.0, float(np.max(np.abs(dq) / (arm.velocity_limit * dt))))
     return np.clip(q + dq, arm.lower, arm.upper)
 
@@ -200,6 +245,9 @@ def roll(
     before_step : callable, optional
         See :data:`BeforeStep`.
     """
+    if isinstance(dynamics, ModulatedDS) and before_step is None:
+        return _roll_free(dynamics, state, context.goal, n_steps, arm, collision, joints0, cartesian,
+                          blocking, check_every)  # fmt: skip
     q = np.array(joints0, float)  # (N, n)
     n_systems = len(q)
     stopped = np.zeros(n_systems, bool)
@@ -241,6 +289,61 @@ def roll(
         stopped,
         contact,
     )
+
+
+def _roll_free(
+    ds: ModulatedDS,
+    state: DSState,
+    goal: np.ndarray,
+    n_steps: int,
+    arm: Arm,
+    collision: ArmCollision,
+    joints0: np.ndarray,
+    cartesian: bool,
+    blocking: bool,
+    check_every: int,
+) -> ArmPath:
+    """:func:`roll` of a :class:`ModulatedDS` toward a fixed goal, equal to the step-by-step loop.
+
+    The DS is integrated first (:meth:`ModulatedDS.run`: a system's motion does not depend on the others'
+    contacts); then each system's joints (the DS state, or :func:`ik_step` toward it) are swept through
+    the collision test (:meth:`ArmCollision.sweep`) and held from the first contact on.
+    """
+    free = ds.run(state, goal, n_steps)
+    position, velocity = free.position, free.velocity  # (S+1, N, d)
+    n_systems = len(joints0)
+    angles = np.empty((n_steps + 1, *np.shape(joints0)))
+    angles[0] = joints0
+    if not cartesian:
+        angles[1:] = position[1:]
+    hands = np.empty((n_steps + 1, n_systems, 3))
+    steps = np.arange(1, n_steps + 1)
+    test = (blocking & ((steps % check_every == 0) | (steps == n_steps))).tolist()
+    stopped = np.zeros(n_systems, bool)
+    contact: list[str | None] = [None] * n_systems
+    for i in range(n_systems):
+        hands[0, i] = collision.place(angles[0, i])
+        rows = _follow(arm, angles[:, i], position[1:, i], ds.dt) if cartesian else angles[1:, i]
+        swept, first, contact[i] = collision.sweep(rows, test)
+        if first is None:
+            hands[1:, i] = swept
+            continue
+        stopped[i] = True  # A contact at step `first`: the system stays where it was (4.6).
+        hands[1 : first + 1, i] = swept[:first]
+        hands[first + 1 :, i] = hands[first, i]
+        position[first + 1 :, i] = position[first, i]
+        angles[first + 1 :, i] = angles[first, i]
+        velocity[first + 1 :, i] = 0.0
+    t = np.arange(n_steps + 1) * ds.dt
+    return ArmPath(t, position, velocity, angles, hands, stopped, contact)
+
+
+def _follow(arm: Arm, angles: np.ndarray, targets: np.ndarray, dt: float) -> Iterator[np.ndarray]:
+    """Joints that follow the hand ``targets`` (S, 3) by :func:`ik_step` from ``angles[0]``, written into
+    ``angles`` (S+1, n) as they are yielded."""
+    for k, target in enumerate(targets):
+        angles[k + 1] = ik_step(arm, angles[k], target, dt)
+        yield angles[k + 1]
 
 
 @dataclass(frozen=True)

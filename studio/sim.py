@@ -386,22 +386,26 @@ class World:
             set(),
         )
         m, d = self.model, self.data
-        for i in range(1, round(times[-1] / TIMESTEP) + 1):
-            tau = i * TIMESTEP
-            d.ctrl[self._actuator] = [np.interp(tau, times, column) for column in q.T]
+        n_physics = round(times[-1] / TIMESTEP)
+        taus = np.arange(1, n_physics + 1) * TIMESTEP
+        ctrl = np.column_stack([np.interp(taus, times, column) for column in q.T])  # (n_physics, n)
+        arm_geom, touchable = self._arm_geom.tolist(), self._touchable.tolist()
+        for i in range(1, n_physics + 1):
+            d.ctrl[self._actuator] = ctrl[i - 1]
             self._physics_step()
-            pairs = {tuple(sorted(map(int, g))) for g in d.contact.geom[: d.ncon]}
-            hits = {
-                p
-                for p in pairs
-                if (self._arm_geom[p[0]] and self._touchable[p[1]])
-                or (self._arm_geom[p[1]] and self._touchable[p[0]])
-            }
-            for g1, g2 in sorted(hits - touching):
-                arm_g, other = (g1, g2) if self._arm_geom[g1] else (g2, g1)
-                contacts.append((tau, self._geom_name(arm_g), self._geom_name(other)))
-                touched.add(owners.get(int(m.geom_bodyid[other]), "table"))
-            touching = hits
+            hits: set[tuple[int, int]] = set()
+            if d.ncon:
+                hits = {
+                    (g1, g2) if g1 < g2 else (g2, g1)
+                    for g1, g2 in d.contact.geom[: d.ncon].tolist()
+                    if (arm_geom[g1] and touchable[g2]) or (arm_geom[g2] and touchable[g1])
+                }
+            if hits != touching:
+                for g1, g2 in sorted(hits - touching):
+                    arm_g, other = (g1, g2) if arm_geom[g1] else (g2, g1)
+                    contacts.append((i * TIMESTEP, self._geom_name(arm_g), self._geom_name(other)))
+                    touched.add(owners.get(int(m.geom_bodyid[other]), "table"))
+                touching = hits
             if i in sample_steps:
                 hand.append(self.hand_position())
                 angles.append(self.joint_positions())

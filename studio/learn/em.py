@@ -9,6 +9,7 @@ import warnings
 import numpy as np
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.mixture import GaussianMixture
+from threadpoolctl import threadpool_limits
 
 from studio.exceptions import ModelError
 
@@ -26,11 +27,28 @@ def best_of_em(
 ) -> GaussianMixture:
     """Best of `n_init` EM runs on standardised data Z (the time-binned start first, then k-means++).
 
+    BLAS runs on one thread: the matrices are tiny (D <= ~10), and spreading them over threads makes EM
+    tens of times slower on a loaded machine.
+
     Raises
     ------
     ModelError
         When scikit-learn's EM meets an ill-defined covariance.
     """
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _best_of_em(Z, K, n_init, reg_covar, max_iter, tol, time_column, random_state)
+
+
+def _best_of_em(
+    Z: np.ndarray,
+    K: int,
+    n_init: int,
+    reg_covar: float,
+    max_iter: int,
+    tol: float,
+    time_column: int | None,
+    random_state: int,
+) -> GaussianMixture:
     best, best_score = None, -np.inf
     for i in range(n_init):
         init = time_binned_init(Z, K, time_column, reg_covar) if i == 0 else {}
