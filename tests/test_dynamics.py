@@ -4,17 +4,8 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput
-from studio.learn.dynamics import (
-    Context,
-    DSState,
-    ModulatedDS,
-    gamma_v1,
-    gamma_v2,
-    gamma_v2_step,
-    integrate,
-    joint_limit_factor,
-    vite_acceleration,
-)
+from studio.learn.dynamics import Context, DSState, ModulatedDS, integrate, vite_acceleration
+from studio.learn.modulation import gamma_v1, gamma_v2, gamma_v2_step, joint_limit_factor
 
 
 @pytest.mark.parametrize("dim", [2, 3, 4])

@@ -7,7 +7,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from studio.arm_path import CONTACT_MARGIN, roll
+from studio.arm_collision import CONTACT_MARGIN
+from studio.arm_path import roll
 from studio.ds_model import fit_ds_model
 from studio.learn.dynamics import Context, DSState, ModulatedDS, integrate
 from studio.rollout import relearning_problem

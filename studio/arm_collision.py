@@ -1,0 +1,129 @@
+"""MuJoCo's own collision test of the arm along a rollout (thesis 4.6, 5.3).
+
+The joint angles go into a private ``MjData`` of a copy of the :class:`studio.sim.World`'s model,
+``mj_kinematics`` + ``mj_collision`` run, and a contact of an arm geom with an object or the table counts, as
+:meth:`World.playback` counts it on the physics. The copy's collision masks are narrowed to the (arm geom,
+object or table geom) pairs, so ``mj_collision`` skips every other pair.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Iterable, Sequence
+
+import mujoco
+import numpy as np
+
+from studio.exceptions import InvalidInput
+from studio.scene import arm_bodies, body_name, robot_collision_geoms
+from studio.sim import World
+
+CONTACT_MARGIN = 0.003
+"""The kinematic test counts arm geoms closer than this to an object or the table as a contact [m]: the
+played arm sags and lags by about this much under gravity (measured 2 mm at the hand), so a kinematic
+pass closer than that would touch on the simulated arm."""
+
+
+class ArmCollision:
+    """The MuJoCo collision test of one arm against the scene's objects and the table, on a private MjData.
+
+    Parameters
+    ----------
+    world : World
+        Its model (robot, table, scene objects) is copied, with ``margin`` on the arm's geoms; its
+        ``MjData`` is not touched.
+    margin : float
+        Distance [m] under which a geom pair counts as a contact (:data:`CONTACT_MARGIN`).
+    """
+
+    def __init__(self, world: World, margin: float = CONTACT_MARGIN) -> None:
+        m = copy.deepcopy(world.model)
+        self.model = m
+        self.data = mujoco.MjData(m)
+        self.data.qpos[: len(world.robot.home)] = world.robot.home
+        joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in world.arm.joint_names]
+        self._qpos = m.jnt_qposadr[joints]
+        self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, world.arm.hand_site)
+        collides = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+        self._arm = collides & np.isin(m.geom_bodyid, arm_bodies(m, world.arm.joint_names[0]))
+        robot_roots = m.body_rootid[m.geom_bodyid[robot_collision_geoms(m)]]
+        self._touchable = collides & ~np.isin(m.body_rootid[m.geom_bodyid], robot_roots)
+        m.geom_margin[self._arm] = margin
+        _only_arm_against_touchable(m, self._arm, self._touchable)
+        first = int(self._qpos[0])
+        contiguous = np.array_equal(self._qpos, np.arange(first, first + len(self._qpos)))
+        self._qslice = slice(first, first + len(self._qpos)) if contiguous else self._qpos
+        self._mocap = {
+            o.name: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_name(o.name))])
+            for o in world.scene
+        }
+        for o in world.scene:
+            self.data.mocap_pos[self._mocap[o.name]] = o.position
+
+    def move(self, name: str, position: np.ndarray) -> None:
+        """Move object ``name`` (its centre, [m]) in the collision world."""
+        if name not in self._mocap:
+            raise InvalidInput(f"name: object {name!r} not in {sorted(self._mocap)}", field="name")
+        self.data.mocap_pos[self._mocap[name]] = position
+
+    def place(self, q: np.ndarray) -> np.ndarray:
+        """Put the arm at joint angles ``q`` (n,) (``mj_kinematics``); return the hand position (3,) [m]."""
+        self.data.qpos[self._qpos] = q
+        mujoco.mj_kinematics(self.model, self.data)
+        return self.data.site_xpos[self._site].copy()
+
+    def contact(self) -> str | None:
+        """``"arm geom/other geom"`` of the first contact of the arm where :meth:`place` put it, else None."""
+        m, d = self.model, self.data
+        mujoco.mj_collision(m, d)
+        if not d.ncon:
+            return None
+        for g1, g2 in d.contact.geom[: d.ncon]:
+            for mine, other in ((g1, g2), (g2, g1)):
+                if self._arm[mine] and self._touchable[other]:
+                    names = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in (mine, other))
+                    return "/".join(n or "?" for n in names)
+        return None
+
+    def contact_at(self, q: np.ndarray) -> str | None:
+        """:meth:`contact` with the arm at ``q`` (n,)."""
+        self.place(q)
+        return self.contact()
+
+    def sweep(
+        self, rows: Iterable[np.ndarray], test: Sequence[bool]
+    ) -> tuple[np.ndarray, int | None, str | None]:
+        """Put the arm at each of the S joint vectors ``rows`` (n,) in turn (read one by one, so they may be
+        made on the way), testing for contact where ``test`` (S,) holds.
+
+        Returns the hand positions (S, 3) [m] (rows from the first contact on are not set), the index of
+        the first row in contact (None if none) and that contact (:meth:`contact`). Equal to
+        :meth:`place` then :meth:`contact` row by row, without the per-row Python work.
+        """
+        m, d = self.model, self.data
+        qpos, index, site = d.qpos, self._qslice, d.site_xpos[self._site]
+        kinematics = mujoco.mj_kinematics
+        hands = np.empty((len(test), 3))
+        for j, (tested, q) in enumerate(zip(test, rows, strict=True)):
+            qpos[index] = q
+            kinematics(m, d)
+            if tested:
+                found = self.contact()
+                if found is not None:
+                    return hands, j, found
+            hands[j] = site
+        return hands, None, None
+
+
+def _only_arm_against_touchable(model: mujoco.MjModel, arm: np.ndarray, touchable: np.ndarray) -> None:
+    """Restrict ``model``'s collision masks to the pairs (arm geom, touchable geom), the only contacts that
+    :meth:`ArmCollision.contact` counts, so that ``mj_collision`` skips every other pair. Left as it is when
+    some such pair does not collide under the model's own masks (the restriction would then add it)."""
+    contype, conaffinity = model.geom_contype, model.geom_conaffinity
+    a, o = np.flatnonzero(arm), np.flatnonzero(touchable)
+    allowed = contype[a][:, None] & conaffinity[o][None, :] | contype[o][None, :] & conaffinity[a][:, None]
+    if model.npair or not np.all(allowed):
+        return
+    contype[:], conaffinity[:] = 0, 0
+    contype[a], conaffinity[a] = 1, 2
+    contype[o], conaffinity[o] = 2, 1
