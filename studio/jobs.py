@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import importlib
 import logging
-import secrets
 import threading
 import time
 from collections.abc import Callable, Mapping
@@ -25,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from studio.exceptions import Conflict, StudioError
+from studio.exceptions import StudioError
 from studio.learn.improve.base import RelearningProblem, Trial, run
 from studio.record import Recorder
 
@@ -139,11 +138,6 @@ METHOD_SETTINGS: dict[str, dict[str, Any]] = {
     "nac": {"exploration": "parameter", "max_episodes": 30},
 }
 """Settings of each relearning method for the simulated arm's reaching problem (the rest are defaults)."""
-
-
-def new_job_id() -> str:
-    """A fresh job id: 8 lowercase hex digits."""
-    return secrets.token_hex(4)
 
 
 class RelearningJob:
@@ -286,24 +280,6 @@ class RelearningJob:
             self._save(self.snapshot())
         finally:
             self._emit("job_done", self.public(), {})
-
-
-def interrupted(state: Mapping[str, Any]) -> dict[str, Any]:
-    """A job state read from disk: one still ``running`` (its process died) becomes ``interrupted``."""
-    out = dict(state)
-    if out.get("status") == "running":
-        out.update(status="interrupted", reason="the studio stopped while the job ran")
-    return out
-
-
-def check_no_running(jobs: Mapping[str, RelearningJob]) -> None:
-    """Raise :class:`Conflict` if a job of ``jobs`` is running (one relearning run per session at a time)."""
-    for job in jobs.values():
-        if job.running():
-            raise Conflict(
-                f"relearning job {job.id} is running: wait for it or cancel it "
-                f"(DELETE .../relearning/{job.id}) before starting another"
-            )
 
 
 def record_event(recorder: Recorder, event: Event) -> None:

@@ -22,37 +22,40 @@ from typing import Any
 
 import numpy as np
 
-from studio.demos import Demonstration, demonstration_arrays, demonstration_from_arrays
+from studio.checks import check_alphas, check_choice, check_components, check_integer, start_angles
+from studio.demos import Demonstration
 from studio.ds_model import DSModel, fit_ds_model
-from studio.exceptions import (
-    Conflict,
-    DemonstrationError,
-    InvalidInput,
-    ModelError,
-    NotFound,
-    SceneError,
-    StudioError,
-)
-from studio.jobs import (
-    Event,
-    EventBus,
-    RelearningJob,
-    RolloutAdapter,
-    check_no_running,
-    interrupted,
-    new_job_id,
-    record_event,
-)
-from studio.learn.correspondence import arm_length_ratio, joint_map, rescale_path, retarget
+from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, StudioError
+from studio.imitation import Imitations
+from studio.jobs import Event, EventBus, RolloutAdapter, record_event
 from studio.learn.reproduce import TaskModel, fit_task_model, reproduce
 from studio.record import Recorder
-from studio.robot import ROBOTS, Arm, load_robot
+from studio.robot import ROBOTS, load_robot
 from studio.scene import Scene, SceneObject, place
+from studio.session_data import (
+    default_frames,
+    demonstration_from_upload,
+    describe_demonstration,
+    evaluate,
+    model_arrays,
+    model_summary,
+    reproduction_record,
+    task_goal,
+    task_scene,
+)
+from studio.session_files import (
+    load_demonstrations,
+    load_models,
+    prune_reproductions,
+    save_demonstration,
+    save_models,
+    save_reproduction,
+)
+from studio.session_jobs import SessionJobs, trial_hand_path
 from studio.sim import World
 from studio.store import Store
 from studio.tasks import TASKS as TASK_REGISTRY
 from studio.tasks import get_task
-from studio.teacher import GOAL_HEIGHT
 
 _log = logging.getLogger(__name__)
 TASKS: tuple[str, ...] = tuple(TASK_REGISTRY)
@@ -64,212 +67,8 @@ IMITATOR_METHODS = ("gamma-ik", "constraint-ik")
 RELEARNING_METHODS = ("nac", "taguchi", "cmaes")
 MAX_REPRODUCTIONS = 50
 """Reproductions kept per session (the oldest are removed)."""
-REACH_TOLERANCE = 0.03
-"""A reproduction succeeds when its simulated hand ends this close to the goal [m] without a collision."""
 DRAG_STEP = 0.05
 """Simulated time a drag target advances the arm by default [s] (the browser sends targets at 20 Hz)."""
-
-
-def _choice(value: object, options: Sequence[object], name: str) -> None:
-    if value not in options:
-        raise InvalidInput(f"{name}: {value!r}, expected one of {list(options)}", field=name)
-
-
-def task_scene(task: str | None, robot_name: str, arm: str) -> Scene:
-    """The task's objects where ``arm`` reaches them, less its obstacles: the learner adds those (ux.md)."""
-    if task is None:
-        return Scene()
-    scene = get_task(task).default_scene(robot_name, arm)
-    return Scene(tuple(o for o in scene if o.kind != "obstacle"))
-
-
-def demonstration_bundle(demo: Demonstration, index: int) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """Arrays and metadata of ``demonstrations/<index>.npz``."""
-    arrays, description = demonstration_arrays(demo)
-    return arrays, {"index": index, **description}
-
-
-def _numbers(value: Any, name: str) -> np.ndarray:
-    try:
-        return np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise DemonstrationError(f"{name}: not a rectangular array of numbers", field=name) from None
-
-
-def demonstration_from_upload(
-    payload: Mapping[str, Any], arm: Arm, scene: Scene, robot_name: str
-) -> Demonstration:
-    """A :class:`Demonstration` from uploaded arrays (the API's body), validated.
-
-    ``joint_names`` must be the arm's positioning joints in any order (columns are reordered);
-    ``hand_path`` is computed by forward kinematics (3.1) when absent; ``gripper`` defaults to open; object
-    positions default to the scene's; ``joint_velocities`` are finite differences of the angles.
-    """
-    t = _numbers(payload.get("t"), "t")
-    names = list(payload.get("joint_names") or [])
-    if sorted(names) != sorted(arm.joint_names) or len(set(names)) != len(names):
-        raise DemonstrationError(
-            f"joint_names: {names[:8]} must be the {arm.side} arm's joints {list(arm.joint_names)} "
-            "(any order)",
-            field="joint_names",
-        )
-    q = _numbers(payload.get("joint_angles"), "joint_angles")
-    if q.ndim != 2 or q.shape != (t.size, len(names)):
-        raise DemonstrationError(
-            f"joint_angles: shape {q.shape}, expected ({t.size}, {len(names)}) (one row per time)",
-            field="joint_angles",
-        )
-    q = q[:, [names.index(j) for j in arm.joint_names]]
-    if not np.all(np.isfinite(q)) or not np.all(np.isfinite(t)):
-        raise DemonstrationError("joint_angles and t must be finite numbers", field="joint_angles")
-    lower, upper = np.asarray(arm.lower), np.asarray(arm.upper)
-    if np.any(q < lower - 1e-9) or np.any(q > upper + 1e-9):
-        raise DemonstrationError(
-            f"joint_angles: outside the joint limits [{lower.round(3).tolist()}, "
-            f"{upper.round(3).tolist()}] rad",
-            field="joint_angles",
-        )
-    hand = payload.get("hand_path")
-    hand_path = (
-        np.array([arm.hand_position(row) for row in q]) if hand is None else _numbers(hand, "hand_path")
-    )
-    gripper = payload.get("gripper")
-    positions = {o.name: o.position for o in scene}
-    for name, obj in dict(payload.get("objects") or {}).items():
-        positions[name] = _numbers(obj["position"] if isinstance(obj, Mapping) else obj, f"objects[{name}]")
-    dt = np.diff(t) if t.size > 1 else np.ones(1)
-    velocities = np.gradient(q, t, axis=0) if t.size > 1 and np.all(dt > 0) else np.zeros_like(q)
-    return Demonstration(
-        t=t - t[0] if t.size else t,
-        joint_names=tuple(arm.joint_names),
-        joint_angles=q,
-        joint_velocities=velocities,
-        hand_path=hand_path,
-        gripper=np.zeros(t.size) if gripper is None else _numbers(gripper, "gripper"),
-        objects={name: np.repeat(np.reshape(p, (1, 3)), t.size, axis=0) for name, p in positions.items()},
-        robot=robot_name,
-        arm=arm.side,
-        meta={"source": "upload"},
-    )
-
-
-def describe_demonstration(index: int, demo: Demonstration, arrays: bool) -> dict[str, Any]:
-    """JSON-safe view of a demonstration; with ``arrays`` every array, else only the hand path."""
-    out: dict[str, Any] = {
-        "index": index,
-        "samples": int(demo.t.size),
-        "duration": demo.duration,
-        "source": str(demo.meta.get("source", "unknown")),
-        "joint_names": list(demo.joint_names),
-        "objects": {n: {"position": p[0].tolist()} for n, p in demo.objects.items()},
-        "hand_path": demo.hand_path.tolist(),
-    }
-    if arrays:
-        out.update(t=demo.t.tolist(), joint_angles=demo.joint_angles.tolist(), gripper=demo.gripper.tolist())
-    return out
-
-
-def model_summary(model: TaskModel, demo_ids: Sequence[int], seed: int) -> dict[str, Any]:
-    """K, BIC and per-frame weights (3.27) of a trained model, and one sentence saying what it learned."""
-    weights = model.frame_weights
-    top = max(weights, key=weights.get)
-    when = float(np.argmax(model.relevance[top])) / max(1, model.t.size - 1)
-    part = "start" if when < 1 / 3 else "middle" if when < 2 / 3 else "end"
-    what = {"joints": "the arm's posture", "hand": "the hand's position"}.get(
-        top, f"where the hand is relative to the {top.removeprefix('object:')}"
-    )
-    return {
-        "components": {f: int(g.n_components_) for f, g in model.gmms.items()},
-        "bic": {f: {str(k): float(v) for k, v in g.bic_.items()} for f, g in model.gmms.items()},
-        "frame_weights": {f: float(w) for f, w in weights.items()},
-        "alphas": {f: float(a) for f, a in model.alphas.items()},
-        "frames": list(model.frames),
-        "n_demonstrations": model.n_demonstrations,
-        "demonstrations": list(demo_ids),
-        "seed": seed,
-        "duration": float(model.t[-1] - model.t[0]),
-        "explanation": f"{what} matters most, at the {part} of the motion (weight {weights[top]:.2f}).",
-        "trained": time.time(),
-    }
-
-
-def model_arrays(model: TaskModel, scene: Scene) -> dict[str, np.ndarray]:
-    """Spatial GMM parts and GMR of the Cartesian frames, in the world frame, for the 3-D view (3.19-3.24)."""
-    out = {"t": model.t}
-    for frame, gmm in model.gmms.items():
-        if frame == "joints":
-            continue
-        name = frame.removeprefix("object:")
-        offset = np.zeros(3) if frame == "hand" else scene[name].position if name in scene else None
-        if offset is None:
-            continue
-        out[f"{frame}/means"] = gmm.means_[:, 1:4] + offset
-        out[f"{frame}/covariances"] = gmm.covariances_[:, 1:4, 1:4]
-        out[f"{frame}/gmr_mean"] = model.generalized[frame].mean + offset
-        out[f"{frame}/gmr_cov"] = model.generalized[frame].covariance
-    return out
-
-
-def task_goal(task: str | None, scene: Scene, model: TaskModel | None) -> np.ndarray:
-    """Where the hand must end: over the box (4.6) for the box task, else the learned hand path's end."""
-    if task == "box" and "box" in scene:
-        box = scene["box"]
-        return np.array([*box.position[:2], box.position[2] + box.half_size[2] + GOAL_HEIGHT])
-    if model is None:
-        raise ModelError("goal: train a model first")
-    return model.generalized["hand"].mean[-1].copy()
-
-
-def arm_reach(arm: Arm) -> float:
-    """Shoulder-to-hand length of the stretched arm [m] (every arm's zero pose is stretched)."""
-    return float(np.linalg.norm(arm.hand_position(np.zeros(arm.n)) - arm.shoulder))
-
-
-def imitator_scene(scene: Scene, demonstrator: Arm, imitator: Arm, ratio: float) -> Scene:
-    """The scene rescaled about the shoulders to the imitator's workspace (3.4.3), set on its table."""
-    low, high = 0.006, 0.29
-    objects = tuple(
-        SceneObject(
-            o.name,
-            o.kind,
-            rescale_path(o.position[None], demonstrator.shoulder, imitator.shoulder, ratio)[0],
-            np.clip(ratio * o.size, low, high),
-        )
-        for o in scene
-    )
-    try:
-        return place(Scene(objects), load_robot(imitator.robot))
-    except SceneError as error:
-        raise InvalidInput(
-            f"imitator: the scene rescaled to {imitator.robot}'s workspace does not fit there: {error}",
-            field="imitator",
-        ) from None
-
-
-def evaluate(world: World, joint_angles: np.ndarray, dt: float, goal: np.ndarray) -> dict[str, Any]:
-    """Play a joint trajectory back on the simulated arm and judge it against ``goal`` (3,) [m].
-
-    Success: the simulated hand ends within :data:`REACH_TOLERANCE` of the goal, the arm touched no obstacle
-    and not the table (touching the box it reaches into is allowed) and the hand never entered a forbidden
-    volume (appendix A).
-    """
-    playback = world.playback(joint_angles, dt)
-    reached = float(np.linalg.norm(playback.hand_path[-1] - goal))
-    boxes = {o.name for o in world.scene if o.kind == "box"}
-    hit = [name for name in playback.collided_with if name not in boxes]
-    forbidden = [
-        o.name
-        for o in world.scene
-        if o.kind == "forbidden" and any(o.contains(p) for p in playback.hand_path)
-    ]
-    return {
-        "success": bool(reached < REACH_TOLERANCE and not hit and not forbidden),
-        "reached_distance": reached,
-        "goal": goal.tolist(),
-        "collided_with": list(playback.collided_with),
-        "entered_forbidden": forbidden,
-        "simulated_hand_path": playback.hand_path,
-    }
 
 
 class Session:
@@ -288,9 +87,9 @@ class Session:
         meta = store.load_meta(session_id)
         try:
             self.robot, self.arm, self.task = meta["robot"], meta["arm"], meta.get("task")
-            _choice(self.robot, ROBOTS, "robot")
-            _choice(self.arm, ("left", "right"), "arm")
-            _choice(self.task, (*TASKS, None), "task")
+            check_choice(self.robot, ROBOTS, "robot")
+            check_choice(self.arm, ("left", "right"), "arm")
+            check_choice(self.task, (*TASKS, None), "task")
             self.scene = place(Scene.from_dict(meta["scene"]), load_robot(self.robot))
             self.created = float(meta.get("created", time.time()))
             self._next_demo = int(meta.get("next_demonstration", 0))
@@ -299,25 +98,14 @@ class Session:
             self.model_info: dict[str, Any] | None = meta.get("model")
         except (KeyError, TypeError, ValueError) as error:
             raise InvalidInput(f"{session_id}/session.json: {error}", field="session.json") from None
-        self.demonstrations: dict[int, Demonstration] = {}
-        for k in meta.get("demonstrations", []):
-            arrays, bundle_meta = store.load_array_bundle(session_id, f"demonstrations/{int(k)}.npz")
-            self.demonstrations[int(k)] = demonstration_from_arrays(arrays, bundle_meta)
+        self.demonstrations = load_demonstrations(store, session_id, meta.get("demonstrations", []))
         self.model: TaskModel | None = None
         self.ds_model: DSModel | None = None
         if self.model_info is not None:
-            self.model = TaskModel.from_dict(store.load_json(session_id, "model.json"))
-            if store.path_of(session_id, "ds_model.json").is_file():
-                self.ds_model = DSModel.from_dict(store.load_json(session_id, "ds_model.json"))
-        self.jobs: dict[str, RelearningJob] = {}
-        self.past_jobs: dict[str, dict[str, Any]] = {}
-        for job_id in meta.get("jobs", []):
-            stored = store.load_json(session_id, f"runs/{job_id}.json")
-            self.past_jobs[job_id] = state = interrupted(stored)
-            if state != stored:
-                store.save_json(session_id, f"runs/{job_id}.json", state)
+            self.model, self.ds_model = load_models(store, session_id)
+        self.jobs = SessionJobs(store, session_id, meta.get("jobs", []))
         self._world: World | None = None
-        self._imitations: dict[tuple[str, float], TaskModel] = {}
+        self._imitations = Imitations()
         self._recording, self._recording_since = False, 0.0
         self.recorder = Recorder(store.path_of(session_id, "recording.rrd"), session_id, enabled=recording)
         self.events.subscribe(lambda event: record_event(self.recorder, event))
@@ -335,7 +123,7 @@ class Session:
             "next_reproduction": self._next_reproduction,
             "reproductions": self.reproductions,
             "model": self.model_info,
-            "jobs": [*self.past_jobs, *self.jobs],
+            "jobs": self.jobs.ids(),
         }
 
     def _save(self) -> None:
@@ -396,9 +184,9 @@ class Session:
             robot = self.robot if robot is None else robot
             arm = self.arm if arm is None else arm
             task = self.task if task == "keep" else task
-            _choice(robot, ROBOTS, "robot")
-            _choice(arm, ("left", "right"), "arm")
-            _choice(task, (*TASKS, None), "task")
+            check_choice(robot, ROBOTS, "robot")
+            check_choice(arm, ("left", "right"), "arm")
+            check_choice(task, (*TASKS, None), "task")
             if (robot, arm) != (self.robot, self.arm) and self.demonstrations:
                 raise Conflict(
                     "robot/arm: the demonstrations were recorded on another arm; delete them first"
@@ -437,8 +225,7 @@ class Session:
     # --- commands: demonstrations ------------------------------------------------------------------------
     def _add_demonstration(self, demo: Demonstration) -> dict[str, Any]:
         k = self._next_demo
-        arrays, meta = demonstration_bundle(demo, k)
-        self.store.save_array_bundle(self.id, f"demonstrations/{k}.npz", arrays, meta)
+        save_demonstration(self.store, self.id, k, demo)
         self._next_demo = k + 1
         self.demonstrations[k] = demo
         self._save()
@@ -460,10 +247,8 @@ class Session:
             self._idle("auto-demonstrating")
             if self.task is None:
                 raise Conflict(f"auto-demonstrate: choose a task first (one of {list(TASKS)})")
-            if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 100:
-                raise InvalidInput(f"count: {count!r}, expected an integer in [1, 100]", field="count")
-            if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-                raise InvalidInput(f"seed: {seed!r}, expected an integer >= 0", field="seed")
+            check_integer(count, "count", 1, 100)
+            check_integer(seed, "seed", 0)
             demos = get_task(self.task).demonstrate(self.robot, self.arm, count, seed)
             return [self._add_demonstration(d) for d in demos]
 
@@ -553,21 +338,11 @@ class Session:
         with self._lock:
             if not self.demonstrations:
                 raise ModelError("train: record at least one demonstration first")
-            if components != "auto" and (
-                isinstance(components, bool) or not isinstance(components, int) or not 1 <= components <= 10
-            ):
-                raise InvalidInput(
-                    f"components: {components!r}, expected 1..10 or 'auto'", field="components"
-                )
-            a = np.asarray(alphas, dtype=float)
-            if a.shape != (3,) or not np.all(np.isfinite(a)) or np.any(a < 0) or a.sum() <= 0:
-                raise InvalidInput("alphas: 3 numbers >= 0 (alpha_1..3), not all 0", field="alphas")
+            check_components(components)
+            weights = check_alphas(alphas)
             demos = [self.demonstrations[k] for k in sorted(self.demonstrations)]
-            if frames is None:
-                shared = set.intersection(*(set(d.objects) for d in demos))
-                targets = [o.name for o in self.scene if o.kind in ("box", "dot") and o.name in shared]
-                frames = ["joints", "hand", *(f"object:{n}" for n in targets)]
-            model = fit_task_model(demos, frames, components, tuple(a / a.sum()), seed)
+            frames = default_frames(demos, self.scene) if frames is None else frames
+            model = fit_task_model(demos, frames, components, weights, seed)
             # The dynamical systems of chapters 4-5 reach the box: their speed profiles and goal frame are
             # fitted on the same demonstrations, once here rather than at every reproduction or trial.
             ds_model = fit_ds_model(demos, seed=seed) if all("box" in d.objects for d in demos) else None
@@ -575,11 +350,7 @@ class Session:
                 **model_summary(model, sorted(self.demonstrations), seed),
                 "requested_components": components,
             }
-            if ds_model is not None:
-                self.store.save_json(self.id, "ds_model.json", ds_model.to_dict())
-            elif self.store.path_of(self.id, "ds_model.json").is_file():
-                self.store.delete_file(self.id, "ds_model.json")
-            self.store.save_json(self.id, "model.json", model.to_dict())
+            save_models(self.store, self.id, model, ds_model)
             self.model, self.ds_model, self.model_info = model, ds_model, info
             self._save()
             self._emit("model_trained", info, model_arrays(model, self.scene))
@@ -588,55 +359,6 @@ class Session:
     def goal(self) -> np.ndarray:
         """Where the hand must end: over the box (4.6) for the box task, else the learned hand path's end."""
         return task_goal(self.task, self.scene, self.model)
-
-    def _start(self, start: Mapping[str, Any] | None, robot: str | None = None) -> np.ndarray | None:
-        if not start or start.get("joint_angles") is None:
-            return None
-        arm = load_robot(robot or self.robot).arm(self.arm)
-        q = np.asarray(start["joint_angles"], dtype=float)
-        if q.shape != (arm.n,) or not np.all(np.isfinite(q)):
-            raise InvalidInput(f"start.joint_angles: {arm.n} finite angles [rad]", field="start.joint_angles")
-        if np.any(q < arm.lower) or np.any(q > arm.upper):
-            raise InvalidInput(
-                f"start.joint_angles: outside [{np.round(arm.lower, 3).tolist()}, "
-                f"{np.round(arm.upper, 3).tolist()}] rad",
-                field="start.joint_angles",
-            )
-        return q
-
-    def _imitation(self, imitator: str, model: TaskModel, info: Mapping[str, Any]) -> tuple[TaskModel, Scene]:
-        """The task seen by ``imitator`` (3.4.1): the demonstrations retargeted and the scene rescaled.
-
-        Each demonstration's shoulder angles and elbow are mapped to the imitator's joints and clipped to
-        its limits (:func:`~studio.learn.correspondence.joint_map`), its hand path and objects rescaled
-        about the shoulders by the ratio of the arm lengths; a task model is fitted on them with the
-        session's training settings (frames, K, alphas, seed), cached until the next training.
-        """
-        demonstrator = load_robot(self.robot).arm(self.arm)
-        arm = load_robot(imitator).arm(self.arm)
-        ratio = arm_length_ratio(arm_reach(demonstrator), arm_reach(arm))
-        key = (imitator, float(info["trained"]))
-        if key not in self._imitations:
-            mapping = joint_map(self.robot, imitator, self.arm)
-            demos = [
-                retarget(d, mapping, arm.lower, arm.upper, demonstrator.shoulder, arm.shoulder, ratio)
-                for k, d in sorted(self.demonstrations.items())
-                if k in info["demonstrations"]
-            ]
-            if not demos:
-                raise ModelError("imitator: the trained demonstrations were deleted; record, train again")
-            kept = {k: m for k, m in self._imitations.items() if k[1] == key[1]}  # this training's
-            self._imitations = {
-                **kept,
-                key: fit_task_model(
-                    demos,
-                    model.frames,
-                    info.get("requested_components", "auto"),
-                    dict(model.alphas),
-                    int(info["seed"]),
-                ),
-            }
-        return self._imitations[key], imitator_scene(self.scene, demonstrator, arm, ratio)
 
     def reproduce(
         self, method: str = "gamma-ik", start: Mapping[str, Any] | None = None, imitator: str | None = None
@@ -647,16 +369,17 @@ class Session:
         "learned-ds" (chapters 4-5, from :mod:`studio.rollout`). ``start``: ``{"joint_angles": (n,)}`` of
         the reproducing arm or None (the weighted compromise of the frames at t = 0). ``imitator``: a robot
         other than the session's (the demonstrator) reproduces the retargeted task on its own arm, in the
-        scene rescaled to its workspace (:meth:`_imitation`; methods :data:`IMITATOR_METHODS`); None or the
-        session's robot: the demonstrator. Returns the trajectory, the cost H (3.29) and H per frame of the
-        robot that reproduced, success and the distance the simulated hand ended from the goal.
+        scene rescaled to its workspace (:class:`~studio.imitation.Imitations`; methods
+        :data:`IMITATOR_METHODS`); None or the session's robot: the demonstrator. Returns the trajectory,
+        the cost H (3.29) and H per frame of the robot that reproduced, success and the distance the
+        simulated hand ended from the goal.
         """
         with self._lock:
             self._idle("reproducing")
-            _choice(method, REPRODUCTION_METHODS, "method")
+            check_choice(method, REPRODUCTION_METHODS, "method")
             imitator = None if imitator in (None, self.robot) else imitator
             if imitator is not None:
-                _choice(imitator, ROBOTS, "imitator")
+                check_choice(imitator, ROBOTS, "imitator")
                 if method not in IMITATOR_METHODS:
                     raise InvalidInput(
                         f"imitator: {imitator!r} reproduces with the methods {list(IMITATOR_METHODS)}, not "
@@ -666,11 +389,14 @@ class Session:
             if self.model is None:
                 raise ModelError("reproduce: train a model first (POST .../model)")
             robot = imitator or self.robot
-            q0 = self._start(start, robot)
             arm = load_robot(robot).arm(self.arm)
+            q0 = start_angles(start, arm)
             model, scene = self.model, self.scene
             if imitator is not None:
-                model, scene = self._imitation(imitator, self.model, self.model_info or {})
+                demonstrator = load_robot(self.robot).arm(self.arm)
+                model, scene = self._imitations.task(
+                    imitator, demonstrator, self.demonstrations, self.scene, self.model, self.model_info or {}
+                )
             if method in SIM_METHODS:
                 result = self.rollout.reproduce_ds(**self._rollout_inputs(), method=method, start=q0, seed=0)
             else:
@@ -678,36 +404,16 @@ class Session:
                 result = reproduce(
                     model, {self.arm: arm}, None if q0 is None else {self.arm: q0}, objects, method
                 )
-            q = np.asarray(result.joint_angles, float)
-            t = np.asarray(result.t, float)
             world = self.world() if imitator is None else World(robot, self.arm, scene)
-            outcome = evaluate(world, q, float(t[1] - t[0]), task_goal(self.task, scene, model))
+            outcome = evaluate(world, result, task_goal(self.task, scene, model))
             r = self._next_reproduction
-            view = {
-                "id": r,
-                "method": method,
-                "arm": self.arm,
-                "robot": robot,
-                "imitator": imitator,
-                "H": float(result.H),
-                "H_per_frame": {f: float(h) for f, h in result.H_per_frame.items()},
-                "gamma": None if result.gamma is None else float(result.gamma),
-                **{k: v for k, v in outcome.items() if k != "simulated_hand_path"},
-                "created": time.time(),
-            }
-            arrays = {
-                "t": t,
-                "joint_angles": q,
-                "hand_path": np.asarray(result.hand_path, float),
-                "simulated_hand_path": outcome["simulated_hand_path"],
-            }
-            self.store.save_array_bundle(self.id, f"reproductions/{r}.npz", arrays, view)
+            view = {"id": r, "method": method, "arm": self.arm, "robot": robot, "imitator": imitator}
+            view, arrays = reproduction_record(view, result, outcome)
+            save_reproduction(self.store, self.id, view, arrays)
             self._next_reproduction = r + 1
             self.reproductions = [*self.reproductions, view][-MAX_REPRODUCTIONS:]
             self._save()
-            for old in self.store.files(self.id, "reproductions"):
-                if int(old.split("/")[1].removesuffix(".npz")) < self.reproductions[0]["id"]:
-                    self.store.delete_file(self.id, old)
+            prune_reproductions(self.store, self.id, self.reproductions[0]["id"])
             full = {
                 **view,
                 "joint_names": list(arm.joint_names),
@@ -727,14 +433,6 @@ class Session:
         }
 
     # --- commands: relearning ----------------------------------------------------------------------------
-    def _trial_hand_path(self, trajectory: np.ndarray) -> np.ndarray:
-        arm = load_robot(self.robot).arm(self.arm)
-        if trajectory.ndim == 2 and trajectory.shape[1] == 3:
-            return trajectory
-        if trajectory.ndim == 2 and trajectory.shape[1] == arm.n:
-            return np.array([arm.hand_position(q) for q in trajectory])
-        return np.zeros((0, 3))
-
     def start_relearning(
         self,
         method: str = "taguchi",
@@ -751,64 +449,41 @@ class Session:
         """
         with self._lock:
             self._idle("relearning")
-            _choice(method, RELEARNING_METHODS, "method")
-            if isinstance(budget, bool) or not isinstance(budget, int) or not 1 <= budget <= MAX_BUDGET:
-                raise InvalidInput(
-                    f"budget: {budget!r}, expected an integer in [1, {MAX_BUDGET}]", field="budget"
-                )
-            if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-                raise InvalidInput(f"seed: {seed!r}, expected an integer >= 0", field="seed")
+            check_choice(method, RELEARNING_METHODS, "method")
+            check_integer(budget, "budget", 1, MAX_BUDGET)
+            check_integer(seed, "seed", 0)
             if reward_threshold is not None and not np.isfinite(reward_threshold):
                 raise InvalidInput("reward_threshold: a finite number or null", field="reward_threshold")
-            check_no_running(self.jobs)
+            self.jobs.check_no_running()
             if self.model is None:
                 raise ModelError("relearning: train a model first (POST .../model)")
-            q0 = self._start(start)
-            job_id = new_job_id()
-            while job_id in self.jobs or job_id in self.past_jobs:
-                job_id = new_job_id()
+            arm = load_robot(self.robot).arm(self.arm)
+            q0 = start_angles(start, arm)
             kwargs = self._rollout_inputs()
-            job = RelearningJob(
-                job_id,
+            return self.jobs.start(
                 method,
                 budget,
                 seed,
                 make_problem=lambda: self.rollout.relearning_problem(**kwargs, start=q0, seed=seed),
-                save=lambda state: self.store.save_json(self.id, f"runs/{job_id}.json", state),
                 emit=lambda kind, data, arrays: self._emit(kind, data, arrays),
-                hand_path=self._trial_hand_path,
+                hand_path=lambda trajectory: trial_hand_path(arm, trajectory),
                 options={"stop_on_success": bool(stop_on_success), "reward_threshold": reward_threshold},
+                save_session=self._save,
             )
-            self.jobs[job_id] = job
-            try:
-                job.start()
-                self._save()
-            except BaseException:
-                del self.jobs[job_id]
-                job.cancel()
-                raise
-            return job.public()
 
     def job(self, job_id: str) -> dict[str, Any]:
         """State of a relearning job: status, trials, best reward, success (:class:`NotFound` if unknown)."""
         with self._lock:
-            if job_id in self.jobs:
-                return self.jobs[job_id].public()
-            if job_id in self.past_jobs:
-                return {k: v for k, v in self.past_jobs[job_id].items() if k != "best_hand_path"}
-            raise NotFound(f"relearning job {str(job_id)[:20]!r} not found in session {self.id}")
+            return self.jobs.get(job_id)
 
     def list_jobs(self) -> list[dict[str, Any]]:
         """Every relearning job of the session, oldest first."""
         with self._lock:
-            jobs = [self.job(j) for j in (*self.past_jobs, *self.jobs)]
-        return sorted(jobs, key=lambda j: j["created"])
+            return self.jobs.list()
 
     def cancel_job(self, job_id: str) -> dict[str, Any]:
         """Cancel a running job (it stops before its next trial); the best trial so far is kept."""
-        self.job(job_id)
-        job = self.jobs.get(job_id)
-        return job.cancel() if job is not None else self.job(job_id)
+        return self.jobs.cancel(job_id)
 
     def recording_snapshot(self) -> bytes:
         """A complete .rrd of the session's recording so far (:class:`NotFound` when recording is off)."""
@@ -819,9 +494,7 @@ class Session:
 
     def close(self) -> None:
         """Stop running jobs (they end as ``interrupted``) and close the recording."""
-        for job in list(self.jobs.values()):
-            if job.running():
-                job.interrupt()
+        self.jobs.interrupt()
         self.recorder.close()
 
 
@@ -852,9 +525,9 @@ class SessionManager:
 
     def create(self, robot: str = "hoap3", arm: str = "right", task: str | None = "box") -> Session:
         """A new session (id generated by the store), with the task's default scene."""
-        _choice(robot, ROBOTS, "robot")
-        _choice(arm, ("left", "right"), "arm")
-        _choice(task, (*TASKS, None), "task")
+        check_choice(robot, ROBOTS, "robot")
+        check_choice(arm, ("left", "right"), "arm")
+        check_choice(task, (*TASKS, None), "task")
         scene = task_scene(task, robot, arm)
         session_id = self.store.create({"robot": robot, "arm": arm, "task": task, "scene": scene.to_dict()})
         session = self._open(session_id)

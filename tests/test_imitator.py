@@ -17,9 +17,10 @@ from test_api import Api, ok
 from test_ui_studio import manager, open_browser, session_of, studio, wait_for  # noqa: F401
 
 from studio.exceptions import InvalidInput
+from studio.imitation import arm_reach
 from studio.learn.correspondence import ROBOTA2_TO_HOAP_ARMS, joint_map, map_joints
 from studio.robot import load_robot
-from studio.session import Session, SessionManager, arm_reach
+from studio.session import Session, SessionManager
 from studio.store import Store
 from studio.teacher import GOAL_HEIGHT
 from studio.ui.studio import StudioUI

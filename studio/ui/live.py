@@ -6,6 +6,7 @@ the worker thread applies them through the :class:`~studio.session.Session` (``s
 kinesthetic simulation, 4.6), reads the arm's body poses and pushes them to every view at up to
 :data:`RATE_HZ` while something moves, and not at all when nothing does. A second thread recomputes the
 reproduction while an object is dragged, always from the latest position (stale ones are dropped).
+A reproduction is played back on the arm; one by an imitator robot is only drawn, the arm stays put.
 """
 
 from __future__ import annotations
@@ -143,7 +144,8 @@ class SessionLive:
         if event.kind == "trial":
             trials = self.trials.setdefault(event.data["job"], [])
             trials.append((int(event.data["index"]), float(event.data["reward"]), event.arrays["hand_path"]))
-        elif event.kind == "reproduction":
+        elif event.kind == "reproduction" and not event.data.get("imitator"):
+            # An imitator's hand path is drawn by the views; the session's own arm stays where it is.
             path, t = event.arrays["simulated_hand_path"], event.arrays["t"]
             self.play(path, t if len(t) == len(path) else PLAYBACK_STEP * np.arange(len(path)))
         elif event.kind == "job_done" and event.data.get("best_trial") is not None:

@@ -20,7 +20,7 @@ import viser
 from studio.exceptions import StudioError
 from studio.jobs import Event
 from studio.robot import load_robot
-from studio.session import model_arrays
+from studio.session_data import model_arrays
 from studio.ui import render
 from studio.ui.actions import Actions
 from studio.ui.live import SessionLive
