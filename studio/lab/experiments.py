@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from studio.exceptions import InvalidInput
-from studio.lab import exp_ch3
+from studio.lab import exp_ch3, exp_ch5, exp_ch45, exp_chess, exp_embodiment
 from studio.lab.report import Section, write_report, write_section
 from studio.lab.sweep import default_workers
 
@@ -51,6 +51,27 @@ register(
 )
 register("stirring", "Stirring the fondue at locations A-D (fig. 3.9)", exp_ch3.run_stirring)
 register("cost-maps", "Cost maps for chess, bucket and sugar (figs. 3.17, 3.20, 3.23)", exp_ch3.run_cost_maps)
+register(
+    "nac-starts",
+    "eNAC over 23 starts on a vertical line (figs. 4.11, 4.14, 4.17, 4.20)",
+    exp_ch45.run_nac_starts,
+)
+register("methods-60", "NAC vs Taguchi vs CMA-ES over 60 starts (figs. 4.23-4.25)", exp_ch45.run_methods)
+register(
+    "potential-field", "Potential field with and without the repulsor (fig. 5.4)", exp_ch5.run_potential_field
+)
+register(
+    "learned-repulsor", "Learning the repulsor for three starts (figs. 5.7-5.9)", exp_ch5.run_learned_repulsor
+)
+register(
+    "learned-ds", "The learned DS and its Taguchi optimisation (figs. 5.10-5.11)", exp_ch5.run_learned_ds
+)
+register("chess", "The chess task over 23 starts (fig. A.2)", exp_chess.run_chess)
+register(
+    "embodiment",
+    "Teach on Robota II, reproduce on HOAP-3 and HOAP-2 (cross-embodiment)",
+    exp_embodiment.run_embodiment,
+)
 
 
 def run_experiments(
