@@ -9,13 +9,15 @@ import pytest
 from studio.exceptions import InvalidInput
 from studio.lab.exp_ch3 import smallest_sufficient_gamma, y_switch
 from studio.lab.experiments import EXPERIMENTS, main_experiment, register, run_experiments
+from studio.lab.report import write_report
+
+CHAPTER_3 = ["reaching-dot", "stirring", "cost-maps"]
 
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("lab")
-    args = argparse.Namespace(name="all", quick=True, workers=2, out=str(out), scheduler=None, seed=1)
-    assert main_experiment(args) == 0
+    write_report(out, run_experiments(CHAPTER_3, out, quick=True, workers=2, seed=1))
     return out
 
 
@@ -80,3 +82,12 @@ def test_registry_rejects_unknown_and_duplicate_names(tmp_path):
         run_experiments(["nope"], tmp_path)
     with pytest.raises(InvalidInput, match="taken"):
         register("stirring", "again", EXPERIMENTS["stirring"].run)
+
+
+def test_the_cli_entry_writes_one_section(tmp_path):
+    args = argparse.Namespace(
+        name="stirring", quick=True, workers=1, out=str(tmp_path), scheduler=None, seed=1
+    )
+    assert main_experiment(args) == 0
+    text = (tmp_path / "stirring.md").read_text()
+    assert "| Quantity | Thesis | Ours | Agrees |" in text and "gamma* at A" in text

@@ -8,7 +8,6 @@ Each ``run_*`` builds its sweep of :mod:`studio.lab.ch3_jobs`, runs it, writes C
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +23,7 @@ from studio.lab.ch3_jobs import (
     stirring_job,
     y_switch,
 )
-from studio.lab.report import Comparison, Section, new_figure, save_figure, write_csv
+from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
 from studio.lab.sweep import Job, JobResult, ProgressBar, run_jobs, spawn_seeds
 
 
@@ -136,7 +135,7 @@ def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None
         "gamma-ik (3.33) with the search of (3.34)-(3.40); crosses are the points the search evaluated. "
         "gamma* is the smallest gamma within 0.03 of the lowest H (the search's own minimum is in the CSV)."
     )
-    verdict = _verdict(
+    verdict = verdict_of(
         comparisons,
         "the dot makes the left arm's ipsilateral reach cheaper, as in the thesis",
         "where the right arm's shortfall is small, the hand-path term (2/3 without the dot) can "
@@ -258,7 +257,7 @@ def run_stirring(out: Path, quick: bool, workers: int, scheduler: str | None, se
         "of the lowest H (H is flat at A: the gesture alone is enough); the search's own minimum is in the "
         "CSV, and H(0) - H is what copying the gesture costs."
     )
-    verdict = _verdict(
+    verdict = verdict_of(
         comparisons,
         "gamma* goes to 0 at A, where the gesture already puts the hand in the "
         "saucepan, and to 1 at C, as in the thesis",
@@ -277,13 +276,6 @@ def run_stirring(out: Path, quick: bool, workers: int, scheduler: str | None, se
         seed,
         quick,
     )
-
-
-def _verdict(comparisons: Sequence[Comparison], agreement: str, difference: str) -> str:
-    agreed = sum(c.agrees for c in comparisons)
-    if agreed == len(comparisons):
-        return f"All {agreed} comparisons agree: {agreement}."
-    return f"{agreed} of {len(comparisons)} comparisons agree: {agreement}; where we differ, {difference}."
 
 
 def run_cost_maps(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
@@ -398,7 +390,7 @@ def run_cost_maps(out: Path, quick: bool, workers: int, scheduler: str | None, s
         f"the handles, H the mean of the two arms). Object positions on a {nx} x {ny} grid; constraint-based "
         "IK (3.47); the white line is where the left arm's H becomes the lower."
     )
-    verdict = _verdict(
+    verdict = verdict_of(
         comparisons,
         "the sugar task switches arms on the symmetry axis and each map is lowest "
         "near where its object was demonstrated",

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from studio.lab import ch45_jobs as jobs
-from studio.lab.report import Comparison, Section, new_figure, save_figure, write_csv
+from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
 from studio.lab.sweep import Job, JobResult, ProgressBar, run_jobs, spawn_seeds
 from studio.tasks import box
 
@@ -53,14 +53,6 @@ def stats_of(values: Sequence[float]) -> tuple[float, float, float, float, float
     v = np.asarray(values, float)
     q1, median, q3 = np.percentile(v, [25, 50, 75])
     return float(v.mean()), float(v.std()), float(median), float(q1), float(q3)
-
-
-def verdict_of(comparisons: Sequence[Comparison], agreement: str, difference: str) -> str:
-    """One sentence: how many comparisons agree, on what, and where and why we differ."""
-    agreed = sum(c.agrees for c in comparisons)
-    if agreed == len(comparisons):
-        return f"All {agreed} comparisons agree: {agreement}."
-    return f"{agreed} of {len(comparisons)} comparisons agree: {agreement}; where we differ, {difference}."
 
 
 def section(
@@ -323,7 +315,12 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
     figures = [save_figure(figure, folder / "methods_60.png")]
     s = {row[0]: row for row in stats}
     comparisons = [
-        Comparison("NAC trials, mean (std)", "1556 (1801)", f"{s['nac'][2]:.0f} ({s['nac'][3]:.0f})", True),
+        Comparison(
+            "NAC trials, mean (std)",
+            "1556 (1801)",
+            f"{s['nac'][2]:.0f} ({s['nac'][3]:.0f})",
+            abs(s["nac"][2] - 1556) < 0.5 * 1556 or quick,
+        ),
         Comparison(
             "Taguchi trials, mean (std)",
             "1716 (592)",
@@ -331,16 +328,22 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
             abs(s["taguchi"][2] - 1716) < 0.5 * 1716 or quick,
         ),
         Comparison(
-            "CMA-ES trials, mean (std)", "(not run)", f"{s['cmaes'][2]:.0f} ({s['cmaes'][3]:.0f})", True
+            "CMA-ES trials, mean (std)", "(not run)", f"{s['cmaes'][2]:.0f} ({s['cmaes'][3]:.0f})", None
         ),
-        Comparison(
-            "NAC final fitness, mean (std)", "142 (194)", f"{s['nac'][6]:.1f} ({s['nac'][7]:.1f})", True
+        Comparison(  # Fitness is |reward| in our units (joint space, our c weights): another scale.
+            "NAC final fitness, mean (std)", "142 (194)", f"{s['nac'][6]:.1f} ({s['nac'][7]:.1f})", None
         ),
         Comparison(
             "Taguchi final fitness, mean (std)",
             "14 (2.7)",
             f"{s['taguchi'][6]:.1f} ({s['taguchi'][7]:.1f})",
-            True,
+            None,
+        ),
+        Comparison(
+            "NAC's final fitness worse than Taguchi's",
+            "142 > 14",
+            f"{s['nac'][6]:.1f} vs {s['taguchi'][6]:.1f}",
+            s["nac"][6] > s["taguchi"][6],
         ),
         Comparison(
             "Taguchi's final fitness spread smaller than NAC's",
@@ -358,7 +361,7 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
             "CMA-ES final fitness, mean (std)",
             "(not run)",
             f"{s['cmaes'][6]:.1f} ({s['cmaes'][7]:.1f})",
-            True,
+            None,
         ),
     ]
     summary = (
@@ -376,9 +379,10 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
     )
     verdict = verdict_of(
         comparisons,
-        "Taguchi's final fitness and trial counts spread less than eNAC's, as in the "
-        "thesis; Taguchi's trials are of the thesis's order",
-        "see the table",
+        "Taguchi's final fitness spreads less than eNAC's and its trial counts are of the thesis's order",
+        "our eNAC (parameter exploration, an update forced every 30 episodes, the reward-slope stop) "
+        "converges in far fewer trials and to a fitness no worse than Taguchi's, so the thesis's long failed "
+        "NAC runs and its 142-vs-14 fitness gap do not appear; fitness values are on our own reward scale",
     )
     return section(
         "methods-60",

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from studio.lab import ch45_jobs as jobs
-from studio.lab.exp_ch45 import fitted_model, section, sweep, verdict_of
-from studio.lab.report import Comparison, Section, new_figure, save_figure, write_csv
+from studio.lab.exp_ch45 import fitted_model, section, sweep
+from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
 from studio.tasks import box
 
 REPULSOR_STARTS = (1, 5, 9)
@@ -74,7 +74,8 @@ def run_potential_field(out: Path, quick: bool, workers: int, scheduler: str | N
     figures = [save_figure(figure, folder / "potential_field.png")]
     n_with, n_without = sum(r[2] for r in rows), sum(r[4] for r in rows)
     comparisons = [
-        Comparison("mean fitness with the repulsor", "139.5", f"{with_r.mean():.1f}", True),
+        # Fitness is |reward| in hand-space units here: no verdict on the thesis's 139.5.
+        Comparison("mean fitness with the repulsor", "139.5", f"{with_r.mean():.1f}", None),
         Comparison(
             "the repulsor lowers the mean fitness",
             "yes (fig. 5.4)",
@@ -183,7 +184,7 @@ def run_learned_repulsor(out: Path, quick: bool, workers: int, scheduler: str | 
             "learned repulsors on the simulated arm",
             "(not run)",
             f"{sum(r[11] for r in rows)}/3 reach the box (default {sum(r[10] for r in rows)}/3)",
-            True,
+            None,
         ),
     ]
     summary = (

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from studio.lab import ch45_jobs as jobs
-from studio.lab.exp_ch45 import N_DEMOS, fitted_model, section, stats_of, sweep, verdict_of
-from studio.lab.report import Comparison, Section, new_figure, save_figure, write_csv
+from studio.lab.exp_ch45 import N_DEMOS, fitted_model, section, stats_of, sweep
+from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
 from studio.tasks import chess
 
 
@@ -96,7 +96,7 @@ def run_chess(out: Path, quick: bool, workers: int, scheduler: str | None, seed:
             "mean trials over the starts",
             "small except near the joint limits",
             f"{np.mean([r[1] for r in rows]):.0f} (budget {budget})",
-            True,
+            None,
         ),
     ]
     summary = (

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from studio.lab.ch3_demos import follow
-from studio.lab.exp_ch45 import section, sweep, verdict_of
-from studio.lab.report import Comparison, Section, new_figure, save_figure, write_csv
+from studio.lab.exp_ch45 import section, sweep
+from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
 from studio.learn.correspondence import ROBOTA2_TO_HOAP, arm_length_ratio, retarget
 from studio.learn.reproduce import reproduce
 from studio.learn.task_model import DemoArrays, fit_task_model

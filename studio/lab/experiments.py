@@ -104,10 +104,8 @@ def main_experiment(args: argparse.Namespace) -> int:
         [args.name], out, quick=args.quick, workers=args.workers, scheduler=args.scheduler, seed=args.seed
     )
     for s in sections:
-        print(
-            f"{s.name}: {sum(c.agrees for c in s.comparisons)}/{len(s.comparisons)} agree with the thesis, "
-            f"{s.wall_s:.1f} s"
-        )
+        judged = [c.agrees for c in s.comparisons if c.agrees is not None]
+        print(f"{s.name}: {sum(judged)}/{len(judged)} agree with the thesis, {s.wall_s:.1f} s")
     path = write_report(out, sections) if args.name == "all" else write_section(out, sections[0])
     print(f"wrote {path}", file=sys.stderr)
     return 0

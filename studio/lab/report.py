@@ -17,14 +17,22 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 
+def _verdict(agrees: bool | None) -> str:
+    return "n/a" if agrees is None else "yes" if agrees else "no"
+
+
 @dataclass(frozen=True)
 class Comparison:
-    """One row of a section's table: a quantity, the thesis's value and ours, and whether they agree."""
+    """One row of a section's table: a quantity, the thesis's value and ours, and whether they agree.
+
+    ``agrees`` is None where no verdict is possible: the thesis did not run it, or the quantity is on another
+    scale (our reward units differ from the thesis's); such rows are shown as "n/a" and not counted.
+    """
 
     quantity: str
     thesis: str
     ours: str
-    agrees: bool
+    agrees: bool | None
 
 
 @dataclass(frozen=True)
@@ -56,8 +64,8 @@ class Section:
 
     @property
     def agrees(self) -> bool:
-        """Whether every comparison agrees with the thesis."""
-        return all(c.agrees for c in self.comparisons)
+        """Whether every comparison with a verdict agrees with the thesis."""
+        return all(c.agrees is not False for c in self.comparisons)
 
     def markdown(self, relative_to: Path) -> str:
         """The section as markdown, with links relative to ``relative_to`` (the report's folder)."""
@@ -83,7 +91,7 @@ def comparison_table(rows: Iterable[Comparison]) -> str:
     """Markdown table with the columns Quantity | Thesis | Ours | Agrees."""
     lines = ["| Quantity | Thesis | Ours | Agrees |", "|---|---|---|---|"]
     for row in rows:
-        lines.append(f"| {row.quantity} | {row.thesis} | {row.ours} | {'yes' if row.agrees else 'no'} |")
+        lines.append(f"| {row.quantity} | {row.thesis} | {row.ours} | {_verdict(row.agrees)} |")
     return "\n".join(lines)
 
 
@@ -141,3 +149,13 @@ def write_report(
     path = out_dir / "report.md"
     path.write_text("\n".join(lines))
     return path
+
+
+def verdict_of(comparisons: Sequence[Comparison], agreement: str, difference: str) -> str:
+    """One sentence: how many comparisons agree, on what, and where and why we differ (rows without a
+    verdict are not counted)."""
+    judged = [c for c in comparisons if c.agrees is not None]
+    agreed = sum(bool(c.agrees) for c in judged)
+    if agreed == len(judged):
+        return f"All {agreed} comparisons with a verdict agree: {agreement}."
+    return f"{agreed} of {len(judged)} comparisons agree: {agreement}; where we differ, {difference}."
