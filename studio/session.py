@@ -39,6 +39,7 @@ from studio.session_data import (
     evaluate,
     model_arrays,
     model_summary,
+    new_start,
     reproduction_record,
     task_goal,
     task_scene,
@@ -277,6 +278,15 @@ class Session:
             world = self.world()
             world.set_target(position)
             world.step(float(dt))
+            return self.recording_state()
+
+    def new_start(self, seed: int = 0) -> dict[str, Any]:
+        """Put the arm at a new start posture near rest (seeded, like the scripted teacher's starts), so
+        the next demonstration begins somewhere else without recording the move there."""
+        with self._lock:
+            self._idle("moving the arm to a new start")
+            check_integer(seed, "seed", 0)
+            new_start(self.world(), seed)
             return self.recording_state()
 
     def recording_state(self) -> dict[str, Any]:

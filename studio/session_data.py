@@ -13,14 +13,17 @@ from typing import Any
 
 import numpy as np
 
-from studio.demos import Demonstration
+from studio.demos import MIRROR_SIGNS, Demonstration
 from studio.exceptions import DemonstrationError, ModelError
 from studio.learn.reproduce import TaskModel
 from studio.robot import Arm
 from studio.scene import Scene
 from studio.sim import World
 from studio.tasks import get_task
-from studio.teacher import GOAL_HEIGHT
+from studio.teacher import GOAL_HEIGHT, START_OFFSET, START_SPREAD
+
+START_ATTEMPTS = 50
+"""Start postures drawn at most until one leaves the arm clear of the table and the objects."""
 
 REACH_TOLERANCE = 0.03
 """A reproduction succeeds when its simulated hand ends this close to the goal [m] without a collision."""
@@ -32,6 +35,23 @@ def task_scene(task: str | None, robot_name: str, arm: str) -> Scene:
         return Scene()
     scene = get_task(task).default_scene(robot_name, arm)
     return Scene(tuple(o for o in scene if o.kind != "obstacle"))
+
+
+def new_start(world: World, seed: int) -> np.ndarray:
+    """Set ``world``'s arm at a start posture drawn near rest as the scripted teacher draws its starts
+    (:data:`studio.teacher.START_OFFSET` + N(0, START_SPREAD)), clear of the table and the objects, and
+    return it (n,) [rad]. The same ``seed`` gives the same posture."""
+    arm, rng = world.arm, np.random.default_rng(seed)
+    sign = 1.0 if arm.side == "right" else np.asarray(MIRROR_SIGNS[world.robot.name])
+    q = np.asarray(arm.rest, float)
+    for _ in range(START_ATTEMPTS):
+        offset = np.asarray(START_OFFSET) * sign + rng.normal(0.0, START_SPREAD, size=len(arm.rest))
+        q = np.clip(arm.rest + offset, arm.lower, arm.upper)
+        world.set_joint_positions(q)
+        if not world.arm_contacts():
+            return q
+    world.set_joint_positions(arm.rest)
+    return np.asarray(arm.rest, float)
 
 
 def _numbers(value: Any, name: str) -> np.ndarray:
@@ -141,7 +161,8 @@ def model_summary(model: TaskModel, demo_ids: Sequence[int], seed: int) -> dict[
         "demonstrations": list(demo_ids),
         "seed": seed,
         "duration": float(model.t[-1] - model.t[0]),
-        "explanation": f"{what} matters most, at the {part} of the motion (weight {weights[top]:.2f}).",
+        "explanation": f"{what} matters most, at the {part} of the motion "
+        f"({weights[top] / max(sum(weights.values()), 1e-12):.0%} of the importance).",
         "trained": time.time(),
     }
 
@@ -214,6 +235,7 @@ def reproduction_record(
         "H": float(reproduction.H),
         "H_per_frame": {f: float(h) for f, h in reproduction.H_per_frame.items()},
         "gamma": None if reproduction.gamma is None else float(reproduction.gamma),
+        "out_of_reach": "out of reach" in str(getattr(reproduction, "reason", "") or ""),
         **{k: v for k, v in outcome.items() if k != "simulated_hand_path"},
         "created": time.time(),
     }

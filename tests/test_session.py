@@ -281,3 +281,38 @@ def test_a_job_running_when_the_process_dies_is_reported_interrupted(tmp_path: P
     assert job["status"] == "interrupted" and len(job["trials"]) >= 3 and job["best_reward"] is not None
     assert len(again.demonstrations) == 1 and again.model is not None
     assert Store(tmp_path).load_json(s.id, f"runs/{job_id}.json")["status"] == "interrupted"
+
+
+def test_new_start_moves_the_arm_near_rest_seeded_and_records_nothing(manager: SessionManager) -> None:
+    s = manager.create()
+    arm = load_robot("hoap3").arm("right")
+    first = s.new_start(seed=3)["joint_angles"]
+    again = s.new_start(seed=3)["joint_angles"]
+    other = s.new_start(seed=4)["joint_angles"]
+    assert first == pytest.approx(again) and not np.allclose(first, other)
+    assert np.all(np.abs(np.array(first) - arm.rest) < 1.5)  # near rest (offset + 0.15 rad spread)
+    with s.lock:
+        assert not s.world().arm_contacts()  # clear of the table and the box
+    assert not s.demonstrations and not s.recording_state()["recording"]
+    s.start_recording()
+    with pytest.raises(Conflict):
+        s.new_start(seed=5)
+
+
+def test_a_box_out_of_reach_is_reported_by_try_and_by_practice(tmp_path: Path) -> None:
+    m = SessionManager(Store(tmp_path), recording=False)
+    try:
+        s = m.create()
+        s.auto_demonstrate(3, seed=1)
+        s.train(components=2)
+        objects = [o.to_dict() for o in s.scene]
+        objects[0]["position"] = [0.18, 0.089, 0.325]  # across the table, on the other arm's side
+        s.set_scene(objects)
+        rep = s.reproduce("ds")
+        assert rep["out_of_reach"] and not rep["success"]
+        job = s.start_relearning(budget=5)
+        wait_for(lambda: s.job(job["id"])["status"] != "running")
+        done = s.job(job["id"])
+        assert done["status"] == "failed" and "out of reach" in done["error"] and not done["trials"]
+    finally:
+        m.close()

@@ -21,9 +21,10 @@ from studio.api.security import SecurityMiddleware, Settings
 from studio.session import Session, SessionManager
 from studio.store import Store
 from studio.ui import app_shell, gate
-from studio.ui.panels import normalised
+from studio.ui.actions import OUT_OF_REACH, curve_data, plain_error
+from studio.ui.panels import PRACTICE_BUDGET, joint_label, normalised, plural, relative_weights
 from studio.ui.studio import StudioUI
-from studio.ui.teach import HANDLE, OBJECT_HANDLES, ray_on_table
+from studio.ui.teach import HANDLE, OBJECT_HANDLES, gizmo_offset, ray_on_table
 
 OWN_PAGE = {"host": "127.0.0.1:8000", "cookie": "studio_token=secret-token"}
 """What the browser sends with the page's websocket once ``/viser/?token=...`` has set the cookie."""
@@ -101,7 +102,7 @@ def test_record_stop_slider_dropdown_and_relearn(studio: StudioUI) -> None:
         session = session_of(studio, browser)
         browser.click_button("Record")
         wait_for(lambda: session.recording_state()["recording"])
-        browser.set_gui_value("r_elbow [deg]", -60.0)  # a joint slider moves the hand
+        browser.set_gui_value("elbow [deg]", -60.0)  # a joint slider moves the hand
         time.sleep(0.6)
         browser.click_button("Stop")
         wait_for(lambda: len(session.demonstrations) == 1)
@@ -125,18 +126,20 @@ def test_record_stop_slider_dropdown_and_relearn(studio: StudioUI) -> None:
 
         box = session.scene["box"].position.copy()
         start = len(browser.messages)
-        gizmo = f"{OBJECT_HANDLES}/box"
-        browser.drag(gizmo, np.linspace(box, box + [0.03, -0.03, 0.0], 6), rate_hz=20.0)
+        gizmo, beside = f"{OBJECT_HANDLES}/box", gizmo_offset(session.scene["box"])
+        assert beside[1] < -0.06  # the box's gizmo sits at its side, not on the hand's
+        browser.drag(gizmo, np.linspace(box, box + [0.03, -0.03, 0.0], 6) + beside, rate_hz=20.0)
         browser.wait_for(lambda m: m.get("name") == "/plan", start=start)  # the plan followed the box live
         wait_for(lambda: len(session.reproductions) == 1)  # on release: stored and reproduced
         assert session.scene["box"].position[:2] == pytest.approx(box[:2] + [0.03, -0.03], abs=1e-6)
-        assert session.reproductions[0]["method"] == "potential-field"
+        assert session.reproductions[0]["method"] == "ds"  # the default: the system practice relearns
 
         browser.set_gui_value("Trials", 40)
         browser.click_button("Let it practise")
         wait_for(lambda: session.list_jobs())
         job = session.list_jobs()[-1]
         assert job["status"] == "running" and job["budget"] == 40
+        assert job["options"]["stop_on_success"] is False  # the whole budget: the curve shows the rise
         wait_for(lambda: browser.gui[browser.gui_uuid("Cancel")].get("disabled") is False)
         wait_for(lambda: len(session.job(job["id"])["trials"]) >= 2)
         browser.click_button("Cancel")
@@ -146,7 +149,7 @@ def test_record_stop_slider_dropdown_and_relearn(studio: StudioUI) -> None:
         assert session_of(studio, reloaded).id == session.id
 
         def curve_length() -> int | None:
-            curves = [e for e in reloaded.gui.values() if e.get("title") == "Reward per trial"]
+            curves = [e for e in reloaded.gui.values() if str(e.get("title")).startswith("Reward per trial")]
             return len(curves[0]["data"][1]) if curves else None
 
         reloaded.wait_until(lambda: curve_length() == trials)  # the reward curve is redrawn from the session
@@ -280,3 +283,68 @@ def test_a_connection_from_another_site_is_refused_without_token(studio: StudioU
     own = f"http://127.0.0.1:{studio.server.get_port()}"
     with FakeBrowser.connect(f"ws://127.0.0.1:{studio.server.get_port()}/", origin=own) as browser:
         browser.wait_for_gui("Record", timeout=20.0)  # viser's own page is served
+
+
+def status_text(browser: FakeBrowser) -> str:
+    texts = [str(e.get("_markdown")) for e in browser.gui.values() if e.get("_markdown")]
+    return next((t for t in texts if "Session `" not in t and "Thesis words" not in t), "")
+
+
+def test_the_arm_stays_where_it_was_let_go_and_new_start_moves_it(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        assert "New start" in status_text(browser)  # the hint says how to vary the starts
+        browser.wait_until(lambda: HANDLE in browser.owners)
+        with session.lock:
+            hand = session.world().hand_position()
+        browser.drag(HANDLE, np.linspace(hand, hand + [0.0, -0.03, 0.08], 24), rate_hz=20.0)  # up
+        wait_for(lambda: len(session.demonstrations) == 1)
+        with session.lock:
+            released = session.world().hand_position()
+        assert released[2] > hand[2] + 0.05
+        time.sleep(1.5)  # the live worker lets the arm settle after the release
+        with session.lock:
+            session.world().step(2.0)
+            held = session.world().hand_position()
+        assert np.linalg.norm(held - released) < 0.01  # it did not sink back
+        browser.wait_until(lambda: status_text(browser).startswith("1 demonstration."))
+
+        before = session.recording_state()["joint_angles"]
+        browser.click_button("New start")
+        wait_for(lambda: not np.allclose(session.recording_state()["joint_angles"], before))
+        assert len(session.demonstrations) == 1  # nothing recorded
+        q = session.recording_state()["joint_angles"]
+        shoulder = browser.gui_uuid("shoulder pitch [deg]")  # the sliders show the new posture
+        browser.wait_until(lambda: abs(browser.gui[shoulder]["value"] - np.degrees(q[0])) < 0.1)
+    with open_browser(studio, f"/{studio.secret}/s/{session.id}") as reloaded:  # the status says so
+        session_of(studio, reloaded)
+        reloaded.wait_until(lambda: status_text(reloaded).startswith("1 demonstration."))
+
+
+def test_practice_words_are_plain_and_the_defaults_show_learning(studio: StudioUI) -> None:
+    assert plain_error("InvalidInput: goal: out of reach, the closest hand position stays 0.144 m") == (
+        OUT_OF_REACH
+    )
+    assert plural(1, "trial") == "1 trial" and plural(3, "trial") == "3 trials"
+    assert sum(
+        relative_weights({"joints": 0.19, "hand": 0.38, "object:box": 0.57}).values()
+    ) == pytest.approx(1.0)
+    assert joint_label("r_shoulder_pitch") == "shoulder pitch [deg]" and PRACTICE_BUDGET == 200
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        assert browser.gui[browser.gui_uuid("Trials")]["value"] == PRACTICE_BUDGET
+        actions = studio.lives[session.id].views[0].actions
+        failed = {"id": "j", "status": "failed", "error": "InvalidInput: goal: out of reach, 0.1 m",
+                  "trials": [], "best_trial": None}  # fmt: skip
+        words = actions.practice_words(failed)
+        assert OUT_OF_REACH in words and "None" not in words and "Playing" not in words
+        trials = [{"index": k, "reward": -10.0 + k, "success": k >= 2} for k in range(PRACTICE_BUDGET)]
+        done = {"id": "k", "status": "done", "error": None, "trials": trials, "best_trial": len(trials) - 1}
+        assert actions.practice_words(done).startswith(f"Practice done: {len(trials)} trials.")
+        assert "first at trial 3" in actions.practice_words(done)
+        _, rewards, best = curve_data([-5.0, -7.0, -2.0, -3.0])
+        assert best.tolist() == [-5.0, -5.0, -2.0, -2.0] and rewards[1] == -7.0  # best so far rises
+        actions.show_result({"success": False, "out_of_reach": True, "reached_distance": 0.119, "H": 4.1,
+                             "method": "ds", "collided_with": []})  # fmt: skip
+        browser.wait_until(lambda: OUT_OF_REACH in status_text(browser))
+        assert "Cost H" not in status_text(browser) and "Missed" not in status_text(browser)

@@ -25,6 +25,8 @@ from studio.ui.panels import (
     TASK_LABELS,
     frame_words,
     normalised,
+    plural,
+    relative_weights,
 )
 
 if TYPE_CHECKING:
@@ -33,6 +35,31 @@ if TYPE_CHECKING:
 
 def _label_of(mapping: dict[str, Any], value: Any) -> str:
     return next(label for label, v in mapping.items() if v == value)
+
+
+OUT_OF_REACH = "The box is out of the arm's reach: move it closer to the robot."
+
+
+def curve_data(rewards: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Trial numbers, rewards and the best reward so far (the curve that rises as it learns)."""
+    r = np.asarray(rewards, float)
+    return np.arange(r.size, dtype=float), r, np.maximum.accumulate(r)
+
+
+def curve_title(rewards: list[float]) -> str:
+    """The reward curve's title with its last and best values (the numbers without hovering)."""
+    return f"Reward per trial (last {rewards[-1]:.1f}, best {max(rewards):.1f})"
+
+
+def plain_error(error: str | None) -> str:
+    """A failed job's error as a sentence that says what to do."""
+    text = str(error or "")
+    if "out of reach" in text:
+        return OUT_OF_REACH
+    if "touches" in text or "enclose" in text:
+        detail = text.split(": ", 1)[-1]
+        return f"The arm cannot start from here ({detail}): press **New start** or move the obstacle."
+    return f"Practice stopped with an error: {text or 'unknown'}."
 
 
 class Actions:
@@ -44,6 +71,7 @@ class Actions:
         self._normalising = False
         self._hand_closed = False
         self.job_id: str | None = None
+        self.starts = 0
         self.compare: dict[str, list[float]] = {}
 
     def wire(self) -> None:
@@ -52,11 +80,14 @@ class Actions:
         c, g = self.c, self.view.guarded
         c["record"].on_click(lambda _: self.live.command(g(self.session.start_recording)))
         c["stop"].on_click(lambda _: self.live.command(g(self.session.stop_recording)))
+        c["new_start"].on_click(lambda _: self.live.command(g(self.new_start)))
+        c["auto_record"].value = self.live.auto_record
+        c["auto_record"].on_update(lambda _: setattr(self.live, "auto_record", c["auto_record"].value))
         c["auto"].on_click(g(lambda _: self.session.auto_demonstrate(4, seed=int(time.time()) % 1000)))
         c["hand"].on_click(lambda _: self.live.command(g(self.toggle_hand)))
         c["delete_demo"].on_click(g(lambda _: self.session.delete_demonstration(self._demo_index())))
         for slider in c["joints"]:
-            slider.on_update(g(lambda _: self.joints_moved()))
+            slider.on_update(g(lambda event: event.client is not None and self.joints_moved()))
         c["robot"].value = _label_of(ROBOT_LABELS, self.session.robot)
         c["arm"].value = self.session.arm
         c["task"].value = _label_of(TASK_LABELS, self.session.task)
@@ -92,12 +123,27 @@ class Actions:
         if not self.view.watch:
             self.c["record"].disabled = self.view.recording
             self.c["stop"].disabled = not self.view.recording
+        count = len(self.session.demonstrations)
         self.view.panels.status.content = (
             "**Recording**: move the hand through the task, then let go (or press Stop)."
             if self.view.recording
-            else f"{len(self.session.demonstrations)} demonstration(s). Do 4-6, then open **Learn** and "
-            "press **Teach**."
+            else f"{plural(count, 'demonstration')}. Do 4-6 (press **New start** before each), then open "
+            "**Learn** and press **Teach**."
+            if count
+            else self.view.panels.hint
         )
+
+    def new_start(self) -> None:
+        """Move the arm to a new start posture (seeded by the count of new starts in this view)."""
+        self.starts += 1
+        state = self.session.new_start(seed=self.starts)
+        self.show_posture(state["joint_angles"])
+        self.live.push_poses(force=True)
+
+    def show_posture(self, q: list[float]) -> None:
+        """Set the joint sliders to the arm's posture ``q`` [rad] (their callbacks ignore it)."""
+        for slider, angle in zip(self.c.get("joints", []), q, strict=False):
+            slider.value = float(np.clip(round(angle * DEG, 1), slider.min, slider.max))
 
     def toggle_hand(self) -> None:
         self._hand_closed = not self._hand_closed
@@ -192,8 +238,12 @@ class Actions:
     def show_learned(self, info: dict[str, Any] | None) -> None:
         if info is None:
             return
-        weights = ", ".join(f"{frame_words(f)} {w:.2f}" for f, w in info["frame_weights"].items())
-        text = f"**What it learned:** {info['explanation']}\n\nHow much each view matters: {weights}."
+        shares = relative_weights(info["frame_weights"])
+        weights = ", ".join(f"{frame_words(f)} {w:.0%}" for f, w in shares.items())
+        text = (
+            f"**What it learned:** {info['explanation']}\n\nHow much each view matters (relative "
+            f"importance, sums to 100%): {weights}."
+        )
         self.view.panels.status.content = text + " Now press **Try it**."
         if not self.view.watch:
             self.c["learned"].content = text
@@ -205,7 +255,7 @@ class Actions:
 
     def reproduce(self) -> None:
         imitator = self.imitator()
-        method = METHOD_LABELS[self.c["method"].value] if not self.view.watch else "gamma-ik"
+        method = METHOD_LABELS[self.c["method"].value] if not self.view.watch else "ds"
         if (
             imitator is not None
         ):  # The imitator starts from its own compromise posture, with a chapter-3 method.
@@ -222,9 +272,17 @@ class Actions:
             self.session.reproduce(method=method, start=None)
 
     def show_result(self, data: dict[str, Any]) -> None:
-        verdict = "It worked." if data["success"] else f"Missed by {100 * data['reached_distance']:.1f} cm"
-        hit = f" It touched {', '.join(data['collided_with'])}." if data.get("collided_with") else ""
-        text = f"**{verdict}**{hit} Cost H = {data['H']:.3f} ({data['method']})."
+        if data.get("out_of_reach"):
+            verdict = OUT_OF_REACH
+        elif data["success"]:
+            verdict = "It worked."
+        else:
+            verdict = f"It missed the box by {100 * data['reached_distance']:.1f} cm."
+        hit = f" It touched the {', the '.join(data['collided_with'])}." if data.get("collided_with") else ""
+        text = f"**{verdict}**{hit}"
+        self.view.panels.expert.content = (
+            f"Last reproduction: cost H = {data['H']:.3f} (3.29), method {data['method']}."
+        )
         if data.get("imitator"):
             who = _label_of(IMITATOR_LABELS, data["imitator"])
             costs = ", ".join(f"{frame_words(f)} {h:.2f}" for f, h in data["H_per_frame"].items())
@@ -232,7 +290,7 @@ class Actions:
                 f"**{who} imitated the teacher** ({_label_of(IMITATOR_LABELS, self.session.robot)}); its "
                 f"hand path is drawn. {text} How far it is from each view (0 = as taught): {costs}."
             )
-        if not data["success"]:
+        if not data["success"] and not data.get("out_of_reach"):
             text += " Press **Let it practise** (Practise tab)."
         self.view.panels.status.content = text
         if not self.view.watch:
@@ -243,8 +301,8 @@ class Actions:
         c = self.c
         method = method or RELEARNING_LABELS[c["relearn_method"].value]
         job = self.session.start_relearning(
-            method=method, budget=int(c["budget"].value), seed=int(c["seed"].value)
-        )
+            method=method, budget=int(c["budget"].value), seed=int(c["seed"].value), stop_on_success=False
+        )  # the whole budget: the best-so-far curve shows it improving after the first success
         self.job_id = job["id"]
         return job["id"]
 
@@ -253,35 +311,58 @@ class Actions:
         if kind == "job_started":
             self.job_id = data["id"]
             p.progress.visible, p.progress.value = True, 0.0
-            p.curve.data = (np.zeros(1), np.zeros(1))
+            p.curve.data = (np.zeros(1), np.zeros(1), np.zeros(1))
+            p.curve.scales = {"x": {"time": False, "range": (0.0, float(data["budget"]))}}
+            p.curve.title = "Reward per trial"
             method = _label_of(RELEARNING_LABELS, data["method"])
             p.status.content = f"Practising with {method}: watch the trials (faded) and the best (bright)."
         if not self.view.watch:
             self.c["cancel"].disabled = kind == "job_done"
             self.c["relearn"].disabled = kind != "job_done"
-        trials = self.live.trials.get(data.get("job") or data.get("id") or "", [])
+        job_id = data.get("job") or data.get("id") or ""
+        trials = self.live.trials.get(job_id, [])
         if trials:
-            p.curve.data = (np.array([t[0] for t in trials], float), np.array([t[1] for t in trials], float))
+            p.curve.data = curve_data([t[1] for t in trials])
+            p.curve.title = (
+                f"Reward per trial (last {trials[-1][1]:.1f}, best {max(t[1] for t in trials):.1f})"
+            )
         if kind == "trial" and self.job_id is not None:
             budget = self.session.job(self.job_id)["budget"]
             p.progress.value = min(100.0, 100.0 * len(trials) / budget)
         if kind == "job_done":
             p.progress.value = 100.0
-            verdict = "succeeded" if data["success"] else "did not succeed yet"
-            best = data["best_reward"]
-            p.status.content = (
-                f"Practice {data['status']} after {len(data['trials'])} trials: it {verdict} "
-                f"(best reward {best if best is None else round(best, 3)}). Playing the best one."
-            )
+            p.status.content = self.practice_words(data)
             self.compare[data["method"]] = [t["reward"] for t in data["trials"]]
             self._plot_compare()
 
-    def show_job(self, job: dict[str, Any]) -> None:
+    def practice_words(self, job: dict[str, Any]) -> str:
+        """What a finished practice did, in plain words."""
+        if job["status"] == "failed":
+            return f"**{plain_error(job.get('error'))}**"
+        count = plural(len(job["trials"]), "trial")
+        first = next((t["index"] for t in job["trials"] if t["success"]), None)
+        if job["status"] == "cancelled":
+            head = f"Practice cancelled after {count}."
+        elif job["status"] == "interrupted":
+            head = f"Practice interrupted after {count}."
+        else:
+            head = f"Practice done: {count}."
+        if first is not None:
+            return f"{head} **It succeeded** first at trial {first + 1}; the robot now plays its best trial."
+        if job["best_trial"] is not None:
+            return f"{head} It did not succeed yet; the robot plays its best try. Try more trials."
+        return f"{head} It did not succeed yet."
+
+    def show_job(self, job: dict[str, Any], words: bool = True) -> None:
         """The latest relearning job as a browser that (re)connects sees it: its reward curve and state."""
         p, running = self.view.panels, job["status"] == "running"
         rewards = [t["reward"] for t in job["trials"]]
+        p.curve.scales = {"x": {"time": False, "range": (0.0, float(job["budget"]))}}
         if rewards:
-            p.curve.data = (np.arange(len(rewards), dtype=float), np.array(rewards, float))
+            p.curve.data = curve_data(rewards)
+            p.curve.title = curve_title(rewards)
+        if words and not running:
+            p.status.content = self.practice_words(job)
         p.progress.visible, p.progress.value = True, min(100.0, 100.0 * len(rewards) / job["budget"])
         self.job_id = job["id"] if running else None
         if not self.view.watch:

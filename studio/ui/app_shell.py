@@ -22,9 +22,10 @@ ASSETS = Path(__file__).resolve().parent.parent.parent / "frontend_assets"
 
 TITLE = "RbD Studio"
 BRAND_COLOUR = (31, 119, 180)
-CAMERA_POSITION = (0.95, -0.65, 0.75)
-"""Initial viewpoint [m], in front of the robot (x forward, y left, z up) and to its right."""
-CAMERA_LOOK_AT = (0.15, 0.0, 0.3)
+CAMERA_POSITION = (0.68, -0.48, 0.66)
+"""Initial viewpoint [m], in front of the robot (x forward, y left, z up) and to its right, close enough
+that the robot and the table top fill most of the view."""
+CAMERA_LOOK_AT = (0.14, -0.04, 0.36)
 
 StudioUrl = Callable[[Request], str]
 

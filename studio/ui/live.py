@@ -35,6 +35,8 @@ SETTLE_TIME = 1.0
 """The arm keeps being simulated this long after the hand is let go [s], so it comes to rest."""
 PLAYBACK_STEP = 0.02
 """Time between the points of a relearning trial's hand path when the best one is played [s]."""
+PLAN_METHOD = "ds"
+"""The method of the live plan: the one "Try it" uses by default."""
 MOVED = 1e-5
 """A body moved when its position changed by more than this [m]."""
 
@@ -63,7 +65,8 @@ def planning_model(session: Any) -> Any:
 
 def preview_path(session: Any, scene: Scene, plan_model: Any = None) -> np.ndarray:
     """The hand path (T, 3) the trained model would take in ``scene`` from the demonstrations' start: the
-    potential-field method (chapter 5), else gamma-IK (3.33-3.40) on arrays alone. ``plan_model``
+    dynamical system of chapter 4 (the studio's default, which practice relearns), else gamma-IK
+    (3.33-3.40) on arrays alone. ``plan_model``
     (:func:`planning_model`) replaces the session's model for the rollout. Nothing is stored: this is the
     live answer to a dragged object."""
     with session.lock:
@@ -72,7 +75,7 @@ def preview_path(session: Any, scene: Scene, plan_model: Any = None) -> np.ndarr
     inputs = {"robot": robot, "arm": side, "scene": scene, "demonstrations": demonstrations,
               "model": model if plan_model is None else plan_model}  # fmt: skip
     try:
-        result = session.rollout.reproduce_ds(**inputs, method="potential-field", start=None, seed=0)
+        result = session.rollout.reproduce_ds(**inputs, method=PLAN_METHOD, start=None, seed=0)
     except StudioError:
         objects = {o.name: o.position for o in scene}
         result = reproduce(model, {side: load_robot(robot).arm(side)}, None, objects, "gamma-ik")
@@ -106,6 +109,8 @@ class SessionLive:
         self._preview_wake = threading.Event()
         self._stop = threading.Event()
         self.frames_sent = 0
+        self.auto_record = True
+        """"Record each drag", kept per session so that a reload shows it as it was left."""
         self.trials: dict[str, list[tuple[int, float, np.ndarray]]] = {}
         self._unsubscribe = session.subscribe(self._fan_out)
         self._threads = [
@@ -157,9 +162,13 @@ class SessionLive:
 
     # --- inputs (cheap: safe from viser's event loop) ----------------------------------------------------
     def drag_to(self, position: Sequence[float]) -> None:
-        """The latest hand target [m]; the worker applies it at its next tick."""
+        """The latest hand target [m]; the worker applies it at its next tick.
+
+        The target is copied: viser updates a gizmo's position array in place when the view moves the
+        gizmo onto the hand, and a target aliasing it would follow the hand as it sags (the arm would sink).
+        """
         with self._target_lock:
-            self._target = np.asarray(position, dtype=float)
+            self._target = np.array(position, dtype=float)
             self._held = True
             self._playback = []
 

@@ -26,8 +26,8 @@ PLACE_LABELS = {
 }
 RELEARNING_LABELS = {"Taguchi": "taguchi", "NAC": "nac", "CMA-ES": "cmaes"}
 METHOD_LABELS = {
-    "potential field (avoids obstacles)": "potential-field",
-    "dynamical system": "ds",
+    "dynamical system (practice teaches it to avoid obstacles)": "ds",
+    "potential field (avoids obstacles by itself)": "potential-field",
     "learned dynamical system": "learned-ds",
     "gamma-IK": "gamma-ik",
     "constraint-based IK": "constraint-ik",
@@ -39,9 +39,12 @@ FRAME_LABELS = {
 }
 ALPHA_LABELS = ("Weight: posture", "Weight: hand path", "Weight: hand to objects")
 HINT = (
-    "**Grab the robot's hand** (the arrows at its hand) **and show it how to put its hand into the box.** "
-    "Do it 4-6 times, from different starts. Each drag is one demonstration."
+    "**Grab the robot's hand** (the big arrows at its hand) **and show it how to put its hand into the "
+    "box.** Each drag is one demonstration. Do it 4-6 times: press **New start**, then drag the hand into "
+    "the box."
 )
+PRACTICE_BUDGET = 200
+"""Default number of practice trials: enough for the reward curve to show the rise (chapter 4)."""
 EXPERT = """**Thesis words** (Guenter, EPFL 2009)
 
 - *Frames*: the task is encoded in several reference frames: joint angles, hand position, hand relative
@@ -67,7 +70,9 @@ class Panels:
     curve: viser.GuiUplotHandle
     progress: viser.GuiProgressBarHandle
     compare_curve: viser.GuiUplotHandle
+    expert: viser.GuiMarkdownHandle
     controls: dict[str, Any] = field(default_factory=dict)
+    hint: str = HINT
 
 
 def _curve(gui: viser.GuiApi, title: str, series: tuple[str, ...]) -> viser.GuiUplotHandle:
@@ -100,6 +105,11 @@ def build_panels(gui: viser.GuiApi, joint_names: tuple[str, ...], lower: np.ndar
                 "Record", icon=viser.Icon.PLAYER_RECORD, hint="Start a demonstration"
             )
             c["stop"] = gui.add_button("Stop", disabled=True, hint="End the demonstration and keep it")
+            c["new_start"] = gui.add_button(
+                "New start",
+                icon=viser.Icon.ARROW_BACK_UP,
+                hint="Moves the arm to another start posture near rest (nothing is recorded)",
+            )
             c["auto"] = gui.add_button(
                 "Show me (auto-demonstrate)", hint="A scripted teacher records 4 demonstrations (4.6)"
             )
@@ -109,11 +119,13 @@ def build_panels(gui: viser.GuiApi, joint_names: tuple[str, ...], lower: np.ndar
             with gui.add_folder("Joint sliders", expand_by_default=False):
                 c["joints"] = [
                     gui.add_slider(
-                        f"{name} [deg]",
-                        min=float(lo * DEG),
-                        max=float(hi * DEG),
+                        joint_label(name),
+                        min=float(np.ceil(lo * DEG)),
+                        max=float(np.floor(hi * DEG)),
                         step=0.5,
-                        initial_value=float(np.clip(v, lo, hi) * DEG),
+                        initial_value=round(
+                            float(np.clip(v * DEG, np.ceil(lo * DEG), np.floor(hi * DEG))), 1
+                        ),
                         hint="Moves the hand to where this posture puts it (keyboard: arrows)",
                     )  # fmt: skip
                     for name, lo, hi, v in zip(joint_names, lower, upper, q, strict=True)
@@ -159,7 +171,9 @@ def build_panels(gui: viser.GuiApi, joint_names: tuple[str, ...], lower: np.ndar
                 tuple(RELEARNING_LABELS),
                 hint="Taguchi: orthogonal arrays (4.7); NAC: eNAC (4.5)",
             )
-            c["budget"] = gui.add_number("Trials", 30, min=1, max=1000, step=1, hint="Budget of rollouts")
+            c["budget"] = gui.add_number(
+                "Trials", PRACTICE_BUDGET, min=1, max=1000, step=1, hint="Budget of rollouts"
+            )
             c["seed"] = gui.add_number("Seed", 0, min=0, max=1_000_000, step=1)
             c["relearn"] = gui.add_button("Let it practise", icon=viser.Icon.REPEAT, color="orange")
             c["cancel"] = gui.add_button("Cancel", disabled=True)
@@ -172,12 +186,13 @@ def build_panels(gui: viser.GuiApi, joint_names: tuple[str, ...], lower: np.ndar
             )
             c["rerun"] = gui.add_button("Download Rerun recording", icon=viser.Icon.DOWNLOAD)
     progress = gui.add_progress_bar(0.0, visible=False)
-    curve = _curve(gui, "Reward per trial", ("reward",))
+    curve = _curve(gui, "Reward per trial", ("reward", "best so far"))
     compare_curve = _curve(gui, "Compare methods", tuple(RELEARNING_LABELS))
     compare_curve.visible = False
     with gui.add_folder("Expert", expand_by_default=False):
         gui.add_markdown(EXPERT)
-    return Panels(tabs, session_info, status, curve, progress, compare_curve, c)
+        expert = gui.add_markdown("")
+    return Panels(tabs, session_info, status, curve, progress, compare_curve, expert, c)
 
 
 def normalised(values: list[float], changed: int, value: float) -> list[float]:
@@ -191,6 +206,22 @@ def normalised(values: list[float], changed: int, value: float) -> list[float]:
     for k in others:
         out[k] = (1.0 - value) * (values[k] / rest if rest > 1e-9 else 1.0 / len(others))
     return out
+
+
+def joint_label(name: str) -> str:
+    """A joint slider's label in plain words: ``r_shoulder_pitch`` -> ``shoulder pitch [deg]``."""
+    return f"{name.removeprefix('r_').removeprefix('l_').replace('_', ' ')} [deg]"
+
+
+def plural(count: int, noun: str) -> str:
+    """``1 trial``, ``2 trials``."""
+    return f"{count} {noun}{'' if count == 1 else 's'}"
+
+
+def relative_weights(weights: dict[str, float]) -> dict[str, float]:
+    """The learned frame weights (3.27) as relative importance that sums to 1."""
+    total = sum(weights.values())
+    return {f: (w / total if total > 0 else 1.0 / len(weights)) for f, w in weights.items()}
 
 
 def frame_words(frame: str) -> str:

@@ -31,6 +31,17 @@ DEFAULT_SIZES = {
     "forbidden": (0.10, 0.10, 0.10),
 }
 """Size [m] of a newly placed object of each kind."""
+HAND_GIZMO = 0.12
+"""Size of the hand's gizmo [m]: the biggest handle in the view, the one to grab first."""
+OBJECT_GIZMO = 0.045
+"""Size of an object's gizmo [m], drawn at the object's side so it never hides the hand's."""
+GIZMO_GAP = 0.03
+"""Gap between an object's side and its gizmo [m]."""
+
+
+def gizmo_offset(obj: SceneObject) -> np.ndarray:
+    """Where an object's gizmo sits relative to its centre [m]: beside it, on the camera's side (-y)."""
+    return np.array([0.0, -(float(obj.size[1]) / 2 + GIZMO_GAP), 0.0])
 
 
 def ray_on_table(origin: np.ndarray, direction: np.ndarray, height: float) -> np.ndarray | None:
@@ -54,14 +65,14 @@ class Teaching:
         with self.session.lock:
             hand = self.session.world().hand_position()
         self.handle = self.client.scene.add_transform_controls(
-            HANDLE, scale=0.08, position=hand, disable_rotations=True, depth_test=False, line_width=3.0
+            HANDLE, scale=HAND_GIZMO, position=hand, disable_rotations=True, depth_test=False, line_width=3.0
         )
         self.handle.on_update(self._on_hand)
         self.client.scene.on_click()(view.guarded(self._on_click))
 
     # --- the hand --------------------------------------------------------------------------------------
     async def _on_hand(self, event: viser.TransformControlsEvent) -> None:
-        position = np.asarray(event.target.position, dtype=float)
+        position = np.array(event.target.position, dtype=float)  # a copy: follow() rewrites it in place
         if event.phase == "start":
             self.held = True
             auto = self.view.controls["auto_record"].value and not self.view.recording
@@ -88,15 +99,15 @@ class Teaching:
         self.objects = {}
         for obj in objects:
             handle = self.client.scene.add_transform_controls(
-                f"{OBJECT_HANDLES}/{obj.name}", scale=0.06, position=obj.position, disable_rotations=True,
-                depth_test=False, line_width=2.0,
+                f"{OBJECT_HANDLES}/{obj.name}", scale=OBJECT_GIZMO, position=obj.position + gizmo_offset(obj),
+                disable_rotations=True, depth_test=False, line_width=2.0,
             )  # fmt: skip
-            handle.on_update(self._on_object(obj.name))
+            handle.on_update(self._on_object(obj.name, gizmo_offset(obj)))
             self.objects[obj.name] = handle
 
-    def _on_object(self, name: str) -> Callable[[viser.TransformControlsEvent], Any]:
+    def _on_object(self, name: str, offset: np.ndarray) -> Callable[[viser.TransformControlsEvent], Any]:
         async def moved(event: viser.TransformControlsEvent) -> None:
-            position = np.asarray(event.target.position, dtype=float)
+            position = np.array(event.target.position, dtype=float) - offset
             scene = self.session.scene
             if name not in scene:
                 return

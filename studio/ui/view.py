@@ -160,6 +160,7 @@ class ClientView:
     def redraw_all(self) -> None:
         self.draw_objects()
         self.draw_demonstrations()
+        self.actions.recording_changed()  # the status and the Record buttons as the session has them
         with self.session.lock:
             model = self.session.model
             arrays = model_arrays(model, self.session.scene) if model is not None else None
@@ -167,9 +168,6 @@ class ClientView:
         if arrays is not None:
             self.draw_model(arrays)
             self.actions.show_learned(self.session.model_info)
-        jobs = self.session.list_jobs()
-        if jobs:
-            self.actions.show_job(jobs[-1])
         if last is not None:
             try:
                 bundle, _ = self.session.store.load_array_bundle(
@@ -179,6 +177,10 @@ class ClientView:
                 self.actions.show_result(last)
             except StudioError:
                 pass
+        jobs = self.session.list_jobs()
+        if jobs:  # its words replace the reproduction's when it is the newer
+            newer = last is None or jobs[-1].get("created", 0.0) >= last.get("created", 0.0)
+            self.actions.show_job(jobs[-1], words=newer)
 
     def draw_objects(self) -> None:
         objects = list(self.session.scene)
