@@ -2,8 +2,10 @@
 
 Prints: the rate of arm pose updates a browser receives while the hand is dragged at 20 Hz; the latency
 from a drag update to the first arm pose after it; the time from moving an obstacle's gizmo to the
-recomputed plan (potential field, studio.rollout) arriving; and, with Chromium, page load to interactive.
-Saves ``docs/studio-relearning.png``: the studio mid-relearning (box task, an obstacle, Taguchi trials).
+recomputed plan arriving (the studio's default method: the dynamical system of chapter 4, studio.rollout);
+and, with Chromium, page load to interactive. The reproduction with the obstacle uses that method too.
+Saves ``docs/studio-relearning.png``: the studio mid-relearning (box task, an obstacle, Taguchi trials), seen
+from the studio's own default camera.
 
 Run: ``.venv/bin/python benchmarks/bench_studio.py``
 """
@@ -32,6 +34,7 @@ from studio.exceptions import StudioError  # noqa: E402
 from studio.session import SessionManager  # noqa: E402
 from studio.store import Store  # noqa: E402
 from studio.ui import app_shell, gate  # noqa: E402
+from studio.ui.live import PLAN_METHOD  # noqa: E402
 from studio.ui.studio import StudioUI  # noqa: E402
 from studio.ui.teach import HANDLE, OBJECT_HANDLES  # noqa: E402
 
@@ -40,8 +43,6 @@ OBSTACLE_OFFSETS = [
     np.array(d) for d in ((0.06, 0.0, 0.0), (0.07, 0.03, 0.0), (0.0, -0.07, 0.0), (0.07, -0.04, 0.0))
 ]
 """Places beside the box [m] tried for the obstacle: the first in the learned approach's way is used."""
-SCREENSHOT_CAMERA = ((0.72, -0.55, 0.68), (0.18, -0.1, 0.38))
-"""Camera position and look-at point of the screenshot [m]."""
 
 
 def serve(ui: StudioUI) -> tuple[uvicorn.Server, str]:
@@ -96,7 +97,8 @@ def drag_figures(address: str, manager: SessionManager) -> None:
 
 
 def prepared(manager: SessionManager) -> object:
-    """A trained box-task session with an obstacle beside the box that makes the first reproduction fail."""
+    """A trained box-task session with an obstacle beside the box that makes the first reproduction fail
+    (with :data:`~studio.ui.live.PLAN_METHOD`, the method "Try it" and the live plan use by default)."""
     session = manager.create()
     session.auto_demonstrate(4, seed=1)
     session.train(components=3)
@@ -106,7 +108,7 @@ def prepared(manager: SessionManager) -> object:
         obstacle = {**OBSTACLE, "position": (box + offset + [0, 0, 0.1]).tolist()}
         try:
             session.set_scene([*plain, obstacle])
-            failed = not session.reproduce("potential-field")["success"]
+            failed = not session.reproduce(PLAN_METHOD)["success"]
         except StudioError as error:  # overlaps the robot, or encloses the goal
             print(f"obstacle at box + {offset.tolist()} m: {error}")
             continue
@@ -139,7 +141,7 @@ def preview_figures(address: str, session: object) -> None:
           f"max {1e3 * max(delays):.0f} ms over {len(delays)} moves")  # fmt: skip
 
 
-def browser_figures(address: str, ui: StudioUI, session: object, screenshot: Path) -> None:
+def browser_figures(address: str, session: object, screenshot: Path) -> None:
     from playwright.sync_api import Error as PlaywrightError
 
     with launch() as chromium, open_page(chromium, 1400, 860) as (page, log):
@@ -149,13 +151,11 @@ def browser_figures(address: str, ui: StudioUI, session: object, screenshot: Pat
         loaded = time.perf_counter() - started
         print(f"page load to interactive (headless Chromium, software GL): {loaded:.2f} s")
         page.get_by_role("tab", name="Practise").click()
-        for client in ui.server.get_clients().values():  # closer than the default view, for the picture
-            client.camera.position, client.camera.look_at = SCREENSHOT_CAMERA
         try:  # the browser's own "software WebGL" notice
             page.locator(".mantine-Notification-root button").first.click(timeout=3_000)
         except PlaywrightError:
             pass
-        result = session.reproduce("potential-field")  # type: ignore[attr-defined]
+        result = session.reproduce(PLAN_METHOD)  # type: ignore[attr-defined]
         print(
             f"reproduction with the obstacle: success {result['success']}, touched {result['collided_with']}"
         )
@@ -178,7 +178,7 @@ def main() -> None:
         drag_figures(address, manager)
         session = prepared(manager)
         preview_figures(address, session)
-        browser_figures(address, ui, session, ROOT / "docs" / "studio-relearning.png")
+        browser_figures(address, session, ROOT / "docs" / "studio-relearning.png")
     finally:
         http.should_exit = True
         ui.close()

@@ -22,11 +22,10 @@ from studio.session import SessionManager
 from studio.store import Store
 from studio.ui import app_shell, gate
 from studio.ui.studio import StudioUI
+from studio.ui.teach import HAND_GIZMO
 
 if TYPE_CHECKING:
     from playwright.sync_api import Browser
-
-HANDLE_SCALE = 0.08  # studio.ui.teach's hand gizmo
 
 
 @pytest.fixture(scope="module")
@@ -88,7 +87,7 @@ def test_start_then_drag_the_hand_records_a_demonstration(
         assert canvas is not None
         t0 = time.perf_counter()
         hand = np.asarray(session.recording_state()["hand"])
-        grab = hand + (0.0, 0.0, 0.6 * HANDLE_SCALE)  # on the gizmo's z arrow
+        grab = hand + (0.0, 0.0, 0.6 * HAND_GIZMO)  # on the gizmo's z arrow
         mouse_drag(
             page,
             screen_point(client.camera, grab, canvas),

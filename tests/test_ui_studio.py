@@ -21,10 +21,10 @@ from studio.api.security import SecurityMiddleware, Settings
 from studio.session import Session, SessionManager
 from studio.store import Store
 from studio.ui import app_shell, gate
-from studio.ui.actions import OUT_OF_REACH, curve_data, plain_error
 from studio.ui.panels import PRACTICE_BUDGET, joint_label, normalised, plural, relative_weights
 from studio.ui.studio import StudioUI
 from studio.ui.teach import HANDLE, OBJECT_HANDLES, gizmo_offset, ray_on_table
+from studio.ui.wording import OUT_OF_REACH, curve_data, plain_error, practice_words
 
 OWN_PAGE = {"host": "127.0.0.1:8000", "cookie": "studio_token=secret-token"}
 """What the browser sends with the page's websocket once ``/viser/?token=...`` has set the cookie."""
@@ -336,12 +336,12 @@ def test_practice_words_are_plain_and_the_defaults_show_learning(studio: StudioU
         actions = studio.lives[session.id].views[0].actions
         failed = {"id": "j", "status": "failed", "error": "InvalidInput: goal: out of reach, 0.1 m",
                   "trials": [], "best_trial": None}  # fmt: skip
-        words = actions.practice_words(failed)
+        words = practice_words(failed)
         assert OUT_OF_REACH in words and "None" not in words and "Playing" not in words
         trials = [{"index": k, "reward": -10.0 + k, "success": k >= 2} for k in range(PRACTICE_BUDGET)]
         done = {"id": "k", "status": "done", "error": None, "trials": trials, "best_trial": len(trials) - 1}
-        assert actions.practice_words(done).startswith(f"Practice done: {len(trials)} trials.")
-        assert "first at trial 3" in actions.practice_words(done)
+        assert practice_words(done).startswith(f"Practice done: {len(trials)} trials.")
+        assert "first at trial 3" in practice_words(done)
         _, rewards, best = curve_data([-5.0, -7.0, -2.0, -3.0])
         assert best.tolist() == [-5.0, -5.0, -2.0, -2.0] and rewards[1] == -7.0  # best so far rises
         actions.show_result({"success": False, "out_of_reach": True, "reached_distance": 0.119, "H": 4.1,

@@ -1,4 +1,5 @@
-"""The panel's controls wired to the session's commands, and the panel kept current from its events.
+"""The panel's teaching, scene, learning and session controls wired to the session's commands, and kept
+current from its events (the Practise tab is :mod:`studio.ui.practise`).
 
 Every callback goes through :meth:`ClientView.guarded` (errors become notifications). Commands that touch
 the simulation run on the live worker (in order with the drag); the others run on viser's thread pool.
@@ -6,7 +7,6 @@ the simulation run on the live worker (in order with the drag); the others run o
 
 from __future__ import annotations
 
-import threading
 import time
 from typing import TYPE_CHECKING, Any
 
@@ -20,7 +20,6 @@ from studio.ui.panels import (
     DEG,
     IMITATOR_LABELS,
     METHOD_LABELS,
-    RELEARNING_LABELS,
     ROBOT_LABELS,
     TASK_LABELS,
     frame_words,
@@ -28,38 +27,10 @@ from studio.ui.panels import (
     plural,
     relative_weights,
 )
+from studio.ui.wording import label_of, result_words
 
 if TYPE_CHECKING:
     from studio.ui.view import ClientView
-
-
-def _label_of(mapping: dict[str, Any], value: Any) -> str:
-    return next(label for label, v in mapping.items() if v == value)
-
-
-OUT_OF_REACH = "The box is out of the arm's reach: move it closer to the robot."
-
-
-def curve_data(rewards: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Trial numbers, rewards and the best reward so far (the curve that rises as it learns)."""
-    r = np.asarray(rewards, float)
-    return np.arange(r.size, dtype=float), r, np.maximum.accumulate(r)
-
-
-def curve_title(rewards: list[float]) -> str:
-    """The reward curve's title with its last and best values (the numbers without hovering)."""
-    return f"Reward per trial (last {rewards[-1]:.1f}, best {max(rewards):.1f})"
-
-
-def plain_error(error: str | None) -> str:
-    """A failed job's error as a sentence that says what to do."""
-    text = str(error or "")
-    if "out of reach" in text:
-        return OUT_OF_REACH
-    if "touches" in text or "enclose" in text:
-        detail = text.split(": ", 1)[-1]
-        return f"The arm cannot start from here ({detail}): press **New start** or move the obstacle."
-    return f"Practice stopped with an error: {text or 'unknown'}."
 
 
 class Actions:
@@ -70,9 +41,7 @@ class Actions:
         self.c = view.controls
         self._normalising = False
         self._hand_closed = False
-        self.job_id: str | None = None
         self.starts = 0
-        self.compare: dict[str, list[float]] = {}
 
     def wire(self) -> None:
         if self.view.watch:
@@ -88,9 +57,9 @@ class Actions:
         c["delete_demo"].on_click(g(lambda _: self.session.delete_demonstration(self._demo_index())))
         for slider in c["joints"]:
             slider.on_update(g(lambda event: event.client is not None and self.joints_moved()))
-        c["robot"].value = _label_of(ROBOT_LABELS, self.session.robot)
+        c["robot"].value = label_of(ROBOT_LABELS, self.session.robot)
         c["arm"].value = self.session.arm
-        c["task"].value = _label_of(TASK_LABELS, self.session.task)
+        c["task"].value = label_of(TASK_LABELS, self.session.task)
         for name in ("robot", "arm", "task"):
             c[name].on_update(g(lambda _: self.configure()))
         c["object"].on_update(g(lambda _: self.select_object(c["object"].value)))
@@ -100,9 +69,6 @@ class Actions:
             slider.on_update(g(lambda _, k=k: self.alpha_moved(k)))
         c["train"].on_click(g(lambda _: self.train()))
         c["try"].on_click(lambda _: self.live.command(g(self.reproduce)))
-        c["relearn"].on_click(g(lambda _: self.relearn()))
-        c["cancel"].on_click(g(lambda _: self.job_id and self.session.cancel_job(self.job_id)))
-        c["compare"].on_click(g(lambda _: self.start_compare()))
         c["export"].on_click(g(lambda _: self.export()))
         c["import"].on_upload(g(lambda _: self.import_session()))
         c["rerun"].on_click(g(lambda _: self.download_recording()))
@@ -272,124 +238,13 @@ class Actions:
             self.session.reproduce(method=method, start=None)
 
     def show_result(self, data: dict[str, Any]) -> None:
-        if data.get("out_of_reach"):
-            verdict = OUT_OF_REACH
-        elif data["success"]:
-            verdict = "It worked."
-        else:
-            verdict = f"It missed the box by {100 * data['reached_distance']:.1f} cm."
-        hit = f" It touched the {', the '.join(data['collided_with'])}." if data.get("collided_with") else ""
-        text = f"**{verdict}**{hit}"
+        text = result_words(data, self.session.robot)
         self.view.panels.expert.content = (
             f"Last reproduction: cost H = {data['H']:.3f} (3.29), method {data['method']}."
         )
-        if data.get("imitator"):
-            who = _label_of(IMITATOR_LABELS, data["imitator"])
-            costs = ", ".join(f"{frame_words(f)} {h:.2f}" for f, h in data["H_per_frame"].items())
-            text = (
-                f"**{who} imitated the teacher** ({_label_of(IMITATOR_LABELS, self.session.robot)}); its "
-                f"hand path is drawn. {text} How far it is from each view (0 = as taught): {costs}."
-            )
-        if not data["success"] and not data.get("out_of_reach"):
-            text += " Press **Let it practise** (Practise tab)."
         self.view.panels.status.content = text
         if not self.view.watch:
             self.c["result"].content = text
-
-    # --- relearning -----------------------------------------------------------------------------------------
-    def relearn(self, method: str | None = None) -> str:
-        c = self.c
-        method = method or RELEARNING_LABELS[c["relearn_method"].value]
-        job = self.session.start_relearning(
-            method=method, budget=int(c["budget"].value), seed=int(c["seed"].value), stop_on_success=False
-        )  # the whole budget: the best-so-far curve shows it improving after the first success
-        self.job_id = job["id"]
-        return job["id"]
-
-    def job_event(self, kind: str, data: dict[str, Any]) -> None:
-        p = self.view.panels
-        if kind == "job_started":
-            self.job_id = data["id"]
-            p.progress.visible, p.progress.value = True, 0.0
-            p.curve.data = (np.zeros(1), np.zeros(1), np.zeros(1))
-            p.curve.scales = {"x": {"time": False, "range": (0.0, float(data["budget"]))}}
-            p.curve.title = "Reward per trial"
-            method = _label_of(RELEARNING_LABELS, data["method"])
-            p.status.content = f"Practising with {method}: watch the trials (faded) and the best (bright)."
-        if not self.view.watch:
-            self.c["cancel"].disabled = kind == "job_done"
-            self.c["relearn"].disabled = kind != "job_done"
-        job_id = data.get("job") or data.get("id") or ""
-        trials = self.live.trials.get(job_id, [])
-        if trials:
-            p.curve.data = curve_data([t[1] for t in trials])
-            p.curve.title = (
-                f"Reward per trial (last {trials[-1][1]:.1f}, best {max(t[1] for t in trials):.1f})"
-            )
-        if kind == "trial" and self.job_id is not None:
-            budget = self.session.job(self.job_id)["budget"]
-            p.progress.value = min(100.0, 100.0 * len(trials) / budget)
-        if kind == "job_done":
-            p.progress.value = 100.0
-            p.status.content = self.practice_words(data)
-            self.compare[data["method"]] = [t["reward"] for t in data["trials"]]
-            self._plot_compare()
-
-    def practice_words(self, job: dict[str, Any]) -> str:
-        """What a finished practice did, in plain words."""
-        if job["status"] == "failed":
-            return f"**{plain_error(job.get('error'))}**"
-        count = plural(len(job["trials"]), "trial")
-        first = next((t["index"] for t in job["trials"] if t["success"]), None)
-        if job["status"] == "cancelled":
-            head = f"Practice cancelled after {count}."
-        elif job["status"] == "interrupted":
-            head = f"Practice interrupted after {count}."
-        else:
-            head = f"Practice done: {count}."
-        if first is not None:
-            return f"{head} **It succeeded** first at trial {first + 1}; the robot now plays its best trial."
-        if job["best_trial"] is not None:
-            return f"{head} It did not succeed yet; the robot plays its best try. Try more trials."
-        return f"{head} It did not succeed yet."
-
-    def show_job(self, job: dict[str, Any], words: bool = True) -> None:
-        """The latest relearning job as a browser that (re)connects sees it: its reward curve and state."""
-        p, running = self.view.panels, job["status"] == "running"
-        rewards = [t["reward"] for t in job["trials"]]
-        p.curve.scales = {"x": {"time": False, "range": (0.0, float(job["budget"]))}}
-        if rewards:
-            p.curve.data = curve_data(rewards)
-            p.curve.title = curve_title(rewards)
-        if words and not running:
-            p.status.content = self.practice_words(job)
-        p.progress.visible, p.progress.value = True, min(100.0, 100.0 * len(rewards) / job["budget"])
-        self.job_id = job["id"] if running else None
-        if not self.view.watch:
-            self.c["cancel"].disabled, self.c["relearn"].disabled = not running, running
-
-    def start_compare(self) -> None:
-        self.compare = {}
-        threading.Thread(target=self.view.guarded(self._compare), name="studio-compare", daemon=True).start()
-
-    def _compare(self) -> None:
-        for method in RELEARNING_LABELS.values():
-            job = self.relearn(method)
-            while self.session.job(job)["status"] == "running":
-                time.sleep(0.05)
-
-    def _plot_compare(self) -> None:
-        if not self.compare:
-            return
-        curve = self.view.panels.compare_curve
-        n = max(len(v) for v in self.compare.values())
-        rows = []
-        for method in RELEARNING_LABELS.values():
-            rewards = np.array(self.compare.get(method, []), float)
-            best = np.maximum.accumulate(rewards) if rewards.size else rewards
-            rows.append(np.concatenate([best, np.full(n - best.size, best[-1] if best.size else np.nan)]))
-        curve.data = (np.arange(n, dtype=float), *rows)
-        curve.visible = len(self.compare) > 1
 
     # --- session --------------------------------------------------------------------------------------------
     def export(self) -> None:

@@ -25,6 +25,7 @@ from studio.ui import render
 from studio.ui.actions import Actions
 from studio.ui.live import SessionLive
 from studio.ui.panels import PLACE_LABELS, build_panels
+from studio.ui.practise import Practising
 from studio.ui.teach import Teaching
 
 _log = logging.getLogger(__name__)
@@ -64,6 +65,8 @@ class ClientView:
         self.teaching = None if watch else Teaching(self)
         self.actions = Actions(self)
         self.actions.wire()
+        self.practising = Practising(self)
+        self.practising.wire()
         self._show_session_info()
         self.redraw_all()
 
@@ -150,7 +153,7 @@ class ClientView:
             self.client.scene.remove_by_name("/plan")
             self.actions.show_result(data)
         elif kind in ("job_started", "trial", "job_done"):
-            self.actions.job_event(kind, data)
+            self.practising.job_event(kind, data)
             if kind != "job_started":
                 self.draw_trials(data.get("job") or data.get("id"), data.get("best_trial"))
             else:
@@ -180,7 +183,7 @@ class ClientView:
         jobs = self.session.list_jobs()
         if jobs:  # its words replace the reproduction's when it is the newer
             newer = last is None or jobs[-1].get("created", 0.0) >= last.get("created", 0.0)
-            self.actions.show_job(jobs[-1], words=newer)
+            self.practising.show_job(jobs[-1], words=newer)
 
     def draw_objects(self) -> None:
         objects = list(self.session.scene)

@@ -1,0 +1,83 @@
+"""What the studio says in its status line: a reproduction's result, a practice's outcome and its curve.
+
+Pure functions from the session's records (dicts) to plain sentences; :mod:`studio.ui.actions` and
+:mod:`studio.ui.practise` put them on the panel.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from studio.ui.panels import IMITATOR_LABELS, frame_words, plural
+
+OUT_OF_REACH = "The box is out of the arm's reach: move it closer to the robot."
+
+
+def label_of(mapping: dict[str, Any], value: Any) -> str:
+    """The dropdown label of ``value`` in ``mapping`` (label -> value)."""
+    return next(label for label, v in mapping.items() if v == value)
+
+
+def curve_data(rewards: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Trial numbers, rewards and the best reward so far (the curve that rises as it learns)."""
+    r = np.asarray(rewards, float)
+    return np.arange(r.size, dtype=float), r, np.maximum.accumulate(r)
+
+
+def curve_title(rewards: list[float]) -> str:
+    """The reward curve's title with its last and best values (the numbers without hovering)."""
+    return f"Reward per trial (last {rewards[-1]:.1f}, best {max(rewards):.1f})"
+
+
+def plain_error(error: str | None) -> str:
+    """A failed job's error as a sentence that says what to do."""
+    text = str(error or "")
+    if "out of reach" in text:
+        return OUT_OF_REACH
+    if "touches" in text or "enclose" in text:
+        detail = text.split(": ", 1)[-1]
+        return f"The arm cannot start from here ({detail}): press **New start** or move the obstacle."
+    return f"Practice stopped with an error: {text or 'unknown'}."
+
+
+def result_words(data: dict[str, Any], teacher: str) -> str:
+    """A reproduction's result ``data`` in plain words; ``teacher`` is the demonstrator robot's name."""
+    if data.get("out_of_reach"):
+        verdict = OUT_OF_REACH
+    elif data["success"]:
+        verdict = "It worked."
+    else:
+        verdict = f"It missed the box by {100 * data['reached_distance']:.1f} cm."
+    hit = f" It touched the {', the '.join(data['collided_with'])}." if data.get("collided_with") else ""
+    text = f"**{verdict}**{hit}"
+    if data.get("imitator"):
+        who = label_of(IMITATOR_LABELS, data["imitator"])
+        costs = ", ".join(f"{frame_words(f)} {h:.2f}" for f, h in data["H_per_frame"].items())
+        text = (
+            f"**{who} imitated the teacher** ({label_of(IMITATOR_LABELS, teacher)}); its "
+            f"hand path is drawn. {text} How far it is from each view (0 = as taught): {costs}."
+        )
+    if not data["success"] and not data.get("out_of_reach"):
+        text += " Press **Let it practise** (Practise tab)."
+    return text
+
+
+def practice_words(job: dict[str, Any]) -> str:
+    """What a finished practice (relearning job, chapter 4) did, in plain words."""
+    if job["status"] == "failed":
+        return f"**{plain_error(job.get('error'))}**"
+    count = plural(len(job["trials"]), "trial")
+    first = next((t["index"] for t in job["trials"] if t["success"]), None)
+    if job["status"] == "cancelled":
+        head = f"Practice cancelled after {count}."
+    elif job["status"] == "interrupted":
+        head = f"Practice interrupted after {count}."
+    else:
+        head = f"Practice done: {count}."
+    if first is not None:
+        return f"{head} **It succeeded** first at trial {first + 1}; the robot now plays its best trial."
+    if job["best_trial"] is not None:
+        return f"{head} It did not succeed yet; the robot plays its best try. Try more trials."
+    return f"{head} It did not succeed yet."
