@@ -4,24 +4,35 @@ The joint angles go into a private ``MjData`` of a copy of the :class:`studio.si
 ``mj_kinematics`` + ``mj_collision`` run, and a contact of an arm geom with an object or the table counts, as
 :meth:`World.playback` counts it on the physics. The copy's collision masks are narrowed to the (arm geom,
 object or table geom) pairs, so ``mj_collision`` skips every other pair.
+
+:func:`borrowed_world` lends a World and its collision test compiled once per robot, arm and object
+geometry (names, kinds, sizes), with the objects moved to the scene's positions as mocap bodies, so that a
+re-plan after an object moved skips the compile; a lent pair is used by one thread at a time.
 """
 
 from __future__ import annotations
 
 import copy
-from collections.abc import Iterable, Sequence
+import threading
+from collections import OrderedDict
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 
 import mujoco
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.scene import arm_bodies, body_name, robot_collision_geoms
+from studio.scene import Scene, arm_bodies, body_name, place, robot_collision_geoms
 from studio.sim import World
 
 CONTACT_MARGIN = 0.003
 """The kinematic test counts arm geoms closer than this to an object or the table as a contact [m]: the
 played arm sags and lags by about this much under gravity (measured 2 mm at the hand), so a kinematic
 pass closer than that would touch on the simulated arm."""
+POOL_GEOMETRIES = 8
+"""Object geometries (robot, arm, names, kinds, sizes) whose compiled worlds :func:`borrowed_world` keeps."""
+POOL_IDLE = 4
+"""Idle World/ArmCollision pairs kept per geometry (one per thread that re-plans at once)."""
 
 
 class ArmCollision:
@@ -40,7 +51,7 @@ class ArmCollision:
         m = copy.deepcopy(world.model)
         self.model = m
         self.data = mujoco.MjData(m)
-        self.data.qpos[: len(world.robot.home)] = world.robot.home
+        self._home = world.robot.home
         joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in world.arm.joint_names]
         self._qpos = m.jnt_qposadr[joints]
         self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, world.arm.hand_site)
@@ -57,7 +68,12 @@ class ArmCollision:
             o.name: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_name(o.name))])
             for o in world.scene
         }
-        for o in world.scene:
+        self.reset(world.scene)
+
+    def reset(self, scene: Scene) -> None:
+        """The robot at home and the objects at their positions in ``scene`` (those it was built with)."""
+        self.data.qpos[: len(self._home)] = self._home
+        for o in scene:
             self.data.mocap_pos[self._mocap[o.name]] = o.position
 
     def move(self, name: str, position: np.ndarray) -> None:
@@ -113,6 +129,61 @@ class ArmCollision:
                     return hands, j, found
             hands[j] = site
         return hands, None, None
+
+
+class _Pool:
+    """Idle (World, ArmCollision) pairs per object geometry, least recently used geometry dropped first."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._idle: OrderedDict[tuple, list[tuple[World, ArmCollision]]] = OrderedDict()
+
+    def take(self, key: tuple) -> tuple[World, ArmCollision] | None:
+        with self._lock:
+            idle = self._idle.get(key)
+            return idle.pop() if idle else None
+
+    def give(self, key: tuple, pair: tuple[World, ArmCollision]) -> None:
+        with self._lock:
+            idle = self._idle.setdefault(key, [])
+            self._idle.move_to_end(key)
+            if len(idle) < POOL_IDLE:
+                idle.append(pair)
+            while len(self._idle) > POOL_GEOMETRIES:
+                self._idle.popitem(last=False)
+
+
+_POOL = _Pool()
+
+
+@contextmanager
+def borrowed_world(robot: str, arm: str, scene: Scene) -> Iterator[tuple[World, ArmCollision]]:
+    """A ``World(robot, arm, scene)`` and its :class:`ArmCollision`, lent for the ``with`` block.
+
+    Equal to building both afresh (same errors, same results) but compiled once per robot, arm and object
+    geometry: a pair lent before is reset (:meth:`World.reset`, :meth:`ArmCollision.reset`) with the objects
+    at ``scene``'s positions, placed (:func:`studio.scene.place`) and checked clear of the robot as
+    ``World`` checks them. The block has the pair to itself (no other thread gets it until it ends).
+    """
+    key = (robot, arm, tuple((o.name, o.kind, tuple(o.size.tolist())) for o in scene))
+    pair = _POOL.take(key)
+    if pair is None:
+        world = World(robot, arm, scene)
+        pair = (world, ArmCollision(world))
+    else:
+        world, collision = pair
+        try:
+            world.scene = place(scene, world.robot)
+            world.reset()
+            world._check_clear()
+        except Exception:
+            _POOL.give(key, pair)
+            raise
+        collision.reset(world.scene)
+    try:
+        yield pair
+    finally:
+        _POOL.give(key, pair)
 
 
 def _only_arm_against_touchable(model: mujoco.MjModel, arm: np.ndarray, touchable: np.ndarray) -> None:

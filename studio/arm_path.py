@@ -11,6 +11,8 @@ obstacle blocks the arm.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -70,6 +72,28 @@ def goal_posture(
         x, J = arm.forward(q)
         q = np.clip(q + J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(3), point - x), arm.lower, arm.upper)
     return q, float(np.linalg.norm(arm.hand_position(q) - point))
+
+
+_GOAL_POSTURES: OrderedDict[tuple, tuple[np.ndarray, float]] = OrderedDict()
+_GOAL_POSTURES_LOCK = threading.Lock()
+GOAL_POSTURES_KEPT = 64
+"""Goal postures :func:`arm_setup` remembers (a re-plan after an obstacle moved keeps the goal)."""
+
+
+def _remembered_goal_posture(arm: Arm, point: np.ndarray, seed: np.ndarray) -> tuple[np.ndarray, float]:
+    """:func:`goal_posture` of ``arm`` (a robot's cached arm), remembered per exact point and seed."""
+    key = (arm.robot, arm.side, np.asarray(point, float).tobytes(), np.asarray(seed, float).tobytes())
+    with _GOAL_POSTURES_LOCK:
+        found = _GOAL_POSTURES.get(key)
+        if found is not None:
+            _GOAL_POSTURES.move_to_end(key)
+    if found is None:
+        found = goal_posture(arm, point, seed)
+        with _GOAL_POSTURES_LOCK:
+            _GOAL_POSTURES[key] = found
+            while len(_GOAL_POSTURES) > GOAL_POSTURES_KEPT:
+                _GOAL_POSTURES.popitem(last=False)
+    return found[0].copy(), found[1]
 
 
 def reached(hand: np.ndarray, goal: np.ndarray, target: SceneObject | None) -> bool:
@@ -291,15 +315,18 @@ def arm_setup(
     start: np.ndarray | None,
     goal: str | None,
     model: Any,
+    *,
+    built: tuple[World, ArmCollision] | None = None,
 ) -> ArmSetup:
     """Build the world, the model and the goal of a reaching problem, or raise :class:`InvalidInput`.
 
     ``goal`` names the goal object (default: the model's, "box" for the box task). ``start`` is the initial
     joint posture (n,) or None for the demonstrations' mean start. Raises when the start is outside the joint
     limits or touches an object or the table, when the goal object is missing, and when the goal posture
-    touches an obstacle (obstacles enclose the goal).
+    touches an obstacle (obstacles enclose the goal). ``built`` is the world and collision test to use
+    instead of new ones (:func:`studio.arm_collision.borrowed_world` of the same robot, arm and scene).
     """
-    world = World(robot, arm, scene)
+    world = World(robot, arm, scene) if built is None else built[0]
     ds_model = as_ds_model(model, demonstrations, goal or "box")
     name = goal or ds_model.goal
     if name not in world.scene:
@@ -320,12 +347,12 @@ def arm_setup(
                 f"[{np.round(the_arm.lower, 3).tolist()}, {np.round(the_arm.upper, 3).tolist()}] rad",
                 field="start",
             )
-    collision = ArmCollision(world)
+    collision = ArmCollision(world) if built is None else built[1]
     touching = collision.contact_at(q0)
     if touching is not None:
         raise InvalidInput(f"start: the arm touches {touching} at the start posture", field="start")
     point = target.position + ds_model.goal_offset + np.array([0.0, 0.0, GOAL_LIFT])
-    q_goal, error = goal_posture(the_arm, point, ds_model.end_posture)
+    q_goal, error = _remembered_goal_posture(the_arm, point, ds_model.end_posture)
     touching = collision.contact_at(q_goal)
     if touching is not None and error < GOAL_TOLERANCE:
         raise InvalidInput(

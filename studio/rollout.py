@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from studio.arm_collision import borrowed_world
 from studio.arm_path import (
     GOAL_TOLERANCE,
     ArmPath,
@@ -273,7 +274,31 @@ def reproduce_ds(
     del seed  # Deterministic.
     if method not in METHODS:
         raise InvalidInput(f"method: {method!r}, expected one of {METHODS}", field="method")
-    setup = arm_setup(robot, arm, scene, demonstrations, start, goal, model)
+    with borrowed_world(robot, arm, scene) as built:
+        setup = arm_setup(robot, arm, scene, demonstrations, start, goal, model, built=built)
+        outcome = _reproduction(setup, method, physics, n_steps, alphas, repulsors, before_step)
+    info = outcome.info
+    reason = info["reason"]
+    if setup.goal_error > GOAL_TOLERANCE:
+        reason = f"goal out of reach by {setup.goal_error:.3f} m; {reason}"
+    t = np.arange(len(outcome.trajectory)) * setup.model.dt
+    return DSReproduction(
+        method, t, info["joint_angles"], outcome.trajectory, np.zeros(len(t)),
+        outcome.success and setup.goal_error <= GOAL_TOLERANCE, info["distance"], info["collided"],
+        info["contact"], outcome.reward, reason, abs(outcome.reward),
+    )  # fmt: skip
+
+
+def _reproduction(
+    setup: ArmSetup,
+    method: str,
+    physics: bool,
+    n_steps: int,
+    alphas: tuple[float, float, float],
+    repulsors: Sequence[Repulsor] | None,
+    before_step: BeforeStep | None,
+) -> Rollout:
+    """The scored rollout of :func:`reproduce_ds` on ``setup``."""
     problem = ArmReachingProblem(setup, "joint" if method == "ds" else "cartesian", physics, n_steps)
     if method == "ds":
         outcome = problem.simulate(problem.policy.profile0[:, None, :], before_step)[0]
@@ -294,16 +319,7 @@ def reproduce_ds(
             before_step=before_step,
         )  # fmt: skip
         outcome = problem.score_path(path, 0)
-    info = outcome.info
-    reason = info["reason"]
-    if setup.goal_error > GOAL_TOLERANCE:
-        reason = f"goal out of reach by {setup.goal_error:.3f} m; {reason}"
-    t = np.arange(len(outcome.trajectory)) * setup.model.dt
-    return DSReproduction(
-        method, t, info["joint_angles"], outcome.trajectory, np.zeros(len(t)),
-        outcome.success and setup.goal_error <= GOAL_TOLERANCE, info["distance"], info["collided"],
-        info["contact"], outcome.reward, reason, abs(outcome.reward),
-    )  # fmt: skip
+    return outcome
 
 
 def relearning_problem(
