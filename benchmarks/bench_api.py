@@ -1,8 +1,11 @@
 """Load figures of the HTTP API against a real ``studio serve`` (uvicorn) on 127.0.0.1.
 
 Prints: the server's start-up time (process start to the first ``/api/health`` answer; target < 3 s), the
-p50/p95 latency of non-learning endpoints with 10 sessions driven concurrently (target p95 < 50 ms), and an
-auto-demonstrate + train + reproduce round trip of the box task (target < 5 s).
+p50/p95 latency of non-learning endpoints with one client alone (the cost of a request without
+contention: a trivial endpoint answers in about 1 ms) and with 10 sessions driven concurrently (target p95 <
+50 ms), and an auto-demonstrate + train + reproduce round trip of the box task (target < 5 s). The clients run
+as threads of this process, on the same cores as the server; the load average printed first tells whether
+other work shared them.
 
 Bounded: ``--seconds`` of load (default 10), ``--requests`` per client at most (default 300); loopback only.
 
@@ -12,6 +15,7 @@ Bounded: ``--seconds`` of load (default 10), ``--requests`` per client at most (
 from __future__ import annotations
 
 import argparse
+import os
 import socket
 import subprocess
 import sys
@@ -71,6 +75,19 @@ def client_load(base: str, session: str, seconds: float, requests: int, out: dic
             assert response.status_code == 200, response.text
 
 
+def report(merged: dict[str, list[float]]) -> None:
+    """Print p50/p95 of all requests and of each endpoint (``merged``: seconds per endpoint)."""
+    every = np.concatenate([np.array(v) for v in merged.values()]) * 1000
+    print(
+        f"  all non-learning endpoints: p50 {np.percentile(every, 50):.1f} ms, "
+        f"p95 {np.percentile(every, 95):.1f} ms (target p95 < 50 ms)"
+    )
+    for name, values in sorted(merged.items()):
+        ms = np.array(values) * 1000
+        p50, p95 = np.percentile(ms, [50, 95])
+        print(f"  {name:28s} n={ms.size:4d}  p50 {p50:6.1f} ms  p95 {p95:6.1f} ms")
+
+
 def round_trip(base: str, components: int | str) -> dict[str, float]:
     """Create a box session, auto-demonstrate 5, train, reproduce: seconds per step."""
     times: dict[str, float] = {}
@@ -103,11 +120,17 @@ def main() -> None:
         server, startup = start_server(Path(directory), port)
         base = f"http://{HOST}:{port}"
         try:
+            load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+            print(f"{os.cpu_count()} cores, load average {load} (1, 5, 15 min) before the server started")
             print(f"start-up of studio serve: {startup:.2f} s (target < 3 s)")
             with httpx.Client(base_url=base) as c:
                 sessions = [c.post("/api/sessions", json={}).json()["id"] for _ in range(args.clients)]
                 for sid in sessions:
                     c.post(f"/api/sessions/{sid}/demonstrations/auto", json={"count": 1, "seed": 1})
+            alone: dict[str, list[float]] = {}
+            client_load(base, sessions[0], args.seconds / 5, 70, alone)
+            print(f"1 client alone, {sum(map(len, alone.values()))} requests:")
+            report(alone)
             latencies: list[dict[str, list[float]]] = [{} for _ in sessions]
             threads = [
                 threading.Thread(target=client_load, args=(base, sid, args.seconds, args.requests, out))
@@ -123,21 +146,10 @@ def main() -> None:
             for out in latencies:
                 for name, values in out.items():
                     merged.setdefault(name, []).extend(values)
-            every = np.concatenate([np.array(v) for v in merged.values()]) * 1000
-            print(
-                f"{args.clients} concurrent clients, {every.size} requests in {wall:.1f} s "
-                f"({every.size / wall:.0f} req/s)"
-            )
-            print(
-                f"  all non-learning endpoints: p50 {np.percentile(every, 50):.1f} ms, "
-                f"p95 {np.percentile(every, 95):.1f} ms (target p95 < 50 ms)"
-            )
-            for name, values in sorted(merged.items()):
-                ms = np.array(values) * 1000
-                print(
-                    f"  {name:28s} n={ms.size:4d}  p50 {np.percentile(ms, 50):6.1f} ms  "
-                    f"p95 {np.percentile(ms, 95):6.1f} ms"
-                )
+            count = sum(map(len, merged.values()))
+            rate = count / wall
+            print(f"{args.clients} concurrent clients, {count} requests in {wall:.1f} s ({rate:.0f} req/s)")
+            report(merged)
             for components in (3, "auto"):
                 times = round_trip(base, components)
                 steps = ", ".join(f"{k} {v:.2f} s" for k, v in times.items() if k not in ("total", "success"))

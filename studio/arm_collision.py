@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.scene import Scene, arm_bodies, body_name, place, robot_collision_geoms
+from studio.scene import Scene, arm_bodies, body_name, robot_collision_geoms
 from studio.sim import World
 
 CONTACT_MARGIN = 0.003
@@ -165,7 +165,7 @@ def borrowed_world(robot: str, arm: str, scene: Scene) -> Iterator[tuple[World, 
     at ``scene``'s positions, placed (:func:`studio.scene.place`) and checked clear of the robot as
     ``World`` checks them. The block has the pair to itself (no other thread gets it until it ends).
     """
-    key = (robot, arm, tuple((o.name, o.kind, tuple(o.size.tolist())) for o in scene))
+    key = (robot, arm, scene.geometry)
     pair = _POOL.take(key)
     if pair is None:
         world = World(robot, arm, scene)
@@ -173,9 +173,7 @@ def borrowed_world(robot: str, arm: str, scene: Scene) -> Iterator[tuple[World, 
     else:
         world, collision = pair
         try:
-            world.scene = place(scene, world.robot)
-            world.reset()
-            world._check_clear()
+            world.rearrange(scene)
         except Exception:
             _POOL.give(key, pair)
             raise

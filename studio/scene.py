@@ -164,6 +164,11 @@ class Scene:
     def names(self) -> tuple[str, ...]:
         return tuple(o.name for o in self.objects)
 
+    @property
+    def geometry(self) -> tuple[tuple[str, str, tuple[float, ...]], ...]:
+        """Names, kinds and sizes in order: what a compiled MuJoCo world depends on (positions are mocap)."""
+        return tuple((o.name, o.kind, tuple(o.size.tolist())) for o in self.objects)
+
     def with_object(self, obj: SceneObject) -> Scene:
         """Add ``obj``, or replace the object of the same name."""
         if obj.name in self:

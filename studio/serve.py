@@ -69,6 +69,17 @@ def address(settings: Settings, port: int | None = None) -> str:
     return f"http://{host}:{settings.port if port is None else port}/{query}"
 
 
+def listening_socket(settings: Settings) -> socket.socket:
+    """The bound TCP socket uvicorn serves on (``settings.port`` 0 picks a free port)."""
+    family = socket.AF_INET6 if ":" in settings.host else socket.AF_INET
+    # IPPROTO_TCP, not the default 0: asyncio sets TCP_NODELAY on accepted connections only for sockets
+    # whose proto is TCP; without it Nagle + the client's delayed ACK hold each keep-alive response ~40 ms.
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.bind((settings.host, settings.port))
+    return sock
+
+
 def serve(settings: Settings) -> None:
     """Run the API on uvicorn until interrupted; print the address to open (and a warning off loopback)."""
     import uvicorn
@@ -78,10 +89,7 @@ def serve(settings: Settings) -> None:
     warning = settings.exposure_warning()
     if warning is not None:
         print(warning, file=sys.stderr)
-    family = socket.AF_INET6 if ":" in settings.host else socket.AF_INET
-    sock = socket.socket(family, socket.SOCK_STREAM)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    sock.bind((settings.host, settings.port))
+    sock = listening_socket(settings)
     port = sock.getsockname()[1]
     home = address(settings, port)
     print(f"RbD Studio: open {home}", flush=True)

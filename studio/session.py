@@ -217,7 +217,11 @@ class Session:
             scene = Scene(tuple(SceneObject.from_dict(o) for o in objects))
             if self.task == "box" and "box" not in scene:
                 raise InvalidInput("objects: the box task needs an object named 'box'", field="objects")
-            world = World(self.robot, self.arm, scene)
+            world = self._world
+            if world is not None and scene.geometry == self.scene.geometry:
+                world.rearrange(scene)  # Only positions changed: no recompilation (PUT scene stays fast).
+            else:
+                world = World(self.robot, self.arm, scene)
             self.scene, self._world = world.scene, world
             self._save()
             self._emit("scene_changed", self.scene_view())

@@ -129,6 +129,27 @@ class World:
         self.reset()
         self._check_clear()
 
+    def rearrange(self, scene: Scene) -> None:
+        """Put the objects at ``scene``'s positions and reset, as a new ``World(robot, arm, scene)`` would,
+        without recompiling: ``scene`` must have this world's :attr:`Scene.geometry`.
+
+        Raises :class:`SceneError` (the world left as it was) if an object then overlaps the robot.
+        """
+        placed = place(scene, self.robot)
+        if placed.geometry != self.scene.geometry:
+            raise InvalidInput(
+                "scene: rearrange keeps the objects' names, kinds and sizes; build a new World otherwise",
+                field="scene",
+            )
+        previous, self.scene = self.scene, placed
+        self.reset()
+        try:
+            self._check_clear()
+        except SceneError:
+            self.scene = previous
+            self.reset()
+            raise
+
     def _check_clear(self) -> None:
         """Raise :class:`SceneError` if an object overlaps the robot at the initial pose."""
         m, d = self.model, self.data

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput, SceneError
-from studio.scene import Scene, SceneObject
+from studio.scene import Scene, SceneObject, place
 from studio.sim import TIMESTEP, World
 
 
@@ -207,3 +207,22 @@ def test_unknown_robot_or_arm():
         World("nao")
     with pytest.raises(InvalidInput, match="accepted sides"):
         World("hoap3", "middle")
+
+
+def test_rearrange_moves_the_objects_like_a_new_world_and_refuses_an_overlap() -> None:
+    from studio.tasks.box import default_scene
+
+    scene = default_scene("hoap3", "right")
+    moved = scene.moved("obstacle", scene["obstacle"].position + [0.0, -0.02, 0.0])
+    world = World("hoap3", "right", scene)
+    world.rearrange(moved)
+    fresh = World("hoap3", "right", moved)
+    assert np.array_equal(world.data.mocap_pos, fresh.data.mocap_pos)
+    assert np.array_equal(world.joint_positions(), fresh.joint_positions())
+    before = world.data.mocap_pos.copy()
+    overlapping = scene.moved("obstacle", [0.2, -0.111, 0.0])  # Under the arm stretched forward at home.
+    with pytest.raises(SceneError, match="overlaps the robot"):
+        world.rearrange(overlapping)
+    assert np.array_equal(world.data.mocap_pos, before) and world.scene == place(moved, world.robot)
+    with pytest.raises(InvalidInput, match="names, kinds and sizes"):
+        world.rearrange(scene.without("obstacle"))

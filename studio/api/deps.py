@@ -1,4 +1,9 @@
-"""Dependencies of the routes, as ``Annotated`` aliases: the settings, the session manager and a session."""
+"""Dependencies of the routes, as ``Annotated`` aliases: the settings, the session manager and a session.
+
+They are ``async def``: each only reads the app state or takes the manager's lock for a dictionary look-up, so
+they run on the event loop. A plain ``def`` dependency is sent to the thread pool, one hand-off per dependency
+per request (measured with one client on 2 cores: ``GET /api/sessions/{id}`` p50 1.3 ms -> 1.15 ms).
+"""
 
 from __future__ import annotations
 
@@ -10,12 +15,12 @@ from studio.api.security import Settings
 from studio.session import Session, SessionManager
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     """The settings the app was created with."""
     return request.app.state.settings
 
 
-def get_manager(request: Request) -> SessionManager:
+async def get_manager(request: Request) -> SessionManager:
     """The app's session manager (created by the lifespan)."""
     return request.app.state.manager
 
@@ -24,7 +29,7 @@ ManagerDep = Annotated[SessionManager, Depends(get_manager)]
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 
 
-def get_session(session_id: str, manager: ManagerDep) -> Session:
+async def get_session(session_id: str, manager: ManagerDep) -> Session:
     """The session named in the path (404 for an unknown or malformed id)."""
     return manager.get(session_id)
 
