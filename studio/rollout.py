@@ -31,7 +31,7 @@ from studio.ds_model import GoalFrameDS, GoalFrameField, attractor_trajectory, s
 from studio.exceptions import InvalidInput
 from studio.learn.dynamics import Context, DSState, ModulatedDS, Repulsor
 from studio.learn.improve.base import Rollout
-from studio.learn.improve.policy import GMRPolicy
+from studio.learn.improve.policy import GMRPolicy, ProfileRollouts
 from studio.learn.improve.taguchi import speed_limit_bounds
 from studio.learn.learned_ds import LearnedDS
 from studio.learn.potential import PotentialFieldDS
@@ -53,7 +53,7 @@ LEARNED_ATTRACT = 4.0
 
 
 @dataclass(frozen=True, eq=False)
-class ArmReachingProblem:
+class ArmReachingProblem(ProfileRollouts):
     """Reaching the goal with the DS modulated by the learned speed profile, on the simulated arm (4.3-4.8).
 
     A :class:`~studio.learn.improve.base.RelearningProblem` that is also exploring (eNAC, 4.12) and batched
@@ -158,21 +158,6 @@ class ArmReachingProblem:
             velocity = np.gradient(position, s.model.dt, axis=0)
         return score(path.t[: len(position)], position, velocity, hand, joints, collided, contact,
                      self.policy.profile0, self.goal, s, self.weights, self.tolerance)  # fmt: skip
-
-    def rollout(self, params: np.ndarray, rng: np.random.Generator) -> Rollout:
-        """Noise-free rollout of the profile for ``params`` (P,)."""
-        del rng  # Deterministic.
-        return self.simulate(self.policy.profile(params)[:, None, :])[0]
-
-    def rollout_batch(self, params: np.ndarray, rng: np.random.Generator) -> list[Rollout]:
-        """Noise-free rollouts of the rows of ``params`` (N, P), stepped together."""
-        del rng  # Deterministic.
-        return self.simulate(self.policy.profile(np.atleast_2d(params)))
-
-    def explore(self, params: np.ndarray, rng: np.random.Generator) -> tuple[Rollout, np.ndarray]:
-        """A rollout modulated by a noisy profile xi.^r ~ N(xi.^m, Sigma) (4.12) and its score psi (P,)."""
-        noisy, psi = self.policy.sample(params, rng)
-        return self.simulate(noisy[:, None, :])[0], psi
 
 
 def score(

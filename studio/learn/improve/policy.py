@@ -7,6 +7,7 @@ responsibilities h_k(t) depend on time only, so the profile is linear in them, d
 
 from __future__ import annotations
 
+import abc
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -124,8 +125,38 @@ def score_rollout(
     return Rollout(r, not collided and task_success(position[-1], goal, tolerance), position, info)
 
 
+class ProfileRollouts(abc.ABC):
+    """The rollouts of a problem whose parameters are the output means of a :class:`GMRPolicy`.
+
+    A subclass has ``policy`` and ``simulate(profiles (T, N, o)) -> list[Rollout]``; this gives it the
+    noise-free ``rollout`` / ``rollout_batch`` and the exploring ``explore`` of
+    :mod:`studio.learn.improve.base`.
+    """
+
+    policy: GMRPolicy
+
+    @abc.abstractmethod
+    def simulate(self, modulation: np.ndarray) -> list[Rollout]:
+        """One Rollout for each of the N profiles (T, N, o)."""
+
+    def rollout(self, params: np.ndarray, rng: np.random.Generator) -> Rollout:
+        """Noise-free rollout of the profile for ``params``."""
+        del rng  # Deterministic.
+        return self.simulate(self.policy.profile(params)[:, None, :])[0]
+
+    def rollout_batch(self, params: np.ndarray, rng: np.random.Generator) -> list[Rollout]:
+        """Noise-free rollouts of the rows of ``params`` (N, P), integrated together."""
+        del rng  # Deterministic.
+        return self.simulate(self.policy.profile(np.atleast_2d(params)))
+
+    def explore(self, params: np.ndarray, rng: np.random.Generator) -> tuple[Rollout, np.ndarray]:
+        """A rollout of the DS modulated by a noisy profile xi.^r (4.12) and its score psi (P,)."""
+        noisy, psi = self.policy.sample(params, rng)
+        return self.simulate(noisy[:, None, :])[0], psi
+
+
 @dataclass(frozen=True)
-class ModulatedDSProblem:
+class ModulatedDSProblem(ProfileRollouts):
     """Reaching with the modulated DS (4.3) from ``start`` to ``goal``, blocked by spherical obstacles.
 
     A kinematic, pure-numpy :class:`~studio.learn.improve.base.RelearningProblem`, also exploring and
@@ -186,21 +217,6 @@ class ModulatedDSProblem:
             )
             for i in range(n)
         ]
-
-    def rollout(self, params: np.ndarray, rng: np.random.Generator) -> Rollout:
-        """Noise-free rollout of the profile for ``params``."""
-        del rng  # Deterministic.
-        return self.simulate(self.policy.profile(params)[:, None, :])[0]
-
-    def rollout_batch(self, params: np.ndarray, rng: np.random.Generator) -> list[Rollout]:
-        """Noise-free rollouts of the rows of ``params`` (N, P), integrated together."""
-        del rng  # Deterministic.
-        return self.simulate(self.policy.profile(np.atleast_2d(params)))
-
-    def explore(self, params: np.ndarray, rng: np.random.Generator) -> tuple[Rollout, np.ndarray]:
-        """A rollout of the DS modulated by a noisy profile xi.^r (4.12) and its score psi (P,)."""
-        noisy, psi = self.policy.sample(params, rng)
-        return self.simulate(noisy[:, None, :])[0], psi
 
 
 def toy_reaching_problem(
