@@ -36,41 +36,30 @@ def best_of_em(
         When scikit-learn's EM meets an ill-defined covariance.
     """
     with threadpool_limits(limits=1, user_api="blas"):
-        return _best_of_em(Z, K, n_init, reg_covar, max_iter, tol, time_column, random_state)
-
-
-def _best_of_em(
-    Z: np.ndarray,
-    K: int,
-    n_init: int,
-    reg_covar: float,
-    max_iter: int,
-    tol: float,
-    time_column: int | None,
-    random_state: int,
-) -> GaussianMixture:
-    best, best_score = None, -np.inf
-    for i in range(n_init):
-        init = time_binned_init(Z, K, time_column, reg_covar) if i == 0 else {}
-        gm = GaussianMixture(
-            K,
-            covariance_type="full",
-            reg_covar=reg_covar,
-            max_iter=max_iter,
-            tol=tol,
-            init_params="k-means++",
-            random_state=random_state + i,
-            **init,
-        )
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            try:
-                gm.fit(Z)
-            except ValueError as error:  # Ill-defined covariance in scikit-learn's EM.
-                raise ModelError(f"EM failed for K={K}: increase reg_covar or lower n_components") from error
-        score = gm.score(Z)
-        if score > best_score:
-            best, best_score = gm, score
+        best, best_score = None, -np.inf
+        for i in range(n_init):
+            init = time_binned_init(Z, K, time_column, reg_covar) if i == 0 else {}
+            gm = GaussianMixture(
+                K,
+                covariance_type="full",
+                reg_covar=reg_covar,
+                max_iter=max_iter,
+                tol=tol,
+                init_params="k-means++",
+                random_state=random_state + i,
+                **init,
+            )
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                try:
+                    gm.fit(Z)
+                except ValueError as error:  # Ill-defined covariance in scikit-learn's EM.
+                    raise ModelError(
+                        f"EM failed for K={K}: increase reg_covar or lower n_components"
+                    ) from error
+            score = gm.score(Z)
+            if score > best_score:
+                best, best_score = gm, score
     return best
 
 

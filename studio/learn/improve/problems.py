@@ -7,6 +7,7 @@ Both are kinematic, pure-numpy :class:`~studio.learn.improve.base.RelearningProb
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -17,6 +18,22 @@ from studio.learn.improve.policy import check_free, score_rollout, sphere_collis
 from studio.learn.improve.taguchi import acceleration_bounds
 from studio.learn.learned_ds import LearnedDS
 from studio.learn.potential import PotentialFieldDS
+
+
+def _scored(problem: RepulsorProblem | LearnedDSProblem, ds: Any, context: Context) -> Rollout:
+    """Integrate ``ds`` from the problem's start, blocked by its spherical obstacles, and score it (4.14-4.15)
+    against the first trial's velocity."""
+    trajectory = integrate(
+        ds,
+        ds.initial_state(problem.start),
+        context,
+        problem.n_steps,
+        blocked=sphere_collision(problem.obstacles),
+    )
+    return score_rollout(
+        trajectory.t, trajectory.position, trajectory.velocity, bool(trajectory.blocked),
+        problem._first_velocity, context.goal, problem.weights, problem.tolerance,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -81,17 +98,7 @@ class RepulsorProblem:
         del rng  # Deterministic.
         goal = np.asarray(self.goal, dtype=float)
         context = Context(goal, self.repulsors(params))
-        trajectory = integrate(
-            self.ds,
-            self.ds.initial_state(self.start),
-            context,
-            self.n_steps,
-            blocked=sphere_collision(self.obstacles),
-        )
-        return score_rollout(
-            trajectory.t, trajectory.position, trajectory.velocity, bool(trajectory.blocked),
-            self._first_velocity, goal, self.weights, self.tolerance,
-        )  # fmt: skip
+        return _scored(self, self.ds, context)
 
 
 @dataclass(frozen=True)
@@ -131,14 +138,4 @@ class LearnedDSProblem:
         del rng  # Deterministic.
         ds = self.ds.with_output_means(params)
         goal = np.asarray(self.goal, dtype=float)
-        trajectory = integrate(
-            ds,
-            ds.initial_state(self.start),
-            Context(goal),
-            self.n_steps,
-            blocked=sphere_collision(self.obstacles),
-        )
-        return score_rollout(
-            trajectory.t, trajectory.position, trajectory.velocity, bool(trajectory.blocked),
-            self._first_velocity, goal, self.weights, self.tolerance,
-        )  # fmt: skip
+        return _scored(self, ds, Context(goal))
