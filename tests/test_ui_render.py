@@ -148,7 +148,13 @@ def test_overlays_replace_what_they_drew_before(server: viser.ViserServer) -> No
         assert [h.colors.reshape(-1, 3)[0].tolist() for h in first] == [list(c) for c in render.PALETTE[:3]]
         browser.wait_until(lambda: "/demonstrations/path2" in browser.nodes)
         render.draw_paths(server, paths[:1])
-        browser.wait_until(lambda: "/demonstrations/path2" not in browser.nodes)
+        # The redraw removes every path and adds path0 again: wait for the whole exchange, not its first half.
+        browser.wait_until(
+            lambda: (
+                sorted(n for n in browser.nodes if n.startswith("/demonstrations/"))
+                == ["/demonstrations/path0"]
+            )
+        )
         assert sorted(n for n in browser.nodes if n.startswith("/demonstrations/")) == [
             "/demonstrations/path0"
         ]
