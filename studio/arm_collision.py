@@ -12,7 +12,6 @@ re-plan after an object moved skips the compile; a lent pair is used by one thre
 
 from __future__ import annotations
 
-import copy
 import threading
 from collections import OrderedDict
 from collections.abc import Iterable, Iterator, Sequence
@@ -21,7 +20,7 @@ from contextlib import contextmanager
 import mujoco
 import numpy as np
 
-from studio.exceptions import InvalidInput
+from studio.exceptions import InvalidInput, RobotError
 from studio.scene import Scene, arm_bodies, body_name, robot_collision_geoms
 from studio.sim import World
 
@@ -41,17 +40,23 @@ class ArmCollision:
     Parameters
     ----------
     world : World
-        Its model (robot, table, scene objects) is copied, with ``margin`` on the arm's geoms; its
-        ``MjData`` is not touched.
+        Its model (robot, table, scene objects) is cut to the arm and what it may touch
+        (:func:`_arm_and_touchables`), with ``margin`` on the arm's geoms; its ``MjData`` is not touched.
     margin : float
         Distance [m] under which a geom pair counts as a contact (:data:`CONTACT_MARGIN`).
     """
 
     def __init__(self, world: World, margin: float = CONTACT_MARGIN) -> None:
-        m = copy.deepcopy(world.model)
+        m = _arm_and_touchables(world)
         self.model = m
         self.data = mujoco.MjData(m)
-        self._home = world.robot.home
+        home = world.model.jnt_qposadr[
+            [
+                mujoco.mj_name2id(world.model, mujoco.mjtObj.mjOBJ_JOINT, m.joint(j).name)
+                for j in range(m.njnt)
+            ]
+        ]
+        self._home = (m.jnt_qposadr.copy(), world.robot.home[home])
         joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in world.arm.joint_names]
         self._qpos = m.jnt_qposadr[joints]
         self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, world.arm.hand_site)
@@ -72,7 +77,8 @@ class ArmCollision:
 
     def reset(self, scene: Scene) -> None:
         """The robot at home and the objects at their positions in ``scene`` (those it was built with)."""
-        self.data.qpos[: len(self._home)] = self._home
+        index, home = self._home
+        self.data.qpos[index] = home
         for o in scene:
             self.data.mocap_pos[self._mocap[o.name]] = o.position
 
@@ -182,6 +188,36 @@ def borrowed_world(robot: str, arm: str, scene: Scene) -> Iterator[tuple[World, 
         yield pair
     finally:
         _POOL.give(key, pair)
+
+
+def _arm_and_touchables(world: World) -> mujoco.MjModel:
+    """The world's model cut to what the arm's collision test reads, compiled: the arm (the subtree of its
+    first joint's body) with its colliding geoms, the bodies that carry it (without their geoms), and
+    every colliding geom outside the robot (objects, table, floor). The other limbs, visual geoms,
+    actuators, sensors, exclusions and keyframes go: MuJoCo then has far less to do per posture, and the
+    kept geoms sit where the world puts them (to rounding), the other joints at the robot's home pose."""
+    spec = world.spec.copy()
+    first = spec.joint(world.arm.joint_names[0]).parent
+    carriers, body = [], first.parent
+    while body.name != spec.worldbody.name:
+        carriers.append(body)
+        body = body.parent
+    kept = {first.name, *(b.name for b in carriers)}
+    for body in carriers:
+        for child in list(body.bodies):
+            if child.name not in kept:
+                spec.delete(child)
+        for geom in list(body.geoms):
+            spec.delete(geom)
+    for geom in list(spec.geoms):
+        if geom.contype == 0 and geom.conaffinity == 0:
+            spec.delete(geom)
+    for element in (*spec.actuators, *spec.sensors, *spec.excludes, *spec.keys):
+        spec.delete(element)
+    try:
+        return spec.compile()
+    except ValueError as error:
+        raise RobotError(f"robot {world.robot.name}: collision model: {error}", field="robot") from None
 
 
 def _only_arm_against_touchable(model: mujoco.MjModel, arm: np.ndarray, touchable: np.ndarray) -> None:

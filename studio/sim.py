@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 import numpy.typing as npt
+from mujoco import rollout
 
 from studio.demos import Demonstration
 from studio.drag import DragIK, apply_grab_spring
@@ -29,6 +30,13 @@ TIMESTEP = 0.002
 """Physics time step [s] (500 Hz)."""
 RECORD_EVERY = 5
 """Physics steps per recorded sample (100 Hz)."""
+HAND_SENSOR = "hand_position"
+"""The framepos sensor of the dragged arm's hand site."""
+_CONTACT = mujoco.mjtSensor.mjSENS_CONTACT
+_PLAYBACK_CONTROL = int(
+    mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT
+)
+"""What :meth:`World.playback` sets before each of MuJoCo's rollout steps: ctrl and the objects' poses."""
 
 
 def _finite(value: npt.ArrayLike, name: str, shape: tuple[int, ...]) -> np.ndarray:
@@ -41,6 +49,36 @@ def _finite(value: npt.ArrayLike, name: str, shape: tuple[int, ...]) -> np.ndarr
     if not np.all(np.isfinite(array)):
         raise InvalidInput(f"{name}: non-finite value in {array.tolist()}", field=name)
     return array
+
+
+def _add_sensors(spec: mujoco.MjSpec, base: mujoco.MjModel, first_joint: str, hand_site: str) -> None:
+    """Add to ``spec`` the hand's framepos sensor and one contact sensor (count of contacts found) between
+    the arm (the subtree of ``first_joint``'s body) and each body outside the robot that may be touched:
+    the world body's own geoms (the floor) and each subtree under it that is not the robot."""
+    first = int(base.jnt_bodyid[mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_JOINT, first_joint)])
+    robot_roots = {base.body(int(r)).name for r in base.body_rootid[base.jnt_bodyid]}
+    spec.add_sensor(
+        name=HAND_SENSOR, type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=mujoco.mjtObj.mjOBJ_SITE,
+        objname=hand_site,
+    )  # fmt: skip
+    others = [("world", mujoco.mjtObj.mjOBJ_BODY)] + [
+        (b.name, mujoco.mjtObj.mjOBJ_XBODY) for b in spec.worldbody.bodies if b.name not in robot_roots
+    ]
+    for name, kind in others:
+        if not name:
+            raise RobotError(
+                "robot: every body under the world body needs a name (contact sensors)", field="robot"
+            )
+        spec.add_sensor(
+            name=f"arm_contacts_{name}", type=_CONTACT, objtype=mujoco.mjtObj.mjOBJ_XBODY,
+            objname=base.body(first).name, reftype=kind, refname=name,
+            intprm=[1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND), 0, 1],
+        )  # fmt: skip
+
+
+def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
+    s = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+    return slice(int(model.sensor_adr[s]), int(model.sensor_adr[s] + model.sensor_dim[s]))
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,10 +128,14 @@ class World:
             conaffinity=int(np.bitwise_or.reduce(base.geom_contype[robot_geoms])),
         )
         spec.option.timestep = TIMESTEP
+        _add_sensors(spec, base, self.arm.joint_names[0], self.arm.hand_site)
         try:
             self.model = spec.compile()
         except ValueError as error:
             raise RobotError(f"file {self.robot.scene_file}: {error}", field="robot") from None
+        self.spec = spec
+        """The MjSpec compiled into :attr:`model` (read it; :class:`studio.arm_collision.ArmCollision`
+        copies it)."""
         m = self.model
         self.data = mujoco.MjData(m)
         joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in self.arm.joint_names]
@@ -126,6 +168,12 @@ class World:
         collides = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
         self._arm_geom = collides & np.isin(m.geom_bodyid, bodies)
         self._touchable = collides & ~np.isin(m.body_rootid[m.geom_bodyid], m.body_rootid[m.jnt_bodyid])
+        self._hand_sensor = _sensor_slice(m, HAND_SENSOR)
+        self._contact_sensors = m.sensor_adr[m.sensor_type == _CONTACT].copy()
+        self._rollout = rollout.Rollout(nthread=0)
+        self._state_size = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        self._control_size = mujoco.mj_stateSize(m, _PLAYBACK_CONTROL)
+        self._probe = mujoco.MjData(m)
         self.reset()
         self._check_clear()
 
@@ -380,7 +428,10 @@ class World:
         """Track ``joint_trajectory`` (T, n) sampled every ``dt`` [s] with the actuators, from its first row.
 
         ctrl is interpolated linearly between samples at 500 Hz. Contacts between the arm's geoms and the
-        objects or the table are reported at their onset.
+        objects or the table are reported at their onset. The physics steps run in one call of MuJoCo's
+        ``rollout`` (C); the world's contact sensors flag the steps where the arm touches something, and
+        only at those steps are the touching geom pairs read, by a collision pass on that step's posture
+        (the pass ``mj_step`` made), so the result equals stepping one ``mj_step`` at a time.
         """
         q = _finite(joint_trajectory, "joint_trajectory", np.shape(joint_trajectory))
         if q.ndim != 2 or q.shape[1] != len(self._qpos) or q.shape[0] < 2:
@@ -396,47 +447,70 @@ class World:
         self._grab = None
         self.data.qfrc_applied[:] = 0.0
         self.set_joint_positions(np.clip(q[0], lower, upper))
-        times = np.arange(len(q)) * dt
-        sample_steps = set(np.round(times / TIMESTEP).astype(int).tolist())
-        owners = {int(self._body(body_name(n))): n for n in self._mocap}
-        hand, angles, contacts, touching, touched = (
-            [self.hand_position()],
-            [self.joint_positions()],
-            [],
-            set(),
-            set(),
-        )
         m, d = self.model, self.data
+        times = np.arange(len(q)) * dt
         n_physics = round(times[-1] / TIMESTEP)
         taus = np.arange(1, n_physics + 1) * TIMESTEP
-        ctrl = np.column_stack([np.interp(taus, times, column) for column in q.T])  # (n_physics, n)
-        arm_geom, touchable = self._arm_geom.tolist(), self._touchable.tolist()
-        for i in range(1, n_physics + 1):
-            d.ctrl[self._actuator] = ctrl[i - 1]
-            self._physics_step()
-            hits: set[tuple[int, int]] = set()
-            if d.ncon:
-                hits = {
-                    (g1, g2) if g1 < g2 else (g2, g1)
-                    for g1, g2 in d.contact.geom[: d.ncon].tolist()
-                    if (arm_geom[g1] and touchable[g2]) or (arm_geom[g2] and touchable[g1])
-                }
-            if hits != touching:
-                for g1, g2 in sorted(hits - touching):
-                    arm_g, other = (g1, g2) if arm_geom[g1] else (g2, g1)
-                    contacts.append((i * TIMESTEP, self._geom_name(arm_g), self._geom_name(other)))
-                    touched.add(owners.get(int(m.geom_bodyid[other]), "table"))
-                touching = hits
-            if i in sample_steps:
-                hand.append(self.hand_position())
-                angles.append(self.joint_positions())
+        controls = np.empty((n_physics, self._control_size))
+        controls[:, : m.nu] = d.ctrl
+        controls[:, self._actuator] = np.column_stack([np.interp(taus, times, column) for column in q.T])
+        controls[:, m.nu :] = np.concatenate([d.mocap_pos.ravel(), d.mocap_quat.ravel()])
+        start = np.empty(self._state_size)
+        mujoco.mj_getState(m, d, start, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        states, sensed = self._rollout.rollout(
+            m, d, start[None], controls[None], control_spec=_PLAYBACK_CONTROL,
+            initial_warmstart=d.qacc_warmstart[None],
+        )  # fmt: skip
+        states, sensed = states[0], sensed[0]
+        mujoco.mj_setState(m, d, states[-1], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+        d.ctrl[:] = controls[-1, : m.nu]
+        samples = np.unique(np.round(times / TIMESTEP).astype(int))
+        samples = samples[(samples >= 1) & (samples <= n_physics)]
+        hand = np.empty((len(samples) + 1, 3))
+        hand[0] = sensed[0, self._hand_sensor]
+        hand[1:][samples < n_physics] = sensed[samples[samples < n_physics], self._hand_sensor]
+        if len(samples) and samples[-1] == n_physics:
+            hand[-1] = self.hand_position()
+        angles = np.vstack([start[1:][self._qpos], states[samples - 1][:, 1:][:, self._qpos]])
+        contacts, touched = self._contact_onsets(np.vstack([start, states[:-1]]), sensed)
         self._q_cmd = q[-1].copy()
         self._target = self.hand_position()
         return Playback(
             t=times[: len(hand)],
-            joint_angles=np.array(angles),
-            hand_path=np.array(hand),
+            joint_angles=angles,
+            hand_path=hand,
             contacts=contacts,
             collided=bool(contacts),
             collided_with=tuple(sorted(touched)),
         )
+
+    def _contact_onsets(
+        self, before: np.ndarray, sensed: np.ndarray
+    ) -> tuple[list[tuple[float, str, str]], set[str]]:
+        """The onsets (t, arm geom, other geom) of the arm's contacts over the physics steps whose states
+        before the step are ``before`` (S, nstate) and sensor readings ``sensed`` (S, nsensordata), and
+        the objects (or ``"table"``) touched."""
+        m, probe = self.model, self._probe
+        owners = {int(self._body(body_name(n))): n for n in self._mocap}
+        arm_geom, touchable = self._arm_geom.tolist(), self._touchable.tolist()
+        flagged = np.any(sensed[:, self._contact_sensors] > 0, axis=1)
+        ends = np.flatnonzero(~flagged[1:] & flagged[:-1]) + 1
+        contacts, touching, touched = [], set(), set()
+        probe.mocap_pos[:], probe.mocap_quat[:] = self.data.mocap_pos, self.data.mocap_quat
+        for i in sorted(np.flatnonzero(flagged).tolist() + ends.tolist()):
+            hits: set[tuple[int, int]] = set()
+            if flagged[i]:
+                probe.qpos[:] = before[i, 1 : 1 + m.nq]
+                mujoco.mj_kinematics(m, probe)
+                mujoco.mj_collision(m, probe)
+                hits = {
+                    (g1, g2) if g1 < g2 else (g2, g1)
+                    for g1, g2 in probe.contact.geom[: probe.ncon].tolist()
+                    if (arm_geom[g1] and touchable[g2]) or (arm_geom[g2] and touchable[g1])
+                }
+            for g1, g2 in sorted(hits - touching):
+                arm_g, other = (g1, g2) if arm_geom[g1] else (g2, g1)
+                contacts.append(((i + 1) * TIMESTEP, self._geom_name(arm_g), self._geom_name(other)))
+                touched.add(owners.get(int(m.geom_bodyid[other]), "table"))
+            touching = hits
+        return contacts, touched

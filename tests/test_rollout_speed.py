@@ -123,3 +123,74 @@ def test_restricted_masks_find_the_contacts_of_the_full_model(model) -> None:
         assert collision.contact_at(q) == expected
         found += expected is not None
     assert found >= 20
+
+
+def _stepwise_playback(world, joints: np.ndarray, dt: float) -> tuple:
+    """World.playback as one mj_step at a time, reading the contacts after every step: the reference."""
+    m, d = world.model, world.data
+    world.set_joint_positions(joints[0])
+    actuators = [
+        next(
+            a
+            for a in range(m.nu)
+            if m.actuator_trnid[a, 0] == mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)
+        )
+        for n in world.arm.joint_names
+    ]
+    qpos = m.jnt_qposadr[[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in world.arm.joint_names]]
+    collides = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
+    arm = collides & np.isin(m.geom_bodyid, arm_bodies(m, world.arm.joint_names[0]))
+    touchable = collides & ~np.isin(m.body_rootid[m.geom_bodyid], m.body_rootid[m.jnt_bodyid])
+    times = np.arange(len(joints)) * dt
+    n_physics = round(times[-1] / 0.002)
+    ctrl = np.column_stack([np.interp(np.arange(1, n_physics + 1) * 0.002, times, c) for c in joints.T])
+    samples = set(np.round(times / 0.002).astype(int).tolist())
+    hand, angles, onsets, touching = [world.hand_position()], [d.qpos[qpos].copy()], [], set()
+    for i in range(1, n_physics + 1):
+        d.ctrl[actuators] = ctrl[i - 1]
+        mujoco.mj_step(m, d)
+        hits = {
+            tuple(sorted((int(g1), int(g2))))
+            for g1, g2 in d.contact.geom[: d.ncon]
+            if (arm[g1] and touchable[g2]) or (arm[g2] and touchable[g1])
+        }
+        for pair in sorted(hits - touching):
+            mine, other = pair if arm[pair[0]] else pair[::-1]
+            onsets.append((i * 0.002, m.geom(mine).name, m.geom(other).name))
+        touching = hits
+        if i in samples:
+            hand.append(world.hand_position())
+            angles.append(d.qpos[qpos].copy())
+    return np.array(angles), np.array(hand), onsets, d.qpos.copy(), d.qvel.copy()
+
+
+def test_playback_in_one_rollout_equals_stepping_mj_step(model) -> None:
+    scene = default_scene(ROBOT, ARM)
+    collided = []
+    for q0 in start_line(ROBOT, ARM, count=23)[::4]:
+        problem = relearning_problem(ROBOT, ARM, scene, start=q0, model=model)
+        world = problem.setup.world
+        low, high = problem.bounds()
+        for theta in (problem.initial_parameters(), np.random.default_rng(1).uniform(low, high)):
+            joints = problem.rollout(theta, np.random.default_rng(0)).info["joint_angles"]
+            world.reset()
+            played = world.playback(joints, 0.01)
+            after = world.data.qpos.copy(), world.data.qvel.copy()
+            world.reset()
+            angles, hand, onsets, qpos, qvel = _stepwise_playback(world, joints, 0.01)
+            np.testing.assert_array_equal(played.joint_angles, angles)
+            np.testing.assert_array_equal(played.hand_path, hand)
+            assert played.contacts == onsets
+            np.testing.assert_array_equal(after[0], qpos)  # the world is left where stepping leaves it
+            np.testing.assert_array_equal(after[1], qvel)
+            collided.append(played.collided)
+    assert 0 < sum(collided) < len(collided)  # both outcomes are compared
+
+
+def test_the_cut_collision_model_puts_the_hand_where_the_world_does(model) -> None:
+    problem = relearning_problem(ROBOT, ARM, default_scene(ROBOT, ARM), model=model)
+    world, collision = problem.setup.world, problem.setup.collision
+    assert collision.model.nbody < world.model.nbody and collision.model.ngeom < world.model.ngeom
+    for q in np.random.default_rng(2).uniform(world.arm.lower, world.arm.upper, (50, len(world.arm.lower))):
+        world.set_joint_positions(q)
+        np.testing.assert_allclose(collision.place(q), world.hand_position(), rtol=0, atol=1e-12)

@@ -1,17 +1,26 @@
 """The whole-trajectory loop of :meth:`ModulatedDS.run`: n steps toward a fixed goal in one loop (4.1-4.11).
 
 It does the floating-point operations of :meth:`ModulatedDS.step` in the same order, so its result equals
-stepping one by one bit for bit: on lists of Python floats for a few coordinates, on preallocated numpy
-arrays for more.
+stepping one by one bit for bit. gamma (4.4-4.8) does not depend on the state, so its schedule is computed
+once (and cached); each coordinate of the DS is independent of the others (4.1-4.3, 4.9-4.11), so a few
+coordinates are stepped one at a time on Python floats, and more together on preallocated numpy arrays.
 """
 
 from __future__ import annotations
 
+import math
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from studio.learn.modulation import GAMMA_TIME_SCALE, gamma_v1, gamma_v2_step, joint_limit_factor
+from studio.learn.modulation import (
+    GAMMA_TIME_SCALE,
+    gamma_v1,
+    gamma_v2_step,
+    joint_limit_factor,
+    limit_weight,
+)
 
 if TYPE_CHECKING:
     from studio.learn.dynamics import DSState, ModulatedDS
@@ -27,117 +36,168 @@ def run_steps(
 
     Returns t (n_steps+1,), position and velocity (n_steps+1, *shape) and gamma (n_steps+1,).
     """
-    t, gamma = np.empty(n_steps + 1), np.empty(n_steps + 1)
-    steps = _run_floats if int(np.prod(np.shape(state.position))) <= FLOAT_LOOP_SIZE else _run_arrays
-    position, velocity = steps(ds, state, goal, n_steps, t, gamma)
-    return t, position, velocity, gamma
+    n = 0 if ds.modulation is None else len(ds.modulation)
+    times, steps, used, gammas = _schedule(
+        ds.gamma, ds.tau, ds.dt, n, float(state.t), float(state.gamma), float(state.gamma_velocity), n_steps
+    )
+    steps_ = _run_floats if int(np.prod(np.shape(state.position))) <= FLOAT_LOOP_SIZE else _run_arrays
+    position, velocity = steps_(ds, state, goal, steps, used)
+    return np.array(times), position, velocity, np.array(gammas)
 
 
-def _gamma_at(ds: ModulatedDS, k: int, n: int, g: float, g_velocity: float) -> tuple[float, float, float]:
-    """gamma used at step ``k`` of a modulation of ``n`` steps, and gamma, gamma. after it (4.4-4.8)."""
-    if ds.gamma == "v1":
-        g = float(gamma_v1(k, n))
-        return g, g, 0.0
-    return (g, *gamma_v2_step(g, g_velocity, ds.tau, GAMMA_TIME_SCALE / n))
-
-
-def _run_floats(
-    ds: ModulatedDS, state: DSState, goal: np.ndarray, n_steps: int, t: np.ndarray, gamma: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`ModulatedDS.run` on lists of Python floats; arctanh and the power stay numpy's (the same
-    SIMD functions as :meth:`ModulatedDS.step`). Fills ``t`` and ``gamma``, returns position, velocity."""
-    shape = np.shape(state.position)
-
-    def flat(a: np.ndarray) -> list[float]:
-        return np.broadcast_to(np.asarray(a, dtype=float), shape).ravel().tolist()
-
-    p, v, goal_ = flat(state.position), flat(state.velocity), flat(goal)
-    modulation, n = ds.modulation, 0 if ds.modulation is None else len(ds.modulation)
-    if n:
-        modulation = np.broadcast_to(modulation, (n, *shape)).reshape(n, -1).tolist()
-    limited = ds.lower is not None and ds.upper is not None
-    if limited:
-        lower, upper = np.broadcast_to(ds.lower, shape), np.broadcast_to(ds.upper, shape)
-        mean, span = flat(0.5 * (lower + upper)), flat(upper - lower)
-        bounds = list(zip(flat(lower), flat(upper), strict=True))
-    dt, alpha, beta = ds.dt, ds.alpha, ds.beta
-    positions, velocities = [p], [v]
-    now, g, g_velocity = state.t, state.gamma, state.gamma_velocity
-    times, gammas = [now], [g]
-    arctanh, absolute, array = np.arctanh, np.absolute, np.array
-    for j in range(n_steps):
+@lru_cache(maxsize=64)
+def _schedule(
+    version: str, tau: float, dt: float, n: int, t0: float, gamma0: float, gamma_v0: float, n_steps: int
+) -> tuple[tuple[float, ...], tuple[int, ...], tuple[float, ...], tuple[float, ...]]:
+    """Time t_j (n_steps+1,), the profile step k_j used at step j (-1 past the profile's n steps), the
+    gamma used at step j and gamma after step j (n_steps+1, from ``gamma0``, with gamma. from ``gamma_v0``),
+    as :meth:`ModulatedDS.step` finds them (4.4-4.8)."""
+    now, g, g_velocity = t0, gamma0, gamma_v0
+    times, steps, used, gammas = [now], [], [], [g]
+    for _ in range(n_steps):
         k = int(round(now / dt))
-        if k < n:  # (4.1-4.3)
-            used, g, g_velocity = _gamma_at(ds, k, n, g, g_velocity)
-            keep = 1.0 - used
-            v = [
-                keep * (vi + dt * (alpha * (beta * (gi - pi) - vi))) + used * mi
-                for pi, vi, gi, mi in zip(p, v, goal_, modulation[k], strict=True)
-            ]
-        else:  # (4.1-4.2)
-            g, g_velocity = 0.0, 0.0
-            v = [vi + dt * (alpha * (beta * (gi - pi) - vi)) for pi, vi, gi in zip(p, v, goal_, strict=True)]
-        if limited:
-            if j == 0:  # Later positions are clipped to the limits, where "inside" holds.
-                factor = joint_limit_factor(np.reshape(p, shape), lower, upper).ravel().tolist()
-                v = [fi * vi for fi, vi in zip(factor, v, strict=True)]
-            else:  # (4.10-4.11), clipped as np.clip clips
-                z = [
-                    -0.999 if (zi := 1.52 * (pi - mi) / si) <= -0.999 else 0.999 if zi >= 0.999 else zi
-                    for pi, mi, si in zip(p, mean, span, strict=True)
-                ]
-                w = (absolute(arctanh(array(z))) ** 10).tolist()
-                v = [(0.0 if (fi := 1.0 - wi) <= 0.0 else fi) * vi for wi, vi in zip(w, v, strict=True)]
-            p = [
-                lo if (x := pi + dt * vi) <= lo else hi if x >= hi else x  # (4.9)
-                for pi, vi, (lo, hi) in zip(p, v, bounds, strict=True)
-            ]
+        if k < n:
+            if version == "v1":
+                g = float(gamma_v1(k, n))
+                used.append(g)
+                g_velocity = 0.0
+            else:
+                used.append(g)
+                g, g_velocity = gamma_v2_step(g, g_velocity, tau, GAMMA_TIME_SCALE / n)
+            steps.append(k)
         else:
-            p = [pi + dt * vi for pi, vi in zip(p, v, strict=True)]  # (4.9)
+            g, g_velocity = 0.0, 0.0
+            used.append(0.0)
+            steps.append(-1)
         now += dt
         times.append(now)
         gammas.append(g)
-        positions.append(p)
-        velocities.append(v)
-    t[:], gamma[:] = times, gammas
-    return (np.reshape(positions, (n_steps + 1, *shape)), np.reshape(velocities, (n_steps + 1, *shape)))
+    return tuple(times), tuple(steps), tuple(used), tuple(gammas)
+
+
+def _columns(ds: ModulatedDS, state: DSState, goal: np.ndarray, steps: tuple[int, ...]) -> tuple:
+    """Shape, start position/velocity and goal flattened over coordinates (C,), the modulation at each
+    step (S, C) (0 past the profile) and the limits (C,) or None."""
+    shape = np.shape(state.position)
+
+    def flat(a: np.ndarray) -> np.ndarray:
+        return np.broadcast_to(np.asarray(a, dtype=float), shape).ravel()
+
+    p, v, g = flat(state.position), flat(state.velocity), flat(goal)
+    index = np.array(steps, dtype=int)
+    on = index >= 0
+    modulation = np.zeros((len(steps), p.size))
+    if ds.modulation is not None and np.any(on):
+        rows = np.asarray(ds.modulation, dtype=float)[index[on]]  # (S', *shape or its trailing dims)
+        rows = rows.reshape(len(rows), *(1,) * (len(shape) + 1 - rows.ndim), *rows.shape[1:])
+        modulation[on] = np.broadcast_to(rows, (len(rows), *shape)).reshape(len(rows), -1)
+    limits = None
+    if ds.lower is not None and ds.upper is not None:
+        lower, upper = flat(ds.lower), flat(ds.upper)
+        limits = (lower, upper, 0.5 * (lower + upper), upper - lower)
+    return shape, p, v, g, modulation, limits
+
+
+def _run_floats(
+    ds: ModulatedDS, state: DSState, goal: np.ndarray, steps: tuple[int, ...], used: tuple[float, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`ModulatedDS.run` coordinate by coordinate on Python floats; returns position, velocity."""
+    shape, p0, v0, goal_, modulation, limits = _columns(ds, state, goal, steps)
+    factor0 = None if limits is None else joint_limit_factor(p0, limits[0], limits[1]).tolist()
+    keep = [1.0 - u for u in used]
+    modulated = [k >= 0 for k in steps]
+    positions, velocities = [], []
+    for c, (p, v, g) in enumerate(zip(p0.tolist(), v0.tolist(), goal_.tolist(), strict=True)):
+        m = modulation[:, c].tolist()
+        if limits is None:
+            ps, vs = _free_coordinate(p, v, g, m, modulated, keep, used, ds.dt, ds.alpha, ds.beta)
+        else:
+            bounds = tuple(float(a[c]) for a in limits)
+            ps, vs = _limited_coordinate(
+                p, v, g, m, modulated, keep, used, ds.dt, ds.alpha, ds.beta, factor0[c], bounds
+            )
+        positions.append(ps)
+        velocities.append(vs)
+    n_rows = len(steps) + 1
+    return (
+        np.array(positions).T.reshape(n_rows, *shape),
+        np.array(velocities).T.reshape(n_rows, *shape),
+    )
+
+
+def _free_coordinate(
+    p: float, v: float, g: float, m: list[float], modulated: list[bool], keep: list[float],
+    used: list[float], dt: float, alpha: float, beta: float,
+) -> tuple[list[float], list[float]]:  # fmt: skip
+    """One coordinate without limits: (4.1-4.3), (4.9)."""
+    ps, vs = [p], [v]
+    for j, on in enumerate(modulated):
+        if on:
+            v = keep[j] * (v + dt * (alpha * (beta * (g - p) - v))) + used[j] * m[j]
+        else:
+            v = v + dt * (alpha * (beta * (g - p) - v))
+        p = p + dt * v
+        ps.append(p)
+        vs.append(v)
+    return ps, vs
+
+
+def _limited_coordinate(
+    p: float, v: float, g: float, m: list[float], modulated: list[bool], keep: list[float],
+    used: list[float], dt: float, alpha: float, beta: float, factor0: float,
+    bounds: tuple[float, float, float, float],
+) -> tuple[list[float], list[float]]:  # fmt: skip
+    """One coordinate with the limit factor L (4.10-4.11) and the position clipped to the limits (4.9).
+    The first step's factor is ``factor0`` (the start may lie outside the limits); later positions are
+    clipped inside, where L is 1 - |arctanh(z)|^10 clipped at 0, z clipped as np.clip clips."""
+    lo, hi, mean, span = bounds
+    atanh = math.atanh
+    ps, vs = [p], [v]
+    for j, on in enumerate(modulated):
+        if on:
+            v = keep[j] * (v + dt * (alpha * (beta * (g - p) - v))) + used[j] * m[j]
+        else:
+            v = v + dt * (alpha * (beta * (g - p) - v))
+        if j:
+            z = 1.52 * (p - mean) / span
+            z = -0.999 if z <= -0.999 else 0.999 if z >= 0.999 else z
+            f = 1.0 - abs(atanh(z)) ** 10
+            v = (0.0 if f <= 0.0 else f) * v
+        else:
+            v = factor0 * v
+        x = p + dt * v
+        p = lo if x <= lo else hi if x >= hi else x
+        ps.append(p)
+        vs.append(v)
+    return ps, vs
 
 
 def _run_arrays(
-    ds: ModulatedDS, state: DSState, goal: np.ndarray, n_steps: int, t: np.ndarray, gamma: np.ndarray
+    ds: ModulatedDS, state: DSState, goal: np.ndarray, steps: tuple[int, ...], used: tuple[float, ...]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`ModulatedDS.run` with numpy on preallocated arrays, for many coordinates. Fills ``t`` and
-    ``gamma``, returns position, velocity."""
-    shape = np.shape(state.position)
-    position, velocity = np.empty((n_steps + 1, *shape)), np.empty((n_steps + 1, *shape))
-    position[0], velocity[0] = state.position, state.velocity
-    modulation, n = ds.modulation, 0 if ds.modulation is None else len(ds.modulation)
-    limited = ds.lower is not None and ds.upper is not None
-    if limited:
-        lower, upper = np.asarray(ds.lower, dtype=float), np.asarray(ds.upper, dtype=float)
-        mean, span = 0.5 * (lower + upper), upper - lower
+    """:meth:`ModulatedDS.run` with numpy on preallocated arrays, for many coordinates; returns position,
+    velocity."""
+    shape, p0, v0, goal_, modulation, limits = _columns(ds, state, goal, steps)
+    n_steps = len(steps)
+    position, velocity = np.empty((n_steps + 1, p0.size)), np.empty((n_steps + 1, p0.size))
+    position[0], velocity[0] = p0, v0
     dt, alpha, beta = ds.dt, ds.alpha, ds.beta
-    now, g, g_velocity = state.t, state.gamma, state.gamma_velocity
-    t[0], gamma[0] = now, g
-    acceleration, scratch, factor = np.empty(shape), np.empty(shape), np.empty(shape)
+    acceleration, scratch, factor = np.empty(p0.size), np.empty(p0.size), np.empty(p0.size)
     add, subtract, multiply, maximum, minimum = np.add, np.subtract, np.multiply, np.maximum, np.minimum
     for j in range(n_steps):
         p, v, v_next, p_next = position[j], velocity[j], velocity[j + 1], position[j + 1]
-        subtract(goal, p, acceleration)  # (4.1): alpha (-v + beta (goal - p))
+        subtract(goal_, p, acceleration)  # (4.1): alpha (-v + beta (goal - p))
         multiply(beta, acceleration, acceleration)
         subtract(acceleration, v, acceleration)
         multiply(alpha, acceleration, acceleration)
         multiply(dt, acceleration, v_next)  # (4.2) with dt
         add(v, v_next, v_next)
-        k = int(round(now / dt))
-        if k < n:
-            used, g, g_velocity = _gamma_at(ds, k, n, g, g_velocity)
-            multiply(1.0 - used, v_next, v_next)  # (4.3)
-            multiply(used, modulation[k], scratch)
+        if steps[j] >= 0:
+            multiply(1.0 - used[j], v_next, v_next)  # (4.3)
+            multiply(used[j], modulation[j], scratch)
             add(v_next, scratch, v_next)
-        else:
-            g, g_velocity = 0.0, 0.0
-        if limited:
+        if limits is not None:
+            lower, upper, mean, span = limits
             if j == 0:  # Later positions are clipped to the limits, where "inside" holds.
                 factor[...] = joint_limit_factor(p, lower, upper)
             else:  # (4.10-4.11)
@@ -145,16 +205,11 @@ def _run_arrays(
                 multiply(1.52, scratch, scratch)
                 np.divide(scratch, span, scratch)
                 minimum(maximum(scratch, -0.999, out=scratch), 0.999, out=scratch)
-                np.arctanh(scratch, factor)
-                np.absolute(factor, factor)
-                np.power(factor, 10.0, scratch)
-                subtract(1.0, scratch, factor)
+                subtract(1.0, limit_weight(scratch), factor)
                 maximum(factor, 0.0, out=factor)
             multiply(factor, v_next, v_next)
         multiply(dt, v_next, p_next)  # (4.9)
         add(p, p_next, p_next)
-        if limited:
-            minimum(maximum(p_next, lower, out=p_next), upper, out=p_next)
-        now += dt
-        t[j + 1], gamma[j + 1] = now, g
-    return position, velocity
+        if limits is not None:
+            minimum(maximum(p_next, limits[0], out=p_next), limits[1], out=p_next)
+    return position.reshape(n_steps + 1, *shape), velocity.reshape(n_steps + 1, *shape)

@@ -7,6 +7,8 @@ limits (4.9-4.11).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from studio.exceptions import InvalidInput
@@ -75,6 +77,15 @@ def joint_limit_factor(position: np.ndarray, lower: np.ndarray, upper: np.ndarra
     position = np.asarray(position, dtype=float)
     mean = 0.5 * (lower + upper)
     z = np.clip(1.52 * (position - mean) / (upper - lower), -0.999, 0.999)
-    factor = 1.0 - np.abs(np.arctanh(z)) ** 10
+    factor = 1.0 - limit_weight(z)
     inside = (position >= lower) & (position <= upper)
     return np.where(inside, np.clip(factor, 0.0, 1.0), 0.0)
+
+
+def limit_weight(z: np.ndarray) -> np.ndarray:
+    """|arctanh(z)|^10 of (4.10) element by element, with the C library's atanh and pow (Python's ``math``
+    and ``**``), as :mod:`studio.learn.ds_loop` computes it on floats: every path gives the same bits,
+    which numpy's own (SIMD) arctanh would not."""
+    z = np.asarray(z, dtype=float)
+    atanh = math.atanh
+    return np.array([abs(atanh(x)) ** 10 for x in z.ravel().tolist()]).reshape(z.shape)
