@@ -96,10 +96,12 @@ class ArmCollision:
 
     def contact(self) -> str | None:
         """``"arm geom/other geom"`` of the first contact of the arm where :meth:`place` put it, else None."""
+        mujoco.mj_collision(self.model, self.data)
+        return self._found() if self.data.ncon else None
+
+    def _found(self) -> str | None:
+        """The first arm contact among those ``mj_collision`` found (:meth:`contact`)."""
         m, d = self.model, self.data
-        mujoco.mj_collision(m, d)
-        if not d.ncon:
-            return None
         for g1, g2 in d.contact.geom[: d.ncon]:
             for mine, other in ((g1, g2), (g2, g1)):
                 if self._arm[mine] and self._touchable[other]:
@@ -124,14 +126,14 @@ class ArmCollision:
         """
         m, d = self.model, self.data
         qpos, index, site = d.qpos, self._qslice, d.site_xpos[self._site]
-        kinematics = mujoco.mj_kinematics
+        kinematics, collision = mujoco.mj_kinematics, mujoco.mj_collision
         hands = np.empty((len(test), 3))
         for j, (tested, q) in enumerate(zip(test, rows, strict=True)):
             qpos[index] = q
             kinematics(m, d)
             if tested:
-                found = self.contact()
-                if found is not None:
+                collision(m, d)
+                if d.ncon and (found := self._found()) is not None:
                     return hands, j, found
             hands[j] = site
         return hands, None, None

@@ -131,9 +131,9 @@ def _free_coordinate(
 ) -> tuple[list[float], list[float]]:  # fmt: skip
     """One coordinate without limits: (4.1-4.3), (4.9)."""
     ps, vs = [p], [v]
-    for j, on in enumerate(modulated):
+    for on, keep_j, used_j, m_j in zip(modulated, keep, used, m, strict=True):
         if on:
-            v = keep[j] * (v + dt * (alpha * (beta * (g - p) - v))) + used[j] * m[j]
+            v = keep_j * (v + dt * (alpha * (beta * (g - p) - v))) + used_j * m_j
         else:
             v = v + dt * (alpha * (beta * (g - p) - v))
         p = p + dt * v
@@ -153,22 +153,21 @@ def _limited_coordinate(
     lo, hi, mean, span = bounds
     atanh = math.atanh
     ps, vs = [p], [v]
-    for j, on in enumerate(modulated):
+    factor = factor0
+    for on, keep_j, used_j, m_j in zip(modulated, keep, used, m, strict=True):
         if on:
-            v = keep[j] * (v + dt * (alpha * (beta * (g - p) - v))) + used[j] * m[j]
+            v = keep_j * (v + dt * (alpha * (beta * (g - p) - v))) + used_j * m_j
         else:
             v = v + dt * (alpha * (beta * (g - p) - v))
-        if j:
-            z = 1.52 * (p - mean) / span
-            z = -0.999 if z <= -0.999 else 0.999 if z >= 0.999 else z
-            f = 1.0 - abs(atanh(z)) ** 10
-            v = (0.0 if f <= 0.0 else f) * v
-        else:
-            v = factor0 * v
+        v = factor * v
         x = p + dt * v
         p = lo if x <= lo else hi if x >= hi else x
         ps.append(p)
         vs.append(v)
+        z = 1.52 * (p - mean) / span  # L for the next step, at the clipped position
+        z = -0.999 if z <= -0.999 else 0.999 if z >= 0.999 else z
+        factor = 1.0 - abs(atanh(z)) ** 10
+        factor = 0.0 if factor <= 0.0 else factor
     return ps, vs
 
 
