@@ -97,6 +97,9 @@ class Session:
             self._next_reproduction = int(meta.get("next_reproduction", 0))
             self.reproductions: list[dict[str, Any]] = list(meta.get("reproductions", []))
             self.model_info: dict[str, Any] | None = meta.get("model")
+            self.record_each_drag = meta.get("record_each_drag", True)
+            if not isinstance(self.record_each_drag, bool):
+                raise TypeError(f"record_each_drag: {self.record_each_drag!r}, expected true or false")
         except (KeyError, TypeError, ValueError) as error:
             raise InvalidInput(f"{session_id}/session.json: {error}", field="session.json") from None
         self.demonstrations = load_demonstrations(store, session_id, meta.get("demonstrations", []))
@@ -125,6 +128,7 @@ class Session:
             "reproductions": self.reproductions,
             "model": self.model_info,
             "jobs": self.jobs.ids(),
+            "record_each_drag": self.record_each_drag,
         }
 
     def _save(self) -> None:
@@ -163,6 +167,7 @@ class Session:
                 "model": self.model_info,
                 "reproductions": len(self.reproductions),
                 "jobs": self.list_jobs(),
+                "record_each_drag": self.record_each_drag,
             }
 
     def scene_view(self) -> dict[str, Any]:
@@ -206,6 +211,18 @@ class Session:
             self._save()
             self._emit("session_configured", {"robot": robot, "arm": arm, "task": task})
             self._emit("scene_changed", self.scene_view())
+            return self.summary()
+
+    def set_record_each_drag(self, on: bool) -> dict[str, Any]:
+        """Whether a drag of the hand in the studio records a demonstration (grab starts it, letting go
+        stops it); kept in the session so that a reload or another browser shows it as it was left."""
+        if not isinstance(on, bool):
+            raise InvalidInput(f"record_each_drag: {on!r}, expected true or false", field="record_each_drag")
+        with self._lock:
+            if on != self.record_each_drag:
+                self.record_each_drag = on
+                self._save()
+                self._emit("preferences_changed", {"record_each_drag": on})
             return self.summary()
 
     def set_scene(self, objects: Sequence[Mapping[str, Any]]) -> dict[str, Any]:

@@ -222,6 +222,15 @@ def _archive(members: dict[str, bytes]) -> bytes:
     return buffer.getvalue()
 
 
+def test_record_each_drag_is_a_session_setting(api: Api) -> None:
+    sid = new_session(api)
+    assert ok(api("GET", f"/api/sessions/{sid}"))["record_each_drag"] is True
+    changed = ok(api("PATCH", f"/api/sessions/{sid}", json={"record_each_drag": False}))
+    assert changed["record_each_drag"] is False and changed["robot"] == "hoap3"
+    assert ok(api("GET", f"/api/sessions/{sid}"))["record_each_drag"] is False
+    assert json.loads((api.root / sid / "session.json").read_text())["record_each_drag"] is False
+
+
 def test_bad_input_is_refused_and_nothing_on_disk_changes(api: Api) -> None:
     sid = new_session(api)
     ok(api("POST", f"/api/sessions/{sid}/demonstrations", json=synthetic_demo(0.1)), 201)
@@ -257,6 +266,7 @@ def test_bad_input_is_refused_and_nothing_on_disk_changes(api: Api) -> None:
         ("POST", f"/api/sessions/{sid}/demonstrations", {"json": long_demo}, 422, "t"),
         ("POST", f"/api/sessions/{sid}/model", {"json": {"alphas": [0.5, 0.5]}}, 422, "alphas"),
         ("POST", f"/api/sessions/{sid}/reproductions", {"json": {"method": "teleport"}}, 422, "method"),
+        ("PATCH", f"/api/sessions/{sid}", {"json": {"record_each_drag": "yes"}}, 422, "record_each_drag"),
         ("GET", "/api/sessions/000000000000", {}, 404, "not found"),
         ("GET", "/api/sessions/..%2F..%2Fetc%2Fpasswd", {}, 404, ""),
         ("GET", f"/api/sessions/{sid}/demonstrations/99", {}, 404, "99"),

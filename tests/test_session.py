@@ -131,6 +131,21 @@ def test_box_task_walkthrough_persists_and_reloads(tmp_path: Path) -> None:
     assert again.reproductions[0]["H"] == rep["H"]
 
 
+def test_record_each_drag_is_kept_on_disk_and_only_a_boolean_is_taken(tmp_path: Path) -> None:
+    m = SessionManager(Store(tmp_path), recording=False)
+    s = m.create()
+    events: list[str] = []
+    s.subscribe(lambda e: events.append(e.kind))
+    assert s.summary()["record_each_drag"] is True
+    assert s.set_record_each_drag(False)["record_each_drag"] is False
+    s.set_record_each_drag(False)  # unchanged: nothing written, no event
+    with pytest.raises(StudioError, match="record_each_drag"):
+        s.set_record_each_drag("no")  # type: ignore[arg-type]
+    m.close()
+    assert SessionManager(Store(tmp_path), recording=False).get(s.id).record_each_drag is False
+    assert events == ["preferences_changed"]
+
+
 def test_kinesthetic_recording_follows_targets_and_is_on_disk_when_it_ends(manager: SessionManager) -> None:
     s = manager.create()
     s.start_recording()

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
 MAX_SAMPLES = 5000
 """Longest demonstration accepted by an upload (50 s at 100 Hz)."""
@@ -62,6 +62,9 @@ class SessionUpdate(Request):
     robot: Literal["hoap3", "hoap2", "robota2"] | None = None
     arm: Literal["left", "right"] | None = None
     task: Literal["box", "none"] | None = Field(None, description='"none" for a free task, null to keep it')
+    record_each_drag: StrictBool | None = Field(
+        None, description="whether a drag of the hand in the studio records a demonstration; null keeps it"
+    )
 
 
 class ObjectIn(Request):
@@ -135,6 +138,7 @@ class SessionPublic(Public):
     model: ModelPublic | None
     reproductions: int
     jobs: list[JobPublic]
+    record_each_drag: bool
 
 
 # --- demonstrations ------------------------------------------------------------------------------------

@@ -50,8 +50,8 @@ class Actions:
         c["record"].on_click(lambda _: self.live.command(g(self.session.start_recording)))
         c["stop"].on_click(lambda _: self.live.command(g(self.session.stop_recording)))
         c["new_start"].on_click(lambda _: self.live.command(g(self.new_start)))
-        c["auto_record"].value = self.live.auto_record
-        c["auto_record"].on_update(lambda _: setattr(self.live, "auto_record", c["auto_record"].value))
+        c["auto_record"].value = self.session.record_each_drag
+        c["auto_record"].on_update(g(lambda _: self.session.set_record_each_drag(c["auto_record"].value)))
         c["auto"].on_click(g(lambda _: self.session.auto_demonstrate(4, seed=int(time.time()) % 1000)))
         c["hand"].on_click(lambda _: self.live.command(g(self.toggle_hand)))
         c["delete_demo"].on_click(g(lambda _: self.session.delete_demonstration(self._demo_index())))

@@ -109,8 +109,6 @@ class SessionLive:
         self._preview_wake = threading.Event()
         self._stop = threading.Event()
         self.frames_sent = 0
-        self.auto_record = True
-        """"Record each drag", kept per session so that a reload shows it as it was left."""
         self.trials: dict[str, list[tuple[int, float, np.ndarray]]] = {}
         self._unsubscribe = session.subscribe(self._fan_out)
         self._threads = [

@@ -138,6 +138,8 @@ class ClientView:
             self.actions.rebuild()
         elif kind == "scene_changed":
             self.draw_objects()
+        elif kind == "preferences_changed" and "auto_record" in self.controls:
+            self.controls["auto_record"].value = data["record_each_drag"]
         elif kind in ("demonstration_recorded", "demonstration_deleted"):
             self.recording = False
             self.draw_demonstrations()

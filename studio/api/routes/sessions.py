@@ -30,9 +30,15 @@ def read_session(session: SessionDep) -> dict[str, Any]:
 
 @router.patch("/{session_id}", response_model=SessionPublic)
 def update_session(body: SessionUpdate, session: SessionDep) -> dict[str, Any]:
-    """Choose another robot, arm (only without demonstrations) or task ("none" for a free task)."""
-    task = "keep" if body.task is None else None if body.task == "none" else body.task
-    return session.configure(body.robot, body.arm, task)
+    """Choose another robot, arm (only without demonstrations) or task ("none" for a free task), and
+    whether each drag of the hand in the studio records a demonstration."""
+    summary = session.summary()
+    if (body.robot, body.arm, body.task) != (None, None, None):
+        task = "keep" if body.task is None else None if body.task == "none" else body.task
+        summary = session.configure(body.robot, body.arm, task)
+    if body.record_each_drag is not None:
+        summary = session.set_record_each_drag(body.record_each_drag)
+    return summary
 
 
 @router.delete("/{session_id}", status_code=204, response_class=Response)
