@@ -453,6 +453,25 @@ class Session:
             self._emit("reproduction", {**view, "joint_names": full["joint_names"]}, arrays)
             return full
 
+    def list_reproductions(self) -> list[dict[str, Any]]:
+        """The kept reproductions (the last :data:`MAX_REPRODUCTIONS`), oldest first, without their arrays."""
+        with self._lock:
+            return [dict(view) for view in self.reproductions]
+
+    def reproduction(self, r: int) -> dict[str, Any]:
+        """Reproduction ``r`` as :meth:`reproduce` returned it, read back from disk."""
+        with self._lock:
+            kept = [view["id"] for view in self.reproductions]
+            if r not in kept:
+                raise NotFound(f"reproduction {r} not found; reproductions kept: {kept}")
+            arrays, view = self.store.load_array_bundle(self.id, f"reproductions/{r}.npz")
+            arm = load_robot(view["robot"]).arm(view["arm"])
+            return {
+                **view,
+                "joint_names": list(arm.joint_names),
+                **{k: v.tolist() for k, v in arrays.items()},
+            }
+
     def _rollout_inputs(self) -> dict[str, Any]:
         """What :mod:`studio.rollout` needs besides the method, the start and the seed."""
         return {

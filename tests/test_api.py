@@ -108,6 +108,11 @@ def test_readme_walkthrough(tmp_path: Path) -> None:
         ok(api("PUT", f"/api/sessions/{sid}/scene", json={"objects": [box, OBSTACLE]}))
         blocked = ok(api("POST", f"/api/sessions/{sid}/reproductions", json={"method": "gamma-ik"}), 201)
         assert not blocked["success"] and "wall" in blocked["collided_with"]
+        kept = ok(api("GET", f"/api/sessions/{sid}/reproductions"))
+        assert [(r["id"], r["success"]) for r in kept] == [(plain["id"], True), (blocked["id"], False)]
+        assert "joint_angles" not in kept[0]
+        assert ok(api("GET", f"/api/sessions/{sid}/reproductions/{plain['id']}")) == plain
+        assert api("GET", f"/api/sessions/{sid}/reproductions/99").status_code == 404
         rrd = api("GET", f"/api/sessions/{sid}/recording.rrd")
         path = tmp_path / "download.rrd"
         path.write_bytes(rrd.content)

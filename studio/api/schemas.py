@@ -221,7 +221,7 @@ class ReproductionIn(Request):
     )
 
 
-class ReproductionPublic(Public):
+class ReproductionSummary(Public):
     id: int
     method: str
     arm: str
@@ -237,6 +237,9 @@ class ReproductionPublic(Public):
     goal: list[float]
     collided_with: list[str]
     entered_forbidden: list[str]
+
+
+class ReproductionPublic(ReproductionSummary):
     joint_names: list[str]
     t: list[float]
     joint_angles: list[list[float]]

@@ -2,12 +2,13 @@
 
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Path
 
 from studio.api.deps import SessionDep
-from studio.api.schemas import ReproductionIn, ReproductionPublic
+from studio.api.schemas import ReproductionIn, ReproductionPublic, ReproductionSummary
 
 router = APIRouter(prefix="/sessions/{session_id}/reproductions", tags=["reproductions"])
+Index = Path(ge=0, le=10**9, description="reproduction id")
 
 
 @router.post("", response_model=ReproductionPublic, status_code=201)
@@ -19,3 +20,15 @@ def reproduce(body: ReproductionIn, session: SessionDep) -> dict[str, Any]:
     """
     start = None if body.start is None else body.start.model_dump()
     return session.reproduce(body.method, start, imitator=body.imitator)
+
+
+@router.get("", response_model=list[ReproductionSummary])
+def list_reproductions(session: SessionDep) -> list[dict[str, Any]]:
+    """The session's last 50 reproductions, oldest first: method, robot, H, success (no trajectories)."""
+    return session.list_reproductions()
+
+
+@router.get("/{r}", response_model=ReproductionPublic)
+def read_reproduction(session: SessionDep, r: int = Index) -> dict[str, Any]:
+    """Reproduction ``r`` with its trajectory, as the POST that made it answered."""
+    return session.reproduction(r)
