@@ -13,14 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from studio.demos import MIRROR_SIGNS, Demonstration
+from studio.demos import Demonstration
 from studio.exceptions import DemonstrationError, ModelError
 from studio.learn.reproduce import TaskModel
 from studio.robot import Arm
 from studio.scene import Scene
 from studio.sim import World
 from studio.tasks import get_task
-from studio.teacher import GOAL_HEIGHT, START_OFFSET, START_SPREAD
+from studio.teacher import GOAL_HEIGHT, START_SPREAD, start_offset
 
 START_ATTEMPTS = 50
 """Start postures drawn at most until one leaves the arm clear of the table and the objects."""
@@ -39,13 +39,13 @@ def task_scene(task: str | None, robot_name: str, arm: str) -> Scene:
 
 def new_start(world: World, seed: int) -> np.ndarray:
     """Set ``world``'s arm at a start posture drawn near rest as the scripted teacher draws its starts
-    (:data:`studio.teacher.START_OFFSET` + N(0, START_SPREAD)), clear of the table and the objects, and
+    (:data:`studio.teacher.START_OFFSETS` + N(0, START_SPREAD)), clear of the table and the objects, and
     return it (n,) [rad]. The same ``seed`` gives the same posture."""
     arm, rng = world.arm, np.random.default_rng(seed)
-    sign = 1.0 if arm.side == "right" else np.asarray(MIRROR_SIGNS[world.robot.name])
+    mean = start_offset(world.robot.name, arm.side)
     q = np.asarray(arm.rest, float)
     for _ in range(START_ATTEMPTS):
-        offset = np.asarray(START_OFFSET) * sign + rng.normal(0.0, START_SPREAD, size=len(arm.rest))
+        offset = mean + rng.normal(0.0, START_SPREAD, size=len(arm.rest))
         q = np.clip(arm.rest + offset, arm.lower, arm.upper)
         world.set_joint_positions(q)
         if not world.arm_contacts():

@@ -14,8 +14,9 @@ world, so it depends on ``(s, i)`` only and the same seed gives the same files.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
@@ -37,9 +38,12 @@ MOTION_TIME = 2.7
 HOLD_TIME = 0.3
 DRAG_RATE = 50.0
 """Rate at which the hand moves the drag target [Hz]."""
-START_OFFSET = (-0.3, -0.5, 0.0, 0.0)
-"""Mean start posture relative to rest for the right arm [rad]: the arm lifted to the side, as a person lifts
-it to begin; mirrored with :data:`studio.demos.MIRROR_SIGNS` for the left arm."""
+START_OFFSETS: Mapping[str, tuple[float, ...]] = MappingProxyType(
+    {"hoap3": (-0.3, -0.5, 0.0, 0.0), "hoap2": (-0.3, -0.5, 0.0, 0.0), "robota2": (0.3, 0.6, 0.0, 0.0)}
+)
+"""Mean start posture relative to rest for the right arm [rad], per robot: the arm lifted to the side, as a
+person lifts it to begin (HOAP: shoulder pitch and roll; Robota II: shoulder flexion and abduction, whose
+signs run the other way); mirrored with :data:`studio.demos.MIRROR_SIGNS` for the left arm."""
 START_SPREAD = 0.15
 """Standard deviation of the start posture around its mean [rad]."""
 SETTLE_TIME = 0.3
@@ -47,6 +51,12 @@ SETTLE_TIME = 0.3
 NOISE = 0.003
 """Amplitude of the hand's smooth noise [m]."""
 MAX_ATTEMPTS = 50
+
+
+def start_offset(robot: str, side: str) -> np.ndarray:
+    """:data:`START_OFFSETS` of ``robot`` for its ``side`` arm (n,) [rad]."""
+    offset = np.asarray(START_OFFSETS[robot], float)
+    return offset if side == "right" else offset * np.asarray(MIRROR_SIGNS[robot])
 
 
 def minimum_jerk_via(
@@ -120,8 +130,11 @@ def _plan(
     rim = robot.table_height + BOX_SIZE[2]
     goal = np.array([centre[0], centre[1], rim + GOAL_HEIGHT])
     via = np.array([centre[0], centre[1], goal[2] + rng.uniform(0.04, 0.06)])
-    offset = np.asarray(START_OFFSET) * (1.0 if arm.side == "right" else np.asarray(MIRROR_SIGNS[robot.name]))
-    q0 = np.clip(arm.rest + offset + rng.normal(0.0, START_SPREAD, size=len(arm.rest)), arm.lower, arm.upper)
+    q0 = np.clip(
+        arm.rest + start_offset(robot.name, arm.side) + rng.normal(0.0, START_SPREAD, size=len(arm.rest)),
+        arm.lower,
+        arm.upper,
+    )
     t_via = MOTION_TIME * rng.uniform(0.55, 0.65)
     start = arm.hand_position(q0)
     if start[2] < rim + 0.01 or _inside(start, centre, half + 0.02):
@@ -189,7 +202,7 @@ def _demonstrate(world: World, seed: int, index: int) -> Demonstration:
             return demo
     raise InvalidInput(
         f"robot: no feasible box demonstration {index} for {world.robot.name} ({world.arm.side} arm) in "
-        f"{MAX_ATTEMPTS} draws; BOX_REGION and START_OFFSET are set for the HOAP arms",
+        f"{MAX_ATTEMPTS} draws (BOX_REGION and START_OFFSETS set where the box lies and the hand starts)",
         field="robot",
     )
 

@@ -7,6 +7,7 @@ from studio.exceptions import InvalidInput
 from studio.robot import load_robot
 from studio.session import REPRODUCTION_METHODS
 from studio.tasks import bucket, chess, dots, stirring, sugar
+from studio.tasks.box import BOX
 
 ROBOT = "hoap3"
 TASKS = {"chess": chess.CHESS, "sugar": sugar.SUGAR, "stirring": stirring.STIRRING, "dots": dots.DOTS}
@@ -217,4 +218,18 @@ def test_teachers_on_hoap2(arm) -> None:
     pair = bucket.demonstrate_pairs("hoap2", 1, 5)[0]
     assert bucket.success(
         bucket.pair_hand_path(pair), _scene_at_start(pair[arm], bucket.default_scene("hoap2"))
+    )
+
+
+@pytest.mark.parametrize("arm", ["right", "left"])
+def test_teachers_on_robota2(arm) -> None:
+    """Robota II lifts its arm to the side with flexion and abduction (signs opposite to the HOAP's): the
+    box, chess, sugar and stirring teachers succeed on each arm, and so do the bucket's pairs."""
+    for task in (BOX, chess.CHESS, sugar.SUGAR, stirring.STIRRING):
+        demo = task.demonstrate("robota2", arm, 1, 5)[0]
+        assert demo.robot == "robota2" and demo.arm == arm
+        assert task.success(demo.hand_path, _scene_at_start(demo, task.default_scene("robota2", arm)))
+    pair = bucket.demonstrate_pairs("robota2", 1, 5)[0]
+    assert bucket.success(
+        bucket.pair_hand_path(pair), _scene_at_start(pair[arm], bucket.default_scene("robota2"))
     )

@@ -1,6 +1,6 @@
 """The box task (thesis 4.6, 4.8, 5.3): put an object into a box by reaching it from above, with an obstacle.
 
-The right hand starts lifted to the side (the teacher's start posture, :data:`studio.teacher.START_OFFSET`)
+The right hand starts lifted to the side (the teacher's start posture, :data:`studio.teacher.START_OFFSETS`)
 and must end over the box's opening, reached from above ("by looming over the box"); an obstacle stands
 between the start and the box, where it blocks the DS modulated by the demonstrations from the default start.
 The thesis's experiment moves the start along a vertical line (:func:`start_line`), box and obstacle fixed.
@@ -11,13 +11,13 @@ from __future__ import annotations
 import numpy as np
 
 from studio.arm_path import goal_posture, reached
-from studio.demos import MIRROR_SIGNS, Demonstration
+from studio.demos import Demonstration
 from studio.exceptions import InvalidInput
 from studio.robot import load_robot
 from studio.rollout import ALPHAS
 from studio.scene import Scene, SceneObject, place
 from studio.tasks.base import Task
-from studio.teacher import BOX_SIZE, START_OFFSET, demonstrate_box
+from studio.teacher import BOX_SIZE, demonstrate_box, start_offset
 
 BOX_POSITION = (0.18, -0.10)
 """Centre of the box on the table for the right arm, (x, y) [m]; mirrored in y for the left."""
@@ -68,8 +68,7 @@ def start_line(robot: str = "hoap3", arm: str = "right", count: int = 23) -> lis
         raise InvalidInput(f"count: {count!r}, expected an integer >= 1", field="count")
     the_arm = load_robot(robot).arm(arm)
     sign = _sign(arm)
-    offset = np.asarray(START_OFFSET) * (1.0 if arm == "right" else np.asarray(MIRROR_SIGNS[robot]))
-    seed = np.clip(the_arm.rest + offset, the_arm.lower, the_arm.upper)
+    seed = np.clip(the_arm.rest + start_offset(robot, arm), the_arm.lower, the_arm.upper)
     (x, y), (z0, z1) = START_LINE
     return [goal_posture(the_arm, np.array([x, sign * y, z]), seed)[0] for z in np.linspace(z0, z1, count)]
 

@@ -5,7 +5,8 @@ rest, and :func:`record` drags the simulated arm along it at :data:`studio.teach
 millimetres of smooth tremor, opening and closing the hand on a schedule, as a person's hand would (4.6).
 Demonstration ``i`` of seed ``s`` draws from ``SeedSequence(s, spawn_key=(i,))`` (:func:`demonstration_rng`),
 so it depends on ``(s, i)`` only. The tasks' geometry is set for the HOAP arms (HOAP-3 and HOAP-2): the
-objects' (x, y) are in metres, their heights above the robot's table.
+objects' (x, y) are in metres, their heights above the robot's table. Robota II's arm, about as long, does
+every task but dots, where its forearm meets its chest on the contralateral reach.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from typing import TypeVar
 
 import numpy as np
 
-from studio.demos import MIRROR_SIGNS, Demonstration
+from studio.demos import Demonstration
 from studio.exceptions import DemonstrationError, InvalidInput
 from studio.robot import Arm
 from studio.sim import World
@@ -23,10 +24,10 @@ from studio.teacher import (
     DRAG_RATE,
     MAX_ATTEMPTS,
     SETTLE_TIME,
-    START_OFFSET,
     START_SPREAD,
     minimum_jerk_via,
     smooth_noise,
+    start_offset,
 )
 
 Path = Callable[[np.ndarray], np.ndarray]
@@ -61,10 +62,9 @@ def demonstration_rng(seed: int, index: int) -> np.random.Generator:
 
 
 def mean_start(arm: Arm, robot: str) -> np.ndarray:
-    """The box teacher's mean start: the arm lifted to the side (:data:`studio.teacher.START_OFFSET`,
+    """The box teacher's mean start: the arm lifted to the side (:data:`studio.teacher.START_OFFSETS`,
     mirrored for the left arm), within the joint limits (n,) [rad]."""
-    offset = np.asarray(START_OFFSET) * (1.0 if arm.side == "right" else np.asarray(MIRROR_SIGNS[robot]))
-    return np.clip(arm.rest + offset, arm.lower, arm.upper)
+    return np.clip(arm.rest + start_offset(robot, arm.side), arm.lower, arm.upper)
 
 
 def start_posture(arm: Arm, robot: str, rng: np.random.Generator) -> np.ndarray:
