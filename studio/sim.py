@@ -7,22 +7,20 @@ In grab-a-link mode the grab spring of :mod:`studio.drag` pulls the grabbed poin
 gravity-compensated and its actuators only damp. Recording samples what the robot's encoders gave
 (table 3.1) at 100 Hz.
 
-Only this module (and :mod:`studio.drag`, which World calls) touches ``MjData``. A :class:`World` is owned
-by one thread: call it from that thread only.
+Only this module (and :mod:`studio.drag` and :mod:`studio.playback`, which World calls) touches
+``MjData``. A :class:`World` is owned by one thread: call it from that thread only.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 import numpy.typing as npt
-from mujoco import rollout
 
 from studio.demos import Demonstration
 from studio.drag import DragIK, apply_grab_spring
 from studio.exceptions import InvalidInput, RobotError, SceneError
+from studio.playback import Playback, Player, add_sensors
 from studio.robot import load_robot
 from studio.scene import Scene, add_to_spec, arm_bodies, body_name, place, robot_collision_geoms
 
@@ -30,13 +28,6 @@ TIMESTEP = 0.002
 """Physics time step [s] (500 Hz)."""
 RECORD_EVERY = 5
 """Physics steps per recorded sample (100 Hz)."""
-HAND_SENSOR = "hand_position"
-"""The framepos sensor of the dragged arm's hand site."""
-_CONTACT = mujoco.mjtSensor.mjSENS_CONTACT
-_PLAYBACK_CONTROL = int(
-    mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT
-)
-"""What :meth:`World.playback` sets before each of MuJoCo's rollout steps: ctrl and the objects' poses."""
 
 
 def _finite(value: npt.ArrayLike, name: str, shape: tuple[int, ...]) -> np.ndarray:
@@ -49,53 +40,6 @@ def _finite(value: npt.ArrayLike, name: str, shape: tuple[int, ...]) -> np.ndarr
     if not np.all(np.isfinite(array)):
         raise InvalidInput(f"{name}: non-finite value in {array.tolist()}", field=name)
     return array
-
-
-def _add_sensors(spec: mujoco.MjSpec, base: mujoco.MjModel, first_joint: str, hand_site: str) -> None:
-    """Add to ``spec`` the hand's framepos sensor and one contact sensor (count of contacts found) between
-    the arm (the subtree of ``first_joint``'s body) and each body outside the robot that may be touched:
-    the world body's own geoms (the floor) and each subtree under it that is not the robot."""
-    first = int(base.jnt_bodyid[mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_JOINT, first_joint)])
-    robot_roots = {base.body(int(r)).name for r in base.body_rootid[base.jnt_bodyid]}
-    spec.add_sensor(
-        name=HAND_SENSOR, type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=mujoco.mjtObj.mjOBJ_SITE,
-        objname=hand_site,
-    )  # fmt: skip
-    others = [("world", mujoco.mjtObj.mjOBJ_BODY)] + [
-        (b.name, mujoco.mjtObj.mjOBJ_XBODY) for b in spec.worldbody.bodies if b.name not in robot_roots
-    ]
-    for name, kind in others:
-        if not name:
-            raise RobotError(
-                "robot: every body under the world body needs a name (contact sensors)", field="robot"
-            )
-        spec.add_sensor(
-            name=f"arm_contacts_{name}", type=_CONTACT, objtype=mujoco.mjtObj.mjOBJ_XBODY,
-            objname=base.body(first).name, reftype=kind, refname=name,
-            intprm=[1 << int(mujoco.mjtConDataField.mjCONDATA_FOUND), 0, 1],
-        )  # fmt: skip
-
-
-def _sensor_slice(model: mujoco.MjModel, name: str) -> slice:
-    s = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
-    return slice(int(model.sensor_adr[s]), int(model.sensor_adr[s] + model.sensor_dim[s]))
-
-
-@dataclass(frozen=True, eq=False)
-class Playback:
-    """A joint trajectory tracked by the simulated arm.
-
-    Attributes: ``t`` (T,) [s]; ``joint_angles`` (T, n) measured [rad]; ``hand_path`` (T, 3) [m];
-    ``contacts``: each contact onset as (t, arm geom, other geom); ``collided``: whether the arm touched an
-    object or the table; ``collided_with``: object names (or ``"table"``) touched.
-    """
-
-    t: np.ndarray
-    joint_angles: np.ndarray
-    hand_path: np.ndarray
-    contacts: list[tuple[float, str, str]]
-    collided: bool
-    collided_with: tuple[str, ...]
 
 
 class World:
@@ -128,7 +72,7 @@ class World:
             conaffinity=int(np.bitwise_or.reduce(base.geom_contype[robot_geoms])),
         )
         spec.option.timestep = TIMESTEP
-        _add_sensors(spec, base, self.arm.joint_names[0], self.arm.hand_site)
+        add_sensors(spec, base, self.arm.joint_names[0], self.arm.hand_site)
         try:
             self.model = spec.compile()
         except ValueError as error:
@@ -168,12 +112,7 @@ class World:
         collides = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
         self._arm_geom = collides & np.isin(m.geom_bodyid, bodies)
         self._touchable = collides & ~np.isin(m.body_rootid[m.geom_bodyid], m.body_rootid[m.jnt_bodyid])
-        self._hand_sensor = _sensor_slice(m, HAND_SENSOR)
-        self._contact_sensors = m.sensor_adr[m.sensor_type == _CONTACT].copy()
-        self._rollout = rollout.Rollout(nthread=0)
-        self._state_size = mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        self._control_size = mujoco.mj_stateSize(m, _PLAYBACK_CONTROL)
-        self._probe = mujoco.MjData(m)
+        self._player = Player(m, self._arm_geom, self._touchable)
         self.reset()
         self._check_clear()
 
@@ -428,10 +367,8 @@ class World:
         """Track ``joint_trajectory`` (T, n) sampled every ``dt`` [s] with the actuators, from its first row.
 
         ctrl is interpolated linearly between samples at 500 Hz. Contacts between the arm's geoms and the
-        objects or the table are reported at their onset. The physics steps run in one call of MuJoCo's
-        ``rollout`` (C); the world's contact sensors flag the steps where the arm touches something, and
-        only at those steps are the touching geom pairs read, by a collision pass on that step's posture
-        (the pass ``mj_step`` made), so the result equals stepping one ``mj_step`` at a time.
+        objects or the table are reported at their onset. The steps run in one call of MuJoCo's rollout
+        (:class:`studio.playback.Player`), equal to stepping ``mj_step`` one at a time.
         """
         q = _finite(joint_trajectory, "joint_trajectory", np.shape(joint_trajectory))
         if q.ndim != 2 or q.shape[1] != len(self._qpos) or q.shape[0] < 2:
@@ -451,66 +388,28 @@ class World:
         times = np.arange(len(q)) * dt
         n_physics = round(times[-1] / TIMESTEP)
         taus = np.arange(1, n_physics + 1) * TIMESTEP
-        controls = np.empty((n_physics, self._control_size))
-        controls[:, : m.nu] = d.ctrl
-        controls[:, self._actuator] = np.column_stack([np.interp(taus, times, column) for column in q.T])
-        controls[:, m.nu :] = np.concatenate([d.mocap_pos.ravel(), d.mocap_quat.ravel()])
-        start = np.empty(self._state_size)
-        mujoco.mj_getState(m, d, start, mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        states, sensed = self._rollout.rollout(
-            m, d, start[None], controls[None], control_spec=_PLAYBACK_CONTROL,
-            initial_warmstart=d.qacc_warmstart[None],
-        )  # fmt: skip
-        states, sensed = states[0], sensed[0]
-        mujoco.mj_setState(m, d, states[-1], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-        d.ctrl[:] = controls[-1, : m.nu]
+        ctrl = np.tile(d.ctrl, (n_physics, 1))
+        ctrl[:, self._actuator] = np.column_stack([np.interp(taus, times, column) for column in q.T])
+        states, sensed = self._player.run(d, ctrl)
         samples = np.unique(np.round(times / TIMESTEP).astype(int))
         samples = samples[(samples >= 1) & (samples <= n_physics)]
         hand = np.empty((len(samples) + 1, 3))
-        hand[0] = sensed[0, self._hand_sensor]
-        hand[1:][samples < n_physics] = sensed[samples[samples < n_physics], self._hand_sensor]
+        hand[0] = self._player.hand(sensed[:1])[0]
+        hand[1:][samples < n_physics] = self._player.hand(sensed[samples[samples < n_physics]])
         if len(samples) and samples[-1] == n_physics:
             hand[-1] = self.hand_position()
-        angles = np.vstack([start[1:][self._qpos], states[samples - 1][:, 1:][:, self._qpos]])
-        contacts, touched = self._contact_onsets(np.vstack([start, states[:-1]]), sensed)
+        owners = {int(self._body(body_name(n))): n for n in self._mocap}
+        onsets = self._player.onsets(states, sensed, d)
+        contacts = [
+            (i * TIMESTEP, self._geom_name(mine), self._geom_name(other)) for i, mine, other in onsets
+        ]
         self._q_cmd = q[-1].copy()
         self._target = self.hand_position()
         return Playback(
             t=times[: len(hand)],
-            joint_angles=angles,
+            joint_angles=states[np.concatenate([[0], samples])][:, 1:][:, self._qpos],
             hand_path=hand,
             contacts=contacts,
             collided=bool(contacts),
-            collided_with=tuple(sorted(touched)),
+            collided_with=tuple(sorted({owners.get(int(m.geom_bodyid[o]), "table") for _, _, o in onsets})),
         )
-
-    def _contact_onsets(
-        self, before: np.ndarray, sensed: np.ndarray
-    ) -> tuple[list[tuple[float, str, str]], set[str]]:
-        """The onsets (t, arm geom, other geom) of the arm's contacts over the physics steps whose states
-        before the step are ``before`` (S, nstate) and sensor readings ``sensed`` (S, nsensordata), and
-        the objects (or ``"table"``) touched."""
-        m, probe = self.model, self._probe
-        owners = {int(self._body(body_name(n))): n for n in self._mocap}
-        arm_geom, touchable = self._arm_geom.tolist(), self._touchable.tolist()
-        flagged = np.any(sensed[:, self._contact_sensors] > 0, axis=1)
-        ends = np.flatnonzero(~flagged[1:] & flagged[:-1]) + 1
-        contacts, touching, touched = [], set(), set()
-        probe.mocap_pos[:], probe.mocap_quat[:] = self.data.mocap_pos, self.data.mocap_quat
-        for i in sorted(np.flatnonzero(flagged).tolist() + ends.tolist()):
-            hits: set[tuple[int, int]] = set()
-            if flagged[i]:
-                probe.qpos[:] = before[i, 1 : 1 + m.nq]
-                mujoco.mj_kinematics(m, probe)
-                mujoco.mj_collision(m, probe)
-                hits = {
-                    (g1, g2) if g1 < g2 else (g2, g1)
-                    for g1, g2 in probe.contact.geom[: probe.ncon].tolist()
-                    if (arm_geom[g1] and touchable[g2]) or (arm_geom[g2] and touchable[g1])
-                }
-            for g1, g2 in sorted(hits - touching):
-                arm_g, other = (g1, g2) if arm_geom[g1] else (g2, g1)
-                contacts.append(((i + 1) * TIMESTEP, self._geom_name(arm_g), self._geom_name(other)))
-                touched.add(owners.get(int(m.geom_bodyid[other]), "table"))
-            touching = hits
-        return contacts, touched
