@@ -31,7 +31,7 @@ from ui_client import FakeBrowser  # noqa: E402
 
 from studio.api.security import SecurityMiddleware, Settings  # noqa: E402
 from studio.exceptions import StudioError  # noqa: E402
-from studio.session import SessionManager  # noqa: E402
+from studio.session_manager import SessionManager  # noqa: E402
 from studio.store import Store  # noqa: E402
 from studio.ui import app_shell, gate  # noqa: E402
 from studio.ui.live import PLAN_METHOD  # noqa: E402

@@ -29,7 +29,7 @@ from studio.api.security import Settings
 from studio.exceptions import InvalidInput
 from studio.robot import load_robot
 from studio.serve import add_serve_arguments, address, replay, settings_from_args
-from studio.session import SessionManager
+from studio.session_manager import SessionManager
 from studio.store import Store
 
 BASE = "http://127.0.0.1:8000"

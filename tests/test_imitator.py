@@ -20,7 +20,8 @@ from studio.exceptions import InvalidInput
 from studio.imitation import arm_reach
 from studio.learn.correspondence import ROBOTA2_TO_HOAP_ARMS, joint_map, map_joints
 from studio.robot import load_robot
-from studio.session import Session, SessionManager
+from studio.session import Session
+from studio.session_manager import SessionManager
 from studio.store import Store
 from studio.teacher import GOAL_HEIGHT
 from studio.ui.studio import StudioUI

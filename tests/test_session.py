@@ -21,7 +21,7 @@ from studio.exceptions import Conflict, DemonstrationError, ModelError, NotFound
 from studio.learn.improve.base import Rollout
 from studio.learn.reproduce import fit_task_model, reproduce
 from studio.robot import load_robot
-from studio.session import SessionManager
+from studio.session_manager import SessionManager
 from studio.store import Store
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -265,7 +265,7 @@ CRASH_SCRIPT = """
 import sys, time
 sys.path.insert(0, {tests!r})
 from test_session import toy_rollout
-from studio.session import SessionManager
+from studio.session_manager import SessionManager
 from studio.store import Store
 m = SessionManager(Store({root!r}), recording=False, rollout=toy_rollout(delay=0.05))
 job = m.get({session!r}).start_relearning("cmaes", budget=1000, seed=0, stop_on_success=False)

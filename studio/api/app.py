@@ -1,10 +1,10 @@
 """The FastAPI application of the studio: routers per resource, error handlers, the security guard.
 
-``create_app(settings)`` builds the app; its lifespan opens the :class:`~studio.session.SessionManager` on
-``settings.sessions`` (loading every session) and, on shutdown, stops running jobs (reported
-``interrupted``) and closes the Rerun recordings. While the app runs, BLAS uses one thread: sessions already
-run in parallel threads, and BLAS's own threads on top oversubscribe the cores (measured on 2 cores: one
-GMM training took 0.5-1.5 s instead of 0.06 s).
+``create_app(settings)`` builds the app; its lifespan opens the
+:class:`~studio.session_manager.SessionManager` on ``settings.sessions`` (loading every session) and, on
+shutdown, stops running jobs (reported ``interrupted``) and closes the Rerun recordings. While the app
+runs, BLAS uses one thread: sessions already run in parallel threads, and BLAS's own threads on top
+oversubscribe the cores (measured on 2 cores: one GMM training took 0.5-1.5 s instead of 0.06 s).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from studio.api.docs import mount_docs
 from studio.api.routes import ROUTERS
 from studio.api.security import SecurityMiddleware, Settings
 from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, StudioError
-from studio.session import SessionManager
+from studio.session_manager import SessionManager
 from studio.store import Store
 from studio.ui import app_shell, gate
 from studio.ui.studio import StudioUI

@@ -12,7 +12,8 @@ from typing import Annotated
 from fastapi import Depends, Request
 
 from studio.api.security import Settings
-from studio.session import Session, SessionManager
+from studio.session import Session
+from studio.session_manager import SessionManager
 
 
 async def get_settings(request: Request) -> Settings:

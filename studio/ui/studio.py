@@ -40,7 +40,7 @@ class StudioUI:
 
     Parameters
     ----------
-    manager : studio.session.SessionManager
+    manager : studio.session_manager.SessionManager
     server : viser.ViserServer
         Started with :func:`studio.ui.app_shell.start_viser`; for ``studio serve`` on ``127.0.0.1`` port 0,
         reached through :func:`studio.ui.gate.router`.
