@@ -50,6 +50,16 @@ ALPHAS = (0.4, 0.4, 0.2)
 """alpha_1..3 of the potential field (5.1): DS to the goal, moving attractor, repulsors."""
 LEARNED_ATTRACT = 4.0
 """Spring to the goal [1/s^2] added to the learned DS (5.6-5.10), so it ends at the goal."""
+N_STEPS = 400
+"""Steps of 10 ms a rollout runs at least (4 s: the 3 s demonstrations, then 1 s of the DS alone)."""
+RUN_ON = 100
+"""Steps the DS runs on after a profile longer than N_STEPS - RUN_ON (slow demonstrations)."""
+
+
+def rollout_steps(profile_steps: int) -> int:
+    """Steps of a rollout whose speed profile has ``profile_steps`` steps: :data:`N_STEPS`, or the profile
+    and :data:`RUN_ON` more when that is longer (4.4.1: the DS runs past T)."""
+    return max(N_STEPS, profile_steps + RUN_ON)
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,8 +79,9 @@ class ArmReachingProblem(ProfileRollouts):
     space : {"joint", "cartesian"}
     physics : bool
         Play each rollout on the simulated arm (:meth:`World.playback`) instead of the kinematic test.
-    n_steps : int
-        Steps of 10 ms; the DS runs on after the T steps of the profile (4.4.1).
+    n_steps : int, optional
+        Steps of 10 ms; the DS runs on after the T steps of the profile (4.4.1). None:
+        :func:`rollout_steps` (at least :data:`N_STEPS`, and :data:`RUN_ON` past a longer profile).
     check_every : int
         Steps between kinematic collision tests.
     weights : (c1, c2, c3, c4)
@@ -87,7 +98,7 @@ class ArmReachingProblem(ProfileRollouts):
     setup: ArmSetup
     space: str = "joint"
     physics: bool = False
-    n_steps: int = 400
+    n_steps: int | None = None
     check_every: int = 1
     weights: tuple[float, float, float, float] = (0.1, 1.0, 100.0, 1.0)
     tolerance: float = 0.02
@@ -97,6 +108,8 @@ class ArmReachingProblem(ProfileRollouts):
     def __post_init__(self) -> None:
         if self.space not in SPACES:
             raise InvalidInput(f"space: {self.space!r}, expected one of {SPACES}", field="space")
+        if self.n_steps is None:
+            object.__setattr__(self, "n_steps", rollout_steps(self.setup.model.n_steps))
         if self.n_steps < self.setup.model.n_steps:
             raise InvalidInput(
                 f"n_steps: {self.n_steps}, expected >= the profile's {self.setup.model.n_steps}",
@@ -229,7 +242,7 @@ def reproduce_ds(
     model: Any = None,
     seed: int = 0,
     physics: bool = False,
-    n_steps: int = 400,
+    n_steps: int | None = None,
     alphas: tuple[float, float, float] = ALPHAS,
     repulsors: Sequence[Repulsor] | None = None,
     before_step: BeforeStep | None = None,
@@ -278,7 +291,7 @@ def _reproduction(
     setup: ArmSetup,
     method: str,
     physics: bool,
-    n_steps: int,
+    n_steps: int | None,
     alphas: tuple[float, float, float],
     repulsors: Sequence[Repulsor] | None,
     before_step: BeforeStep | None,
@@ -299,7 +312,7 @@ def _reproduction(
             obstacles = []
         state = DSState(0.0, x0[None], np.zeros((1, 3)), gamma=0.0)
         path = roll(
-            BatchOfOne(ds), state, Context(setup.goal_point.copy(), obstacles), n_steps, setup.arm,
+            BatchOfOne(ds), state, Context(setup.goal_point.copy(), obstacles), problem.n_steps, setup.arm,
             setup.collision, joints0=setup.start_joints[None], cartesian=True, blocking=not physics,
             before_step=before_step,
         )  # fmt: skip
@@ -319,7 +332,7 @@ def relearning_problem(
     physics: bool = False,
     model: Any = None,
     seed: int = 0,
-    n_steps: int = 400,
+    n_steps: int | None = None,
     check_every: int = 1,
 ) -> ArmReachingProblem:
     """The :class:`ArmReachingProblem` for :func:`studio.learn.improve.base.run`.

@@ -1,5 +1,6 @@
 """Rollouts on the simulated arm: DS reproductions, the MuJoCo collision test, physics playback, bad input."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -10,7 +11,7 @@ from studio.ds_model import DSModel, fit_ds_model
 from studio.exceptions import InvalidInput
 from studio.learn.improve.base import BatchProblem, ExploringProblem, RelearningProblem, run
 from studio.robot import load_robot
-from studio.rollout import relearning_problem, reproduce_ds
+from studio.rollout import N_STEPS, RUN_ON, relearning_problem, reproduce_ds
 from studio.scene import Scene, SceneObject
 from studio.tasks.box import default_scene, demonstrate, start_line
 from studio.teacher import BOX_SIZE
@@ -189,3 +190,20 @@ def test_bad_input_gives_clear_errors_or_a_reason(model, scene) -> None:
         reproduce_ds(ROBOT, ARM, scene, method="teleport", model=model)
     with pytest.raises(InvalidInput, match="space"):
         relearning_problem(ROBOT, ARM, scene, model=model, space="polar")
+
+
+def test_slow_demonstrations_give_rollouts_that_outlast_their_profile(demos) -> None:
+    """Demonstrations twice as slow (6 s) make a speed profile longer than the default 400 steps: the DS
+    reproductions and the relearning problem run past it (4.4.1) instead of refusing."""
+    slow = [dataclasses.replace(d, t=2.0 * d.t, joint_velocities=d.joint_velocities / 2.0) for d in demos]
+    model = fit_ds_model(slow)
+    assert model.n_steps > N_STEPS - RUN_ON
+    free = default_scene(ROBOT, ARM, obstacle=False)
+    for method in ("ds", "potential-field"):
+        result = reproduce_ds(ROBOT, ARM, free, start=demos[0].joint_angles[0], method=method, model=model)
+        assert len(result.t) == model.n_steps + RUN_ON + 1
+        assert result.success, (method, result.reason)
+    problem = relearning_problem(ROBOT, ARM, free, start=demos[0].joint_angles[0], model=model)
+    assert problem.n_steps == model.n_steps + RUN_ON
+    with pytest.raises(InvalidInput, match="n_steps"):
+        relearning_problem(ROBOT, ARM, free, model=model, n_steps=N_STEPS)
