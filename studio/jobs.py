@@ -155,7 +155,8 @@ class RelearningJob:
     hand_path : callable
         Turns a trial's trajectory into a hand path (T, 3) for the recorder and the 3-D view.
     options : dict
-        ``stop_on_success`` and ``reward_threshold`` of :func:`~studio.learn.improve.base.run`.
+        ``stop_on_success``, ``reward_threshold`` and ``stop_if_first_succeeds`` of
+        :func:`~studio.learn.improve.base.run`.
     """
 
     def __init__(
@@ -266,6 +267,7 @@ class RelearningJob:
                 cancel=self.cancel_event,
                 stop_on_success=bool(options.get("stop_on_success", True)),
                 reward_threshold=options.get("reward_threshold"),
+                stop_if_first_succeeds=bool(options.get("stop_if_first_succeeds", False)),
                 **METHOD_SETTINGS.get(self.state["method"], {}),
             )
             reason = result.reason

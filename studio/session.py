@@ -489,10 +489,12 @@ class Session:
         start: Mapping[str, Any] | None = None,
         stop_on_success: bool = True,
         reward_threshold: float | None = None,
+        stop_if_first_succeeds: bool = False,
     ) -> dict[str, Any]:
         """Start relearning in a worker thread (NAC 4.5, Taguchi 4.7, CMA-ES); :class:`Conflict` if one runs.
 
-        The problem is ``rollout.relearning_problem`` for the scene (the box task with its obstacles).
+        The problem is ``rollout.relearning_problem`` for the scene (the box task with its obstacles); the
+        stopping options are those of :func:`studio.learn.improve.base.run`.
         Returns the job ``{id, status, ...}`` at once; progress comes as ``trial`` events, then ``job_done``.
         """
         with self._lock:
@@ -515,7 +517,11 @@ class Session:
                 make_problem=lambda: self.rollout.relearning_problem(**kwargs, start=q0, seed=seed),
                 emit=lambda kind, data, arrays: self._emit(kind, data, arrays),
                 hand_path=lambda trajectory: trial_hand_path(arm, trajectory),
-                options={"stop_on_success": bool(stop_on_success), "reward_threshold": reward_threshold},
+                options={
+                    "stop_on_success": bool(stop_on_success),
+                    "reward_threshold": reward_threshold,
+                    "stop_if_first_succeeds": bool(stop_if_first_succeeds),
+                },
                 save_session=self._save,
             )
 

@@ -69,6 +69,14 @@ def test_no_learning_when_the_plain_ds_succeeds(method: str) -> None:
     result = run(method, free, BUDGET, seed=0)
     assert len(result.history) == 1 and result.reason == "success"
     np.testing.assert_array_equal(result.best_params, free.initial_parameters())
+    on = run(method, free, BUDGET, seed=0, stop_on_success=False, stop_if_first_succeeds=True)
+    assert len(on.history) == 1 and on.reason == "success"  # the whole budget only for what fails
+    assert len(run(method, free, 12, seed=0, stop_on_success=False).history) > 1
+
+
+def test_stop_if_first_succeeds_still_relearns_a_blocked_ds(problem) -> None:
+    result = run("taguchi", problem, BUDGET, seed=0, stop_on_success=False, stop_if_first_succeeds=True)
+    assert not result.history[0].success and len(result.history) > 1 and result.success
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -322,6 +322,28 @@ def test_the_arm_stays_where_it_was_let_go_and_new_start_moves_it(studio: Studio
         reloaded.wait_until(lambda: status_text(reloaded).startswith("1 demonstration."))
 
 
+def test_try_and_practise_start_where_the_learner_put_the_arm_else_where_the_demonstrations_did(
+    studio: StudioUI, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        view = studio.lives[session.id].views[0]
+        browser.click_button("New start")
+        wait_for(lambda: view.actions.start_chosen)
+        chosen = view.actions.start()
+        np.testing.assert_allclose(chosen["joint_angles"], session.recording_state()["joint_angles"])
+        session.auto_demonstrate(1, seed=1)  # the arm now rests where the demonstration ended
+        wait_for(lambda: not view.actions.start_chosen)
+        assert view.actions.start() is None
+        asked: dict = {}
+        monkeypatch.setattr(session, "start_relearning", lambda **kwargs: asked.update(kwargs) or {"id": "j"})
+        view.practising.relearn("taguchi")  # no Try yet: where the demonstrations started
+        assert asked["start"] is None and asked["stop_if_first_succeeds"] and not asked["stop_on_success"]
+        view.actions.tried, view.actions.tried_from = True, chosen
+        view.practising.relearn("taguchi")  # after a Try: from where it started
+        assert asked["start"] == chosen
+
+
 def test_practice_words_are_plain_and_the_defaults_show_learning(studio: StudioUI) -> None:
     assert plain_error("InvalidInput: goal: out of reach, the closest hand position stays 0.144 m") == (
         OUT_OF_REACH

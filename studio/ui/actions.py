@@ -42,6 +42,11 @@ class Actions:
         self._normalising = False
         self._hand_closed = False
         self.starts = 0
+        self.start_chosen = False
+        """Whether the arm stands where the learner put it (New start, the joint sliders) rather than where a
+        demonstration or a reproduction left it (over the box): :meth:`start`."""
+        self.tried, self.tried_from = False, None
+        """Whether Try it ran since the start was chosen, and from where: Practise starts there too."""
 
     def wire(self) -> None:
         if self.view.watch:
@@ -103,6 +108,7 @@ class Actions:
         """Move the arm to a new start posture (seeded by the count of new starts in this view)."""
         self.starts += 1
         state = self.session.new_start(seed=self.starts)
+        self.start_chosen, self.tried = True, False
         self.show_posture(state["joint_angles"])
         self.live.push_poses(force=True)
 
@@ -137,6 +143,7 @@ class Actions:
         q = np.array([s.value for s in self.c["joints"]]) / DEG
         self.live.drag_to(self.view.arm.hand_position(q))
         self.live.let_go()
+        self.start_chosen, self.tried = True, False
 
     def configure(self) -> None:
         robot, arm = ROBOT_LABELS[self.c["robot"].value], self.c["arm"].value
@@ -228,14 +235,27 @@ class Actions:
             method = method if method in IMITATOR_METHODS else IMITATOR_METHODS[0]
             self.session.reproduce(method=method, start=None, imitator=imitator)
             return
-        with self.session.lock:
-            start = {"joint_angles": self.session.world().joint_positions().tolist()}
+        start = self.start()
         try:
             self.session.reproduce(method=method, start=start)
         except InvalidInput as error:  # The arm rests against an object: start where the demonstrations did.
             if getattr(error, "field", None) != "start":
                 raise
+            start = None
             self.session.reproduce(method=method, start=None)
+        self.tried, self.tried_from = True, start
+
+    def start(self) -> dict[str, Any] | None:
+        """Where Try it starts: where the learner put the arm (:attr:`start_chosen`), else where the
+        demonstrations started (None)."""
+        if not self.start_chosen:
+            return None
+        with self.session.lock:
+            return {"joint_angles": self.session.world().joint_positions().tolist()}
+
+    def practice_start(self) -> dict[str, Any] | None:
+        """Where Practise starts: where the last Try it started, else :meth:`start`."""
+        return self.tried_from if self.tried else self.start()
 
     def show_result(self, data: dict[str, Any]) -> None:
         text = result_words(data, self.session.robot)

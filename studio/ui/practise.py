@@ -40,8 +40,14 @@ class Practising:
         c = self.c
         method = method or RELEARNING_LABELS[c["relearn_method"].value]
         job = self.session.start_relearning(
-            method=method, budget=int(c["budget"].value), seed=int(c["seed"].value), stop_on_success=False
-        )  # the whole budget: the best-so-far curve shows it improving after the first success
+            method=method,
+            budget=int(c["budget"].value),
+            seed=int(c["seed"].value),
+            start=self.view.actions.practice_start(),
+            stop_on_success=False,
+            stop_if_first_succeeds=True,
+        )  # from where Try it started; the whole budget (the best-so-far curve shows it improving after
+        # the first success) unless the plain DS already succeeds
         self.job_id = job["id"]
         return job["id"]
 

@@ -76,14 +76,16 @@ class ClientView:
         self.client.add_notification(title, body, auto_close_seconds=8.0, color="red")
 
     def guarded(self, action: Callable[..., Any]) -> Callable[..., None]:
-        """``action`` with every error turned into a notification (the page never freezes)."""
+        """``action`` with every error turned into a notification and the status line (the page never
+        freezes)."""
 
         @functools.wraps(action)
         def run(*args: Any, **kwargs: Any) -> None:
             try:
                 action(*args, **kwargs)
-            except StudioError as error:
+            except StudioError as error:  # also in the status line, which stays until the next step
                 self.notify("That did not work", str(error))
+                self.panels.status.content = f"**That did not work:** {error}"
             except Exception as error:  # A callback must never take the page down.
                 _log.exception("studio callback %s", getattr(action, "__name__", action))
                 self.notify("Something went wrong", f"{type(error).__name__}: {error}")
@@ -138,9 +140,16 @@ class ClientView:
             self.actions.rebuild()
         elif kind == "scene_changed":
             self.draw_objects()
+            if self.session.model is not None:  # the last result was for the table as it was
+                self.panels.status.content = (
+                    "The table changed: the orange line is the path the robot plans now. Press **Try it** "
+                    "to watch it."
+                )
         elif kind == "preferences_changed" and "auto_record" in self.controls:
             self.controls["auto_record"].value = data["record_each_drag"]
         elif kind in ("demonstration_recorded", "demonstration_deleted"):
+            if kind == "demonstration_recorded":  # the arm stands where the demonstration ended
+                self.actions.start_chosen = False
             self.recording = False
             self.draw_demonstrations()
             self.actions.recording_changed()
@@ -151,6 +160,7 @@ class ClientView:
             self.draw_model(arrays)
             self.actions.show_learned(data)
         elif kind == "reproduction":
+            self.actions.start_chosen = False  # the arm stands where the reproduction ended
             self.draw_reproduction(arrays["simulated_hand_path"], bool(data["success"]))
             self.client.scene.remove_by_name("/plan")
             self.actions.show_result(data)

@@ -253,6 +253,7 @@ def run(
     *,
     stop_on_success: bool = True,
     reward_threshold: float | None = None,
+    stop_if_first_succeeds: bool = False,
     **settings: Any,
 ) -> RelearningResult:
     """Relearn ``problem``'s parameters with ``method`` in at most ``budget`` rollouts.
@@ -275,6 +276,9 @@ def run(
         the unmodified parameters, so a plain DS that succeeds ends the run at once.
     reward_threshold : float, optional
         R_t of (4.35): end when a noise-free trial's reward exceeds it.
+    stop_if_first_succeeds : bool, default=False
+        With ``stop_on_success`` off, still end at once when the first trial succeeds: the plain DS needs no
+        relearning (4.6), so the run improves only what failed.
     **settings
         Method settings, see :func:`~studio.learn.improve.nac.run_nac`,
         :func:`~studio.learn.improve.taguchi.run_taguchi`, :func:`~studio.learn.improve.cmaes.run_cmaes`.
@@ -307,7 +311,8 @@ def run(
         reward_threshold=reward_threshold,
     )
     try:
-        recorder.evaluate(problem.initial_parameters())
+        if recorder.evaluate(problem.initial_parameters()).success and stop_if_first_succeeds:
+            raise StopRelearning("success")
         reason = methods[method](recorder, **settings)
     except StopRelearning as stop:
         reason = stop.reason
