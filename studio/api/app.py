@@ -20,6 +20,7 @@ from threadpoolctl import threadpool_limits
 
 from studio import __version__
 from studio.api.docs import mount_docs
+from studio.api.errors import describe
 from studio.api.routes import ROUTERS
 from studio.api.security import SecurityMiddleware, Settings
 from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, StudioError
@@ -42,20 +43,16 @@ _STATUS: tuple[tuple[type[StudioError], int], ...] = (
 )
 
 
-def _location(loc: tuple[Any, ...]) -> str:
-    parts = [str(p) for p in loc if p not in ("body",)]
-    return ".".join(parts) or "body"
-
-
 async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
     assert isinstance(exc, RequestValidationError)
-    messages = []
-    for error in exc.errors()[:10]:
-        if error.get("type") == "json_invalid":
-            messages.append(f"body: malformed JSON ({error.get('ctx', {}).get('error', 'invalid')})")
-        else:
-            messages.append(f"{_location(tuple(error.get('loc', ())))}: {error.get('msg')}")
-    return JSONResponse({"detail": "; ".join(messages)}, status_code=422)
+    openapi = request.app.openapi()
+    template = getattr(request.scope.get("route"), "path", None)
+    operation = None
+    if template is not None:  # the route's path is the router's; the mount's prefix comes from the URL
+        segments = request.url.path.rstrip("/").split("/")
+        prefix = "/".join(segments[: len(segments) - len(template.rstrip("/").split("/")) + 1])
+        operation = openapi.get("paths", {}).get(prefix + template, {}).get(request.method.lower())
+    return JSONResponse({"detail": describe(exc.errors(), operation, openapi)}, status_code=422)
 
 
 def _studio_error(status: int) -> Callable[[Request, Exception], Awaitable[JSONResponse]]:
