@@ -187,6 +187,7 @@ def build_panels(gui: viser.GuiApi, joint_names: tuple[str, ...], lower: np.ndar
             c["rerun"] = gui.add_button("Download Rerun recording", icon=viser.Icon.DOWNLOAD)
     progress = gui.add_progress_bar(0.0, visible=False)
     curve = _curve(gui, "Reward per trial", ("reward", "best so far"))
+    curve.visible = False  # shown when a practice starts
     compare_curve = _curve(gui, "Compare methods", tuple(RELEARNING_LABELS))
     compare_curve.visible = False
     with gui.add_folder("Expert", expand_by_default=False):

@@ -57,6 +57,7 @@ class Practising:
             self.job_id = data["id"]
             p.progress.visible, p.progress.value = True, 0.0
             p.curve.data = (np.zeros(1), np.zeros(1), np.zeros(1))
+            p.curve.visible = True
             p.curve.scales = {"x": {"time": False, "range": (0.0, float(data["budget"]))}}
             p.curve.title = "Reward per trial"
             method = label_of(RELEARNING_LABELS, data["method"])
@@ -83,6 +84,7 @@ class Practising:
         p, running = self.view.panels, job["status"] == "running"
         rewards = [t["reward"] for t in job["trials"]]
         p.curve.scales = {"x": {"time": False, "range": (0.0, float(job["budget"]))}}
+        p.curve.visible = True
         if rewards:
             p.curve.data = curve_data(rewards)
             p.curve.title = curve_title(rewards)

@@ -221,8 +221,10 @@ class ClientView:
         render.draw_tube(self.client, mean[keep], "/gmr", radius=radius, color=(20, 60, 160), opacity=0.5)
 
     def draw_reproduction(self, hand_path: np.ndarray, success: bool) -> None:
-        colour = (40, 170, 60) if success else (210, 40, 40)
-        render.draw_paths(self.client, [hand_path], "/reproduction", colors=[colour], thickness=0.007)
+        colour = (40, 170, 60) if success else (210, 40, 40)  # a tube, to stand out from the demonstrations
+        path = distinct(hand_path)
+        if len(path) >= 2:
+            render.draw_tube(self.client, path, "/reproduction", radius=0.008, color=colour)
 
     def draw_trials(self, job: str | None, best: int | None) -> None:
         trials = self.live.trials.get(job or "", [])
