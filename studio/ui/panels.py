@@ -163,7 +163,12 @@ def build_panels(gui: viser.GuiApi, joint_names: tuple[str, ...], lower: np.ndar
             c["train"] = gui.add_button("Teach", icon=viser.Icon.BULB, hint="Fit GMMs and GMR (3.18-3.24)")
             c["learned"] = gui.add_markdown("")
             c["method"] = gui.add_dropdown("Method", tuple(METHOD_LABELS))
-            c["try"] = gui.add_button("Try it", icon=viser.Icon.PLAYER_PLAY, hint="Reproduce from here")
+            c["try"] = gui.add_button(
+                "Try it",
+                icon=viser.Icon.PLAYER_PLAY,
+                hint="Reproduce from where you put the arm (New start, sliders), else from where the "
+                "demonstrations started",
+            )
             c["result"] = gui.add_markdown("")
         with tabs.add_tab("Practise", icon=viser.Icon.REPEAT):
             c["relearn_method"] = gui.add_dropdown(
