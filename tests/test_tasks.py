@@ -208,28 +208,23 @@ def test_invalid_arguments_name_the_field() -> None:
         sugar.default_scene(ROBOT, "right", side="up")
 
 
-@pytest.mark.parametrize("arm", ["right", "left"])
-def test_teachers_on_hoap2(arm) -> None:
-    """HOAP-2, the thesis's robot in chapter 3: one demonstration of each task succeeds on each arm."""
-    for task in TASKS.values():
-        demo = task.demonstrate("hoap2", arm, 1, 5)[0]
-        assert demo.robot == "hoap2" and demo.arm == arm
-        assert task.success(demo.hand_path, _scene_at_start(demo, task.default_scene("hoap2", arm)))
-    pair = bucket.demonstrate_pairs("hoap2", 1, 5)[0]
-    assert bucket.success(
-        bucket.pair_hand_path(pair), _scene_at_start(pair[arm], bucket.default_scene("hoap2"))
-    )
+ROBOT_TASKS = {
+    "hoap2": (BOX, *TASKS.values()),
+    "robota2": (BOX, chess.CHESS, sugar.SUGAR, stirring.STIRRING),
+}
+"""Tasks demonstrated on the other robots: every one on HOAP-2 (the thesis's robot in chapter 3); on Robota
+II, which lifts its arm with flexion and abduction (signs opposite to the HOAP's), every one but dots."""
 
 
 @pytest.mark.parametrize("arm", ["right", "left"])
-def test_teachers_on_robota2(arm) -> None:
-    """Robota II lifts its arm to the side with flexion and abduction (signs opposite to the HOAP's): the
-    box, chess, sugar and stirring teachers succeed on each arm, and so do the bucket's pairs."""
-    for task in (BOX, chess.CHESS, sugar.SUGAR, stirring.STIRRING):
-        demo = task.demonstrate("robota2", arm, 1, 5)[0]
-        assert demo.robot == "robota2" and demo.arm == arm
-        assert task.success(demo.hand_path, _scene_at_start(demo, task.default_scene("robota2", arm)))
-    pair = bucket.demonstrate_pairs("robota2", 1, 5)[0]
+@pytest.mark.parametrize("robot", sorted(ROBOT_TASKS))
+def test_teachers_on_the_other_robots(robot: str, arm: str) -> None:
+    """One demonstration of each task, and one of the bucket's pairs, succeeds on each arm."""
+    for task in ROBOT_TASKS[robot]:
+        demo = task.demonstrate(robot, arm, 1, 5)[0]
+        assert demo.robot == robot and demo.arm == arm
+        assert task.success(demo.hand_path, _scene_at_start(demo, task.default_scene(robot, arm)))
+    pair = bucket.demonstrate_pairs(robot, 1, 5)[0]
     assert bucket.success(
-        bucket.pair_hand_path(pair), _scene_at_start(pair[arm], bucket.default_scene("robota2"))
+        bucket.pair_hand_path(pair), _scene_at_start(pair[arm], bucket.default_scene(robot))
     )
