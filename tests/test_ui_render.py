@@ -160,7 +160,7 @@ def test_overlays_replace_what_they_drew_before(server: viser.ViserServer) -> No
         ]
         trials = render.draw_trials(server, paths, best=1)
         assert trials[1].thickness > trials[0].thickness
-        assert tuple(trials[0].colors.reshape(-1, 3)[0]) == render.fade((230, 120, 30), 0.7)
+        assert tuple(trials[0].colors.reshape(-1, 3)[0]) == render.fade(render.TRIAL_COLOUR, 0.7)
         tube = render.draw_tube(server, paths[0], radius=0.01)
         assert tube.vertices.shape == (30 * 12, 3)
 
@@ -189,3 +189,12 @@ def test_robot_view_in_one_browsers_own_scene() -> None:
             browser.wait_until(lambda: browser.positions.get("/mine/body1") == pytest.approx((0.1, 0.2, 0.3)))
     finally:
         server.stop()
+
+
+def test_demonstration_colours_keep_clear_of_the_plan_success_and_failure_colours() -> None:
+    meanings = (render.PLAN_COLOUR, render.SUCCESS_COLOUR, render.FAILURE_COLOUR, render.TRIAL_COLOUR)
+    assert len(set(meanings)) == len(meanings)
+    for colour in render.PALETTE:
+        assert (
+            min(np.abs(np.subtract(colour, m)).sum() for m in meanings) > 90
+        )  # a different hue, not a shade

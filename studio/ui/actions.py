@@ -213,13 +213,12 @@ class Actions:
             return
         shares = relative_weights(info["frame_weights"])
         weights = ", ".join(f"{frame_words(f)} {w:.0%}" for f, w in shares.items())
-        text = (
-            f"**What it learned:** {info['explanation']}\n\nHow much each view matters (relative "
-            f"importance, sums to 100%): {weights}."
-        )
-        self.view.panels.status.content = text + " Now press **Try it**."
+        self.view.panels.status.content = f"**What it learned:** {info['explanation']} Now press **Try it**."
         if not self.view.watch:
-            self.c["learned"].content = text
+            self.c["learned"].content = (
+                f"How much each view matters, from how alike the demonstrations are there (sums to 100%): "
+                f"{weights}. The weight sliders above are yours: how much Try it should care about each."
+            )
 
     def imitator(self) -> str | None:
         """The imitator robot chosen in the dropdown, None for the demonstrator (the session's robot)."""

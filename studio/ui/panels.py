@@ -26,8 +26,8 @@ PLACE_LABELS = {
 }
 RELEARNING_LABELS = {"Taguchi": "taguchi", "NAC": "nac", "CMA-ES": "cmaes"}
 METHOD_LABELS = {
-    "dynamical system (practice teaches it to avoid obstacles)": "ds",
-    "potential field (avoids obstacles by itself)": "potential-field",
+    "dynamical system (learns by practice)": "ds",
+    "potential field (goes around obstacles)": "potential-field",
     "learned dynamical system": "learned-ds",
     "gamma-IK": "gamma-ik",
     "constraint-based IK": "constraint-ik",

@@ -21,10 +21,17 @@ Target = viser.ViserServer | viser.ClientHandle
 """Where to draw: the shared scene of a server, or one browser's own scene."""
 
 PALETTE: tuple[tuple[int, int, int], ...] = (
-    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
-    (140, 86, 75), (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207),
+    (31, 119, 180), (148, 103, 189), (23, 190, 207), (140, 86, 75), (227, 119, 194), (127, 127, 127),
+    (57, 59, 121),
 )  # fmt: skip
-"""Colours of successive demonstrations (matplotlib's tab10)."""
+"""Colours of successive demonstrations: matplotlib's tab10 without its orange, green, red and olive, which
+are near the plan, a success, a failure and the practice trials; a navy instead."""
+PLAN_COLOUR = (230, 120, 30)
+"""The live plan (orange)."""
+SUCCESS_COLOUR, FAILURE_COLOUR = (40, 170, 60), (210, 40, 40)
+"""A reproduction that reached the goal (green), and one that did not (red)."""
+TRIAL_COLOUR = (200, 160, 0)
+"""Practice trials (gold: faded, the best bright)."""
 
 OBJECT_COLOURS: Mapping[str, tuple[tuple[int, int, int], float]] = {
     "box": ((184, 133, 77), 0.8),
@@ -321,7 +328,7 @@ def draw_trials(
     best: int | None,
     root: str = "/trials",
     *,
-    color: Sequence[int] = (230, 120, 30),
+    color: Sequence[int] = TRIAL_COLOUR,
 ) -> list[viser.LineSegmentsHandle]:
     """Relearning trials (each (T, 3)) faded and thin; the ``best`` one (index or None) bright and thick."""
     handles = draw_paths(target, paths, root, colors=[fade(color, 0.7)] * len(paths), thickness=0.002)

@@ -84,8 +84,11 @@ class ClientView:
             try:
                 action(*args, **kwargs)
             except StudioError as error:  # also in the status line, which stays until the next step
-                self.notify("That did not work", str(error))
-                self.panels.status.content = f"**That did not work:** {error}"
+                words = str(error).removeprefix(
+                    f"{getattr(error, 'field', None)}: "
+                )  # no internal field name
+                self.notify("That did not work", words)
+                self.panels.status.content = f"**That did not work:** {words}"
             except Exception as error:  # A callback must never take the page down.
                 _log.exception("studio callback %s", getattr(action, "__name__", action))
                 self.notify("Something went wrong", f"{type(error).__name__}: {error}")
@@ -114,7 +117,7 @@ class ClientView:
         if path is None or len(path) < 2:
             self.client.scene.remove_by_name("/plan")
             return
-        render.draw_tube(self.client, path, "/plan", radius=0.005, color=(230, 120, 30))
+        render.draw_tube(self.client, path, "/plan", radius=0.005, color=render.PLAN_COLOUR)
 
     def move_object(self, name: str, position: np.ndarray) -> None:
         for view in list(self.live.views):
@@ -140,7 +143,11 @@ class ClientView:
             self.actions.rebuild()
         elif kind == "scene_changed":
             self.draw_objects()
-            if self.session.model is not None:  # the last result was for the table as it was
+            if self.session.model is not None:  # the last result and practice were for the table as it was
+                for name in ("/reproduction", "/trials"):
+                    self.client.scene.remove_by_name(name)
+                if not self.watch:
+                    self.controls["result"].content = ""
                 self.panels.status.content = (
                     "The table changed: the orange line is the path the robot plans now. Press **Try it** "
                     "to watch it."
@@ -221,10 +228,15 @@ class ClientView:
         render.draw_tube(self.client, mean[keep], "/gmr", radius=radius, color=(20, 60, 160), opacity=0.5)
 
     def draw_reproduction(self, hand_path: np.ndarray, success: bool) -> None:
-        colour = (40, 170, 60) if success else (210, 40, 40)  # a tube, to stand out from the demonstrations
+        colour = render.SUCCESS_COLOUR if success else render.FAILURE_COLOUR
+        self.client.scene.remove_by_name("/reproduction")
         path = distinct(hand_path)
-        if len(path) >= 2:
+        if len(path) >= 2:  # a tube, to stand out from the demonstrations
             render.draw_tube(self.client, path, "/reproduction", radius=0.008, color=colour)
+        if not success and len(path):  # where it stopped, for a failure that ends soon after the start
+            self.client.scene.add_icosphere(
+                "/reproduction/end", radius=0.018, color=colour, position=path[-1]
+            )
 
     def draw_trials(self, job: str | None, best: int | None) -> None:
         trials = self.live.trials.get(job or "", [])

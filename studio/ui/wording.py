@@ -28,7 +28,7 @@ def curve_data(rewards: list[float]) -> tuple[np.ndarray, np.ndarray, np.ndarray
 
 def curve_title(rewards: list[float]) -> str:
     """The reward curve's title with its last and best values (the numbers without hovering)."""
-    return f"Reward per trial (last {rewards[-1]:.1f}, best {max(rewards):.1f})"
+    return f"Reward per trial, higher is better (last {rewards[-1]:.1f}, best {max(rewards):.1f})"
 
 
 def plain_error(error: str | None) -> str:
@@ -64,6 +64,14 @@ def result_words(data: dict[str, Any], teacher: str) -> str:
     return text
 
 
+STOPPED = {
+    "converged": ", then it stopped improving",
+    "budget": ", all it was given",
+    "reward threshold": ", then it was good enough",
+}
+"""Why a finished practice stopped, after its count of trials (4.5.5, 4.7)."""
+
+
 def practice_words(job: dict[str, Any]) -> str:
     """What a finished practice (relearning job, chapter 4) did, in plain words."""
     if job["status"] == "failed":
@@ -75,7 +83,7 @@ def practice_words(job: dict[str, Any]) -> str:
     elif job["status"] == "interrupted":
         head = f"Practice interrupted after {count}."
     else:
-        head = f"Practice done: {count}."
+        head = f"Practice done: {count}{STOPPED.get(job.get('reason'), '')}."
     if first == 0 and len(job["trials"]) == 1:
         return (
             "**It already works from here**: the first try, without practice, reached the goal. Put an "
