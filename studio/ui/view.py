@@ -84,9 +84,8 @@ class ClientView:
             try:
                 action(*args, **kwargs)
             except StudioError as error:  # also in the status line, which stays until the next step
-                words = str(error).removeprefix(
-                    f"{getattr(error, 'field', None)}: "
-                )  # no internal field name
+                field = getattr(error, "field", None)
+                words = str(error).removeprefix(f"{field}: ")  # the sentence, without the field's name
                 self.notify("That did not work", words)
                 self.panels.status.content = f"**That did not work:** {words}"
             except Exception as error:  # A callback must never take the page down.
