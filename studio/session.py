@@ -416,7 +416,7 @@ class Session:
                         field="imitator",
                     )
             if self.model is None:
-                raise ModelError("reproduce: train a model first (POST .../model)")
+                raise ModelError("reproduce: train a model first (Teach in the studio, POST .../model)")
             robot = imitator or self.robot
             arm = load_robot(robot).arm(self.arm)
             q0 = start_angles(start, arm)
@@ -506,7 +506,7 @@ class Session:
                 raise InvalidInput("reward_threshold: a finite number or null", field="reward_threshold")
             self.jobs.check_no_running()
             if self.model is None:
-                raise ModelError("relearning: train a model first (POST .../model)")
+                raise ModelError("relearning: train a model first (Teach in the studio, POST .../model)")
             arm = load_robot(self.robot).arm(self.arm)
             q0 = start_angles(start, arm)
             kwargs = self._rollout_inputs()

@@ -3,6 +3,8 @@ deleted, exported and imported; each one a :class:`~studio.session.Session`."""
 
 from __future__ import annotations
 
+import hashlib
+import hmac
 import logging
 import threading
 from typing import Any
@@ -15,6 +17,8 @@ from studio.session_data import task_scene
 from studio.store import Store
 
 _log = logging.getLogger(__name__)
+WATCH_KEY_LENGTH = 24
+"""Hex digits of a watch link's key (96 bits)."""
 
 
 class SessionManager:
@@ -32,6 +36,7 @@ class SessionManager:
     def __init__(self, store: Store, recording: bool = True, *, rollout: Any = None) -> None:
         self.store, self.recording, self.rollout = store, recording, rollout
         self._lock = threading.Lock()
+        self._key = store.key()
         self._sessions: dict[str, Session] = {}
         for session_id in store.ids():
             try:
@@ -62,6 +67,21 @@ class SessionManager:
         if session is None:
             raise NotFound(f"session {str(session_id)[:40]!r} not found")
         return session
+
+    def watch_key(self, session_id: str) -> str:
+        """The key of session ``session_id``'s read-only watch link: an HMAC of the id under the store's key
+        (:meth:`studio.store.Store.key`), so a watch link does not give away the id, which commands the
+        session."""
+        return hmac.new(self._key, session_id.encode(), hashlib.sha256).hexdigest()[:WATCH_KEY_LENGTH]
+
+    def watched(self, key: str) -> Session:
+        """The session whose :meth:`watch_key` is ``key`` (:class:`NotFound` if none)."""
+        with self._lock:
+            sessions = list(self._sessions.values())
+        for session in sessions:
+            if isinstance(key, str) and hmac.compare_digest(self.watch_key(session.id), key):
+                return session
+        raise NotFound("watch link: no session has this key (the session was deleted, or the link is wrong)")
 
     def list(self) -> list[dict[str, Any]]:
         """Summaries of every session, oldest first."""

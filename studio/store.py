@@ -93,6 +93,10 @@ def check_arrays(arrays: Mapping[str, Any], name: str, max_elements: int) -> dic
     return out
 
 
+KEY_FILE = ".studio-key"
+"""The folder's key (:meth:`Store.key`)."""
+
+
 class Store:
     """Sessions on disk under ``root`` (default :func:`default_root`).
 
@@ -123,6 +127,24 @@ class Store:
         self.max_file_bytes = max_file_bytes
         self.max_archive_bytes = max_archive_bytes
         self.max_array_elements = max_array_elements
+
+    def key(self) -> bytes:
+        """A random key kept in the folder (``.studio-key``, created on first use, readable by its owner
+        only): the studio signs its watch links with it, so they survive a restart."""
+        path = self.root / KEY_FILE
+        if not path.is_file():
+            try:
+                with open(path, "xb") as f:  # the first caller writes it; a concurrent one reads it
+                    os.chmod(path, 0o600)
+                    f.write(secrets.token_bytes(32))
+                    f.flush()
+                    os.fsync(f.fileno())
+            except FileExistsError:
+                pass
+        key = path.read_bytes()
+        if len(key) != 32:
+            raise InvalidInput(f"{path}: expected a 32-byte key; delete it to make a new one", field="key")
+        return key
 
     # --- sessions -------------------------------------------------------------------------------------------
     def create(self, meta: Mapping[str, Any]) -> str:

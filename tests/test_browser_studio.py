@@ -126,8 +126,11 @@ def test_a_reload_returns_to_the_same_session_and_watch_is_read_only(
         session_id = urlsplit(first).path.rstrip("/").split("/")[-1]
         assert page.get_by_text(f"Session {session_id}").count() >= 1
         page.goto(f"{address}/viser/?session={session_id}&watch=1")
-        page.get_by_text("watching (read-only)").wait_for(state="visible", timeout=20_000)
-        assert urlsplit(page.url).path == f"/viser/s/{session_id}/watch/"
+        page.get_by_text("Watching a session, read-only").wait_for(state="visible", timeout=20_000)
+        key = ui.manager.watch_key(session_id)
+        assert urlsplit(page.url).path == f"/viser/w/{key}/" and session_id not in page.url
         assert page.get_by_text("Record", exact=True).count() == 0
+        assert page.get_by_text(session_id).count() == 0  # the id, which commands the session, stays hidden
+        assert page.request.get(f"{address}/viser/w/{'0' * 24}/").status == 404
     assert log.external_requests() == []
     assert log.console_errors == [] and log.page_errors == []

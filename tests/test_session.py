@@ -146,6 +146,21 @@ def test_record_each_drag_is_kept_on_disk_and_only_a_boolean_is_taken(tmp_path: 
     assert events == ["preferences_changed"]
 
 
+def test_watch_keys_hide_the_id_and_survive_a_restart(tmp_path: Path) -> None:
+    m = SessionManager(Store(tmp_path), recording=False)
+    one, two = m.create(), m.create()
+    key = m.watch_key(one.id)
+    assert one.id not in key and key != m.watch_key(two.id) and len(key) == 24
+    assert m.watched(key) is one
+    with pytest.raises(NotFound, match="watch link"):
+        m.watched(m.watch_key(two.id)[::-1])
+    m.close()
+    again = SessionManager(Store(tmp_path), recording=False)
+    assert again.watch_key(one.id) == key and again.watched(key).id == one.id
+    assert oct((tmp_path / ".studio-key").stat().st_mode & 0o777) == "0o600"
+    again.close()
+
+
 def test_kinesthetic_recording_follows_targets_and_is_on_disk_when_it_ends(manager: SessionManager) -> None:
     s = manager.create()
     s.start_recording()

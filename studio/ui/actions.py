@@ -213,7 +213,8 @@ class Actions:
             return
         shares = relative_weights(info["frame_weights"])
         weights = ", ".join(f"{frame_words(f)} {w:.0%}" for f, w in shares.items())
-        self.view.panels.status.content = f"**What it learned:** {info['explanation']} Now press **Try it**."
+        hint = "" if self.view.watch else " Now press **Try it**."
+        self.view.panels.status.content = f"**What it learned:** {info['explanation']}{hint}"
         if not self.view.watch:
             self.c["learned"].content = (
                 f"How much each view matters, from how alike the demonstrations are there (sums to 100%): "
@@ -240,6 +241,9 @@ class Actions:
         except InvalidInput as error:  # The arm rests against an object: start where the demonstrations did.
             if getattr(error, "field", None) != "start":
                 raise
+            self.view.notify(
+                "Started where the demonstrations did", f"not from where the arm stands: {error}"
+            )
             start = None
             self.session.reproduce(method=method, start=None)
         self.tried, self.tried_from = True, start
@@ -264,6 +268,8 @@ class Actions:
         self.view.panels.status.content = text
         if not self.view.watch:
             self.c["result"].content = text
+            with self.session.lock:  # the sliders show where the reproduction left the arm
+                self.show_posture(self.session.world().joint_positions().tolist())
 
     # --- session --------------------------------------------------------------------------------------------
     def export(self) -> None:

@@ -4,10 +4,11 @@ Viser 1.1.1 has no authentication, does not check ``Origin`` and offers no hook 
 accepted. So viser listens on an internal loopback port, and the studio's public address serves it:
 
 - ``GET /viser/`` creates a session and redirects to ``/viser/s/<id>/`` (the id in the URL: a reload
-  returns to the same session); ``/viser/?session=<id>[&watch=1]`` redirects to ``/viser/s/<id>/`` or
-  ``/viser/s/<id>/watch/`` (read-only join); these pages are viser's own bundled ``index.html``;
-- the page's websocket (``ws://<host>/viser/s/<id>[/watch]``, viser's client derives it from the page
-  address) is relayed to viser, with a secret path prefix that tells the studio which session it shows.
+  returns to the same session, and the id commands it); ``/viser/?session=<id>[&watch=1]`` redirects to
+  ``/viser/s/<id>/`` or to the read-only ``/viser/w/<key>/``, whose key does not reveal the id
+  (:meth:`studio.session_manager.SessionManager.watch_key`); these pages are viser's own ``index.html``;
+- the page's websocket (``ws://<host>/viser/s/<id>``, ``.../w/<key>``: viser's client derives it from the
+  page address) is relayed to viser, with a secret path prefix that tells the studio which session it shows.
 
 Both are routes of the FastAPI app, so :class:`studio.api.security.SecurityMiddleware` checks them like any
 API call: ``Host``, ``Origin`` (a page of another site is refused) and the token (the cookie set by
@@ -85,15 +86,18 @@ def guard(server: viser.ViserServer, secret: str, *, gated: bool) -> None:
     server._websock_server.on_client_connect(check)  # noqa: SLF001
 
 
-def binding(path: str, secret: str) -> tuple[str | None, bool]:
-    """(session id or None for a new session, watch) from a relayed connection's path."""
+def binding(path: str, secret: str) -> tuple[str | None, str]:
+    """What a relayed connection's path asks for: (session id, "own") or (session id, "watch") for
+    ``s/<id>[/watch]``, (watch key, "watch key") for ``w/<key>``, (None, "own") for a new session."""
     parts = [p for p in path.split("?")[0].split("/") if p]
     if parts[:1] != [secret]:
-        return None, False
+        return None, "own"
     rest = parts[1:]
     if len(rest) >= 2 and rest[0] == "s" and _ID.fullmatch(rest[1]):
-        return rest[1], rest[2:3] == ["watch"]
-    return None, False
+        return rest[1], "watch" if rest[2:3] == ["watch"] else "own"
+    if len(rest) == 2 and rest[0] == "w" and _ID.fullmatch(rest[1]):
+        return rest[1], "watch key"
+    return None, "own"
 
 
 def studio_url(request: Request) -> str:
@@ -128,7 +132,8 @@ def router(get_ui: Callable[[], Any]) -> APIRouter:
             ui.manager.get(session)
         except NotFound as error:
             raise HTTPException(404, detail=str(error)) from None
-        return RedirectResponse(f"{PREFIX}/s/{session}/" + ("watch/" if watch else ""), status_code=303)
+        target = f"w/{ui.manager.watch_key(session)}/" if watch else f"s/{session}/"
+        return RedirectResponse(f"{PREFIX}/{target}", status_code=303)
 
     @routes.get(PREFIX + "/s/{session}/")
     @routes.get(PREFIX + "/s/{session}/watch/")
@@ -139,9 +144,18 @@ def router(get_ui: Callable[[], Any]) -> APIRouter:
             raise HTTPException(404, detail=str(error)) from None
         return page(request)
 
+    @routes.get(PREFIX + "/w/{key}/")
+    def watch_page(request: Request, key: str) -> Response:
+        try:
+            get_ui().manager.watched(key)
+        except NotFound as error:
+            raise HTTPException(404, detail=str(error)) from None
+        return page(request)
+
     @routes.websocket(PREFIX)
     @routes.websocket(PREFIX + "/s/{session}")
     @routes.websocket(PREFIX + "/s/{session}/watch")
+    @routes.websocket(PREFIX + "/w/{key}")
     async def relay(websocket: WebSocket) -> None:
         ui = get_ui()
         if SUBPROTOCOL not in websocket.scope.get("subprotocols", []):

@@ -76,14 +76,18 @@ class StudioUI:
 
     def _session_for(self, client: viser.ClientHandle) -> tuple[Any, bool]:
         path, _ = gate.connection_request(self.server, client.client_id)
-        session_id, watch = gate.binding(path, self.secret)
-        if session_id is None:
+        ref, how = gate.binding(path, self.secret)
+        if ref is None:
             return self.manager.create(), False
         try:
-            return self.manager.get(session_id), watch
+            if how == "watch key":
+                return self.manager.watched(ref), True
+            return self.manager.get(ref), how == "watch"
         except NotFound:
             client.add_notification(
-                "Session not found", f"session {session_id} does not exist; this is a new one", color="yellow"
+                "Session not found",
+                "that session does not exist (any more); this is a new one",
+                color="yellow",
             )
             return self.manager.create(), False
 

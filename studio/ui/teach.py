@@ -125,7 +125,15 @@ class Teaching:
         for o in objects:
             if o["name"] == name:
                 o["position"] = position.tolist()
-        self.session.set_scene(objects)
+        try:
+            self.session.set_scene(objects)
+        except SceneError as error:  # refused: the object goes back where the session keeps it
+            kept = self.session.scene[name]
+            self.view.move_object(name, kept.position)
+            if name in self.objects:
+                self.objects[name].position = tuple(kept.position + gizmo_offset(kept))
+            self.live.request_preview(self.session.scene)
+            raise SceneError(f"{error} The {name} went back where it was.", field=error.field) from None
         if self.session.model is not None:
             self.view.actions.reproduce()
 

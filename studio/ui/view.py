@@ -98,11 +98,15 @@ class ClientView:
         return None if self.watch else PLACE_LABELS[self.controls["place"].value]
 
     def _show_session_info(self) -> None:
-        sid = self.session.id
-        mode = "watching (read-only)" if self.watch else "your session"
+        sid, key = self.session.id, self.manager.watch_key(self.session.id)
+        if self.watch:  # the id commands the session: a watcher sees only the watch link
+            self.panels.session_info.content = (
+                f"Watching a session, read-only · [reload link](/viser/w/{key}/)"
+            )
+            return
         self.panels.session_info.content = (
-            f"Session `{sid}` ({mode}) · [reload link](/viser/s/{sid}/) · "
-            f"[join link to watch](/viser/s/{sid}/watch/)"
+            f"Session `{sid}` (your session) · [reload link](/viser/s/{sid}/) · "
+            f"[link to watch it, read-only](/viser/w/{key}/)"
         )
 
     # --- live ---------------------------------------------------------------------------------------------
