@@ -23,7 +23,7 @@ from studio.lab.ch3_jobs import (
     stirring_job,
     y_switch,
 )
-from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
+from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
 from studio.lab.sweep import Job, JobResult, ProgressBar, run_jobs, spawn_seeds
 
 
@@ -141,18 +141,7 @@ def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None
         "where the right arm's shortfall is small, the hand-path term (2/3 without the dot) can "
         "still favour the left arm: the switch depends on how far the dot lies beyond reach",
     )
-    return Section(
-        "reaching-dot",
-        "Contralateral reaching with and without the dot (figs. 3.7-3.8)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        time.perf_counter() - start,
-        seed,
-        quick,
-    )
+    return section("reaching-dot", summary, comparisons, verdict, tables, figures, start, seed, quick)
 
 
 def run_stirring(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
@@ -264,18 +253,7 @@ def run_stirring(out: Path, quick: bool, workers: int, scheduler: str | None, se
         "at the side-shifted locations our H(gamma) is lowest at an end rather than near 0.5: "
         "mixing the two velocity fields (3.33) part-way makes the hand drift off both targets",
     )
-    return Section(
-        "stirring",
-        "Stirring the fondue at locations A-D (fig. 3.9)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        time.perf_counter() - start,
-        seed,
-        quick,
-    )
+    return section("stirring", summary, comparisons, verdict, tables, figures, start, seed, quick)
 
 
 def run_cost_maps(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
@@ -396,15 +374,4 @@ def run_cost_maps(out: Path, quick: bool, workers: int, scheduler: str | None, s
         "near where its object was demonstrated",
         "see the CSV for the maps",
     )
-    return Section(
-        "cost-maps",
-        "Cost maps for chess, bucket and sugar (figs. 3.17, 3.20, 3.23)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        time.perf_counter() - start,
-        seed,
-        quick,
-    )
+    return section("cost-maps", summary, comparisons, verdict, tables, figures, start, seed, quick)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from studio.lab import ch45_jobs as jobs
-from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
+from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
 from studio.lab.sweep import Job, JobResult, ProgressBar, run_jobs, spawn_seeds
 from studio.tasks import box
 
@@ -53,24 +53,6 @@ def stats_of(values: Sequence[float]) -> tuple[float, float, float, float, float
     v = np.asarray(values, float)
     q1, median, q3 = np.percentile(v, [25, 50, 75])
     return float(v.mean()), float(v.std()), float(median), float(q1), float(q3)
-
-
-def section(
-    name: str,
-    title: str,
-    summary: str,
-    comparisons: Sequence[Comparison],
-    verdict: str,
-    tables: Sequence[Path],
-    figures: Sequence[Path],
-    start: float,
-    seed: int,
-    quick: bool,
-) -> Section:
-    """The experiment's :class:`Section`, its wall time measured from ``start`` (``time.perf_counter()``)."""
-    return Section(
-        name, title, summary, comparisons, verdict, tables, figures, time.perf_counter() - start, seed, quick
-    )
 
 
 def run_nac_starts(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
@@ -211,18 +193,7 @@ def run_nac_starts(out: Path, quick: bool, workers: int, scheduler: str | None, 
         "our line's geometry (the obstacle blocks the lower 19 of 23 starts) and the budget cap of "
         "failed runs shape the per-start profile",
     )
-    return section(
-        "nac-starts",
-        "eNAC over 23 starts on a vertical line (figs. 4.11, 4.14, 4.17, 4.20)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        start,
-        seed,
-        quick,
-    )
+    return section("nac-starts", summary, comparisons, verdict, tables, figures, start, seed, quick)
 
 
 METHOD_RUNS = {"taguchi": 1, "nac": 2, "cmaes": 2}
@@ -384,15 +355,4 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
         "converges in far fewer trials and to a fitness no worse than Taguchi's, so the thesis's long failed "
         "NAC runs and its 142-vs-14 fitness gap do not appear; fitness values are on our own reward scale",
     )
-    return section(
-        "methods-60",
-        "NAC vs Taguchi vs CMA-ES over 60 starts (figs. 4.23-4.25)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        start,
-        seed,
-        quick,
-    )
+    return section("methods-60", summary, comparisons, verdict, tables, figures, start, seed, quick)

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 
 from studio.lab import ch45_jobs as jobs
-from studio.lab.exp_ch45 import fitted_model, section, sweep
-from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
+from studio.lab.exp_ch45 import fitted_model, sweep
+from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
 from studio.tasks import box
 
 REPULSOR_STARTS = (1, 5, 9)
@@ -101,18 +101,7 @@ def run_potential_field(out: Path, quick: bool, workers: int, scheduler: str | N
     verdict = verdict_of(
         comparisons, "the repulsor avoids the obstacle from most starts without relearning", "see the CSV"
     )
-    return section(
-        "potential-field",
-        "Potential field with and without the repulsor (fig. 5.4)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        start,
-        seed,
-        quick,
-    )
+    return section("potential-field", summary, comparisons, verdict, tables, figures, start, seed, quick)
 
 
 def run_learned_repulsor(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
@@ -203,18 +192,7 @@ def run_learned_repulsor(out: Path, quick: bool, workers: int, scheduler: str | 
         "learning per start improves each and transfers badly, as in the thesis",
         "see the cross-fitness table",
     )
-    return section(
-        "learned-repulsor",
-        "Learning the repulsor for three starts (figs. 5.7-5.9)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        start,
-        seed,
-        quick,
-    )
+    return section("learned-repulsor", summary, comparisons, verdict, tables, figures, start, seed, quick)
 
 
 def _circle(centre: np.ndarray, radius: float):
@@ -307,15 +285,4 @@ def run_learned_ds(out: Path, quick: bool, workers: int, scheduler: str | None, 
         "the learned DS reproduces the VITE reach and Taguchi bends it around the obstacle",
         "see the CSV",
     )
-    return section(
-        "learned-ds",
-        "The learned DS and its Taguchi optimisation (figs. 5.10-5.11)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        start,
-        seed,
-        quick,
-    )
+    return section("learned-ds", summary, comparisons, verdict, tables, figures, start, seed, quick)

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from studio.lab import ch45_jobs as jobs
-from studio.lab.exp_ch45 import N_DEMOS, fitted_model, section, stats_of, sweep
-from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
+from studio.lab.exp_ch45 import N_DEMOS, fitted_model, stats_of, sweep
+from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
 from studio.tasks import chess
 
 
@@ -115,15 +115,4 @@ def run_chess(out: Path, quick: bool, workers: int, scheduler: str | None, seed:
         "our teacher grasps from above, so the plain DS comes down through V from the starts in front "
         "(the thesis's robot came straight in there) and the starts on the side pass without RL",
     )
-    return section(
-        "chess",
-        "The chess task over 23 starts (fig. A.2)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        start,
-        seed,
-        quick,
-    )
+    return section("chess", summary, comparisons, verdict, tables, figures, start, seed, quick)

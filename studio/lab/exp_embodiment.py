@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from studio.lab.ch3_demos import follow
-from studio.lab.exp_ch45 import section, sweep
-from studio.lab.report import Comparison, Section, new_figure, save_figure, verdict_of, write_csv
+from studio.lab.exp_ch45 import sweep
+from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
 from studio.learn.correspondence import ROBOTA2_TO_HOAP, arm_length_ratio, retarget
 from studio.learn.reproduce import reproduce
 from studio.learn.task_model import DemoArrays, fit_task_model
@@ -161,15 +161,4 @@ def run_embodiment(out: Path, quick: bool, workers: int, scheduler: str | None, 
         "gesture alone misses it: the embodiment gap shows in H_object",
         "see the CSV",
     )
-    return section(
-        "embodiment",
-        "Teach on Robota II, reproduce on HOAP-3 and HOAP-2 (cross-embodiment)",
-        summary,
-        comparisons,
-        verdict,
-        tables,
-        figures,
-        start,
-        seed,
-        quick,
-    )
+    return section("embodiment", summary, comparisons, verdict, tables, figures, start, seed, quick)

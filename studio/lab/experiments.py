@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from studio.exceptions import InvalidInput
@@ -91,7 +91,10 @@ def run_experiments(
             f"experiment must be one of {['all', *EXPERIMENTS]}, got {unknown}", field="experiment"
         )
     workers = default_workers() if workers is None else workers
-    return [EXPERIMENTS[n].run(Path(out), quick, workers, scheduler, seed) for n in chosen]
+    return [
+        replace(EXPERIMENTS[n].run(Path(out), quick, workers, scheduler, seed), title=EXPERIMENTS[n].title)
+        for n in chosen
+    ]
 
 
 def main_experiment(args: argparse.Namespace) -> int:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import os
+import time
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -121,6 +122,25 @@ def save_figure(figure: Figure, path: Path, dpi: int = 110) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=dpi)
     return path
+
+
+def section(
+    name: str,
+    summary: str,
+    comparisons: Sequence[Comparison],
+    verdict: str,
+    tables: Sequence[Path],
+    figures: Sequence[Path],
+    start: float,
+    seed: int,
+    quick: bool,
+) -> Section:
+    """Experiment ``name``'s :class:`Section`, its wall time measured from ``start``
+    (``time.perf_counter()``); its title is the registry's (:func:`studio.lab.experiments.run_experiments`
+    sets it)."""
+    return Section(
+        name, "", summary, comparisons, verdict, tables, figures, time.perf_counter() - start, seed, quick
+    )
 
 
 def write_section(out: Path, section: Section) -> Path:
