@@ -72,18 +72,25 @@ def trials_at(job: tuple) -> tuple[int, str, int, int, bool, float]:
     return index, method, seed, len(result.history), result.success, abs(result.best_reward)
 
 
-def convergence(model: DSModel, budget: int, seeds: int, every: int, workers: int) -> None:
-    """Runs to convergence from every ``every``-th start: trials and final fitness, as the thesis reports."""
-    starts = start_line(ROBOT, ARM, 23)[::every]
+def _run_all(
+    starts: list[np.ndarray], model: DSModel, seeds: int, budget: int, converge: bool, workers: int
+) -> list[tuple[int, str, int, int, bool, float]]:
+    """:func:`trials_at` for every start, NAC and CMA-ES with ``seeds`` seeds each, Taguchi once."""
     model_dict = model.to_dict()
     jobs = [
-        (i, q, model_dict, method, seed, budget, True)
+        (i, q, model_dict, method, seed, budget, converge)
         for i, q in enumerate(starts)
         for method, n_seeds in (("nac", seeds), ("taguchi", 1), ("cmaes", seeds))
         for seed in range(n_seeds)
     ]
     with ProcessPoolExecutor(workers) as pool:
-        results = list(pool.map(trials_at, jobs))
+        return list(pool.map(trials_at, jobs))
+
+
+def convergence(model: DSModel, budget: int, seeds: int, every: int, workers: int) -> None:
+    """Runs to convergence from every ``every``-th start: trials and final fitness, as the thesis reports."""
+    starts = start_line(ROBOT, ARM, 23)[::every]
+    results = _run_all(starts, model, seeds, budget, True, workers)
     print(f"\nruns to convergence from {len(starts)} of the 23 starts, budget {budget} (stop_on_success off)")
     for method in ("nac", "taguchi", "cmaes"):
         rows = [r for r in results if r[1] == method]
@@ -99,16 +106,7 @@ def convergence(model: DSModel, budget: int, seeds: int, every: int, workers: in
 
 def experiment(model: DSModel, budget: int, seeds: int, workers: int) -> None:
     """The 23 starts on a vertical line: trials to success per method."""
-    starts = start_line(ROBOT, ARM, 23)
-    model_dict = model.to_dict()
-    jobs = [
-        (i, q, model_dict, method, seed, budget, False)
-        for i, q in enumerate(starts)
-        for method, n_seeds in (("nac", seeds), ("taguchi", 1), ("cmaes", seeds))
-        for seed in range(n_seeds)
-    ]
-    with ProcessPoolExecutor(workers) as pool:
-        results = list(pool.map(trials_at, jobs))
+    results = _run_all(start_line(ROBOT, ARM, 23), model, seeds, budget, False, workers)
     table: dict[str, np.ndarray] = {}
     solved: dict[str, np.ndarray] = {}
     for method in ("nac", "taguchi", "cmaes"):
