@@ -11,8 +11,8 @@ import time
 import numpy as np
 
 from studio.learn.dynamics import Context, ModulatedDS, integrate
-from studio.learn.improve.base import run
 from studio.learn.improve.policy import toy_reaching_problem
+from studio.learn.improve.registry import run
 
 THESIS = "thesis (box task, HOAP-3, 60 starts): NAC 1556 +- 1801 trials, Taguchi 1716 +- 592"
 

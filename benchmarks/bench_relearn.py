@@ -16,9 +16,9 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from studio.ds_model import DSModel, fit_ds_model
-from studio.learn.improve.base import run
-from studio.rollout import relearning_problem
+from studio.arm.ds_model import DSModel, fit_ds_model
+from studio.arm.rollout import relearning_problem
+from studio.learn.improve.registry import run
 from studio.tasks.box import default_scene, demonstrate, start_line
 
 ROBOT, ARM = "hoap3", "right"

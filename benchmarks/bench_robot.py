@@ -1,4 +1,4 @@
-"""Time the arm kinematics of studio.robot: one forward() call (hand position + Jacobian) per arm, and one
+"""Time the arm kinematics of studio.sim.robot: one forward() call (hand position + Jacobian) per arm, and one
 damped-least-squares IK step (forward() + the damped pseudo-inverse, rate limit and joint-limit clip).
 
 Run: ``.venv/bin/python benchmarks/bench_robot.py``
@@ -8,7 +8,7 @@ import timeit
 
 import numpy as np
 
-from studio.robot import ROBOTS, load_robot
+from studio.sim.robot import ROBOTS, load_robot
 
 REPEATS = 20_000
 DAMPING = 0.01  # lambda of the damped pseudo-inverse [m]

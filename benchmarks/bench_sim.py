@@ -12,9 +12,9 @@ import time
 import mujoco
 import numpy as np
 
-from studio.scene import Scene, SceneObject
-from studio.sim import TIMESTEP, World
-from studio.teacher import BOX_SIZE, demonstrate_box
+from studio.sim.scene import Scene, SceneObject
+from studio.sim.world import TIMESTEP, World
+from studio.tasks.teacher import BOX_SIZE, demonstrate_box
 
 
 def main(seconds: float = 20.0, ik_steps: int = 20000, demos: int = 10) -> None:

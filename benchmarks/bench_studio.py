@@ -2,7 +2,7 @@
 
 Prints: the rate of arm pose updates a browser receives while the hand is dragged at 20 Hz; the latency
 from a drag update to the first arm pose after it; the time from moving an obstacle's gizmo to the
-recomputed plan arriving (the studio's default method: the dynamical system of chapter 4, studio.rollout);
+recomputed plan arriving (the studio's default method: the dynamical system of chapter 4, studio.arm.rollout);
 and, with Chromium, page load to interactive. The reproduction with the obstacle uses that method too.
 Saves ``docs/studio-relearning.png``: the studio mid-relearning (box task, an obstacle, Taguchi trials), seen
 from the studio's own default camera.
@@ -31,8 +31,8 @@ from ui_client import FakeBrowser  # noqa: E402
 
 from studio.api.security import SecurityMiddleware, Settings  # noqa: E402
 from studio.exceptions import StudioError  # noqa: E402
-from studio.session_manager import SessionManager  # noqa: E402
-from studio.store import Store  # noqa: E402
+from studio.session.manager import SessionManager  # noqa: E402
+from studio.store.folder import Store  # noqa: E402
 from studio.ui import app_shell, gate  # noqa: E402
 from studio.ui.live import PLAN_METHOD  # noqa: E402
 from studio.ui.studio import StudioUI  # noqa: E402

@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from browser import FLAGS, chromium_executable, skip_reason  # noqa: E402
 from ui_client import FakeBrowser  # noqa: E402
 
-from studio.robot import load_robot  # noqa: E402
+from studio.sim.robot import load_robot  # noqa: E402
 from studio.ui import app_shell, render  # noqa: E402
 
 

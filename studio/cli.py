@@ -18,7 +18,7 @@ def _robots(args: argparse.Namespace) -> int:
     """Print every robot with its arms, joints and limits."""
     import numpy as np
 
-    from studio.robot import ROBOTS, load_robot
+    from studio.sim.robot import ROBOTS, load_robot
 
     for name in ROBOTS:
         robot = load_robot(name)
@@ -34,7 +34,7 @@ def _robots(args: argparse.Namespace) -> int:
 
 def _teach(args: argparse.Namespace) -> int:
     """Record demonstrations of a task with the scripted teacher."""
-    from studio.teacher import teach_box
+    from studio.tasks.teacher import teach_box
 
     paths = teach_box(robot=args.robot, arm=args.arm, count=args.demos, seed=args.seed, out=Path(args.out))
     print(f"recorded {len(paths)} demonstrations of the {args.task} task into {args.out}")

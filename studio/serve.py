@@ -17,7 +17,7 @@ from pathlib import Path
 
 from studio.api.security import Settings
 from studio.exceptions import StudioError
-from studio.store import Store, default_root
+from studio.session.manager import default_root, recording_file
 
 
 def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -116,8 +116,7 @@ def _viewer_can_run() -> bool:
 
 def replay(session_id: str, sessions_dir: Path | None = None) -> int:
     """Open the session's recording in the Rerun viewer, or print the command that opens it."""
-    store = Store(sessions_dir)
-    path = store.path_of(session_id, "recording.rrd")
+    path = recording_file(session_id, sessions_dir)
     if not path.is_file():
         raise StudioError(f"session {session_id} has no recording at {path} (was recording off?)")
     rerun = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))

@@ -27,26 +27,28 @@ from test_session import state_hash, synthetic_demo, toy_rollout, wait_for
 from studio.api.app import create_app
 from studio.api.security import Settings
 from studio.exceptions import InvalidInput
-from studio.robot import load_robot
 from studio.serve import add_serve_arguments, address, replay, settings_from_args
-from studio.session_manager import SessionManager
-from studio.store import Store
+from studio.session.manager import SessionManager
+from studio.sim.robot import load_robot
+from studio.store.folder import Store
 
 BASE = "http://127.0.0.1:8000"
 RERUN = str(Path(sys.executable).parent / "rerun")
 
 
 def rollout_ready() -> bool:
-    """Whether studio.rollout provides what the obstacle part of the walk-through needs."""
+    """Whether studio.arm.rollout provides what the obstacle part of the walk-through needs."""
     try:
-        module = importlib.import_module("studio.rollout")
+        module = importlib.import_module("studio.arm.rollout")
     except Exception:  # Absent, or still being written.
         return False
     return all(callable(getattr(module, f, None)) for f in ("reproduce_ds", "relearning_problem"))
 
 
 HAS_ROLLOUT = rollout_ready()
-NEEDS_ROLLOUT = "the obstacle part needs studio.rollout (reproduce_ds, relearning_problem), not written yet"
+NEEDS_ROLLOUT = (
+    "the obstacle part needs studio.arm.rollout (reproduce_ds, relearning_problem), not written yet"
+)
 OBSTACLE = {"name": "wall", "kind": "obstacle", "position": [0.18, -0.2, 0.0], "size": [0.1, 0.03, 0.1]}
 
 

@@ -7,15 +7,15 @@ latest), Taguchi 120 (two iterations of L54 + confirmation), CMA-ES 120 (about 9
 import numpy as np
 import pytest
 
-from studio.ds_model import fit_ds_model
+from studio.arm.ds_model import fit_ds_model
+from studio.arm.rollout import relearning_problem
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import run
-from studio.robot import load_robot
-from studio.rollout import relearning_problem
-from studio.scene import Scene, SceneObject
+from studio.learn.improve.registry import run
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, SceneObject
 from studio.tasks import TASKS, get_task
 from studio.tasks.box import START_LINE, start_line
-from studio.teacher import BOX_SIZE
+from studio.tasks.teacher import BOX_SIZE
 
 ROBOT, ARM = "hoap3", "right"
 TASK = get_task("box")

@@ -37,7 +37,7 @@ def studio() -> Iterator[viser.ViserServer]:
     server = app_shell.start_viser("127.0.0.1", 0)
     server.gui.add_button(READY_LABEL)  # visible once the page is connected and has applied the GUI
     if HOAP3.exists():
-        from studio.robot import load_robot
+        from studio.sim.robot import load_robot
 
         render.RobotView(server, load_robot("hoap3").mj_model)
     yield server

@@ -18,8 +18,8 @@ from fastapi import FastAPI
 from test_session import toy_rollout
 
 from studio.api.security import SecurityMiddleware, Settings
-from studio.session_manager import SessionManager
-from studio.store import Store
+from studio.session.manager import SessionManager
+from studio.store.folder import Store
 from studio.ui import app_shell, gate
 from studio.ui.studio import StudioUI
 from studio.ui.teach import HAND_GIZMO

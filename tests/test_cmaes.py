@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import Rollout, run
+from studio.learn.improve.base import Rollout
+from studio.learn.improve.registry import run
 
 
 @dataclass

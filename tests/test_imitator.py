@@ -16,14 +16,14 @@ from scipy.optimize import least_squares
 from test_api import Api, ok
 from test_ui_studio import manager, open_browser, session_of, studio, wait_for  # noqa: F401
 
+from studio.arm.imitation import arm_reach
 from studio.exceptions import InvalidInput
-from studio.imitation import arm_reach
 from studio.learn.correspondence import ROBOTA2_TO_HOAP_ARMS, joint_map, map_joints
-from studio.robot import load_robot
-from studio.session import Session
-from studio.session_manager import SessionManager
-from studio.store import Store
-from studio.teacher import GOAL_HEIGHT
+from studio.session.manager import SessionManager
+from studio.session.session import Session
+from studio.sim.robot import load_robot
+from studio.store.folder import Store
+from studio.tasks.teacher import GOAL_HEIGHT
 from studio.ui.studio import StudioUI
 
 RAISED = np.array([1.0, 0.6, 0.0, 0.8])

@@ -15,9 +15,9 @@ from studio.learn.improve.base import (
     RelearningProblem,
     Rollout,
     Trial,
-    run,
 )
 from studio.learn.improve.policy import GMRPolicy, toy_reaching_problem
+from studio.learn.improve.registry import run
 
 METHODS = ["nac", "taguchi", "cmaes"]
 BUDGET = 1000

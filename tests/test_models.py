@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from studio.robot import ROBOTS, ROBOTS_DIR, load_robot
+from studio.sim.robot import ROBOTS, ROBOTS_DIR, load_robot
 
 TOL = 1e-9
 N_CONFIGURATIONS = 50

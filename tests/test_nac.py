@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import Rollout, run
+from studio.learn.improve.base import Rollout
 from studio.learn.improve.nac import angle, enac_gradient, reward_slope
 from studio.learn.improve.policy import GMRPolicy
+from studio.learn.improve.registry import run
 from studio.learn.improve.rprop import Rprop
 
 

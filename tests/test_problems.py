@@ -6,8 +6,9 @@ import pytest
 from studio.exceptions import InvalidInput
 from studio.learn.dynamics import Context, ModulatedDS, Repulsor, integrate
 from studio.learn.gmm import GMM
-from studio.learn.improve.base import RelearningProblem, run
+from studio.learn.improve.base import RelearningProblem
 from studio.learn.improve.problems import LearnedDSProblem, RepulsorProblem
+from studio.learn.improve.registry import run
 from studio.learn.learned_ds import LearnedDS
 from studio.learn.potential import PotentialFieldDS
 

@@ -1,4 +1,4 @@
-"""Tests of studio.record: the .rrd passes `rerun rrd verify` and holds the expected entities."""
+"""Tests of studio.store.record: the .rrd passes `rerun rrd verify` and holds the expected entities."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from studio.record import Recorder
+from studio.store.record import Recorder
 
 RERUN = str(Path(sys.executable).parent / "rerun")
 
@@ -119,7 +119,10 @@ def test_reopening_carries_the_earlier_recording(tmp_path: Path) -> None:
 
 def test_bad_calls_never_reach_the_caller(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     path = tmp_path / "recording.rrd"
-    with caplog.at_level(logging.ERROR, logger="studio.record"), Recorder(path, "0123456789ae") as recorder:
+    with (
+        caplog.at_level(logging.ERROR, logger="studio.store.record"),
+        Recorder(path, "0123456789ae") as recorder,
+    ):
         recorder.log_scene([{"kind": "box"}])  # No name, no position.
         recorder.log_gmm("hand", np.zeros((2, 3)), np.zeros((5, 2)))  # Wrong shapes.
         recorder.log_demonstration(0, [0.0, 1.0], ["a"], [[0.0]], "not an array")
@@ -157,7 +160,7 @@ def test_logging_after_close_is_ignored(tmp_path: Path) -> None:
 def test_reopening_after_a_crash_repairs_the_file(tmp_path: Path) -> None:
     path = tmp_path / "recording.rrd"
     script = (
-        "import os, sys, numpy as np; from pathlib import Path; from studio.record import Recorder\n"
+        "import os, sys, numpy as np; from pathlib import Path; from studio.store.record import Recorder\n"
         "r = Recorder(Path(sys.argv[1]), '0123456789b1')\n"
         "for i in range(10): r.log_trial('job', i, float(i), False, np.zeros((2, 3)))\n"
         "r.flush(); os._exit(0)  # A crash: the file has no footer.\n"

@@ -6,10 +6,11 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from studio import arm_collision, arm_path
-from studio.ds_model import fit_ds_model
+from studio.arm import path as arm_path
+from studio.arm.ds_model import fit_ds_model
+from studio.arm.rollout import reproduce_ds
 from studio.exceptions import StudioError
-from studio.rollout import reproduce_ds
+from studio.sim import arm_collision
 from studio.tasks.box import default_scene, demonstrate
 
 ROBOT, ARM = "hoap3", "right"

@@ -1,4 +1,5 @@
-"""studio.robot: loading by name, arms as chains, hand kinematics against MuJoCo and finite differences."""
+"""studio.sim.robot: loading by name, arms as chains, hand kinematics against MuJoCo and finite
+differences."""
 
 import shutil
 
@@ -7,7 +8,7 @@ import numpy as np
 import pytest
 
 from studio.exceptions import RobotError
-from studio.robot import ROBOTS, ROBOTS_DIR, Robot, load_robot
+from studio.sim.robot import ROBOTS, ROBOTS_DIR, Robot, load_robot
 
 SIDES = ("left", "right")
 

@@ -6,15 +6,16 @@ import json
 import numpy as np
 import pytest
 
-from studio.arm_path import goal_posture
-from studio.ds_model import DSModel, fit_ds_model
+from studio.arm.ds_model import DSModel, fit_ds_model
+from studio.arm.path import goal_posture
+from studio.arm.rollout import N_STEPS, RUN_ON, relearning_problem, reproduce_ds
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import BatchProblem, ExploringProblem, RelearningProblem, run
-from studio.robot import load_robot
-from studio.rollout import N_STEPS, RUN_ON, relearning_problem, reproduce_ds
-from studio.scene import Scene, SceneObject
+from studio.learn.improve.base import BatchProblem, ExploringProblem, RelearningProblem
+from studio.learn.improve.registry import run
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, SceneObject
 from studio.tasks.box import default_scene, demonstrate, start_line
-from studio.teacher import BOX_SIZE
+from studio.tasks.teacher import BOX_SIZE
 
 ROBOT, ARM = "hoap3", "right"
 

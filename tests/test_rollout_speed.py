@@ -7,12 +7,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from studio.arm_collision import CONTACT_MARGIN
-from studio.arm_path import roll
-from studio.ds_model import fit_ds_model
+from studio.arm.ds_model import fit_ds_model
+from studio.arm.path import roll
+from studio.arm.rollout import relearning_problem
 from studio.learn.dynamics import Context, DSState, ModulatedDS, integrate
-from studio.rollout import relearning_problem
-from studio.scene import arm_bodies, robot_collision_geoms
+from studio.sim.arm_collision import CONTACT_MARGIN
+from studio.sim.scene import arm_bodies, robot_collision_geoms
 from studio.tasks.box import default_scene, demonstrate, start_line
 
 ROBOT, ARM = "hoap3", "right"

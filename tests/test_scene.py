@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from studio.exceptions import NotFound, SceneError
-from studio.robot import load_robot
-from studio.scene import Scene, SceneObject, add_to_spec, body_name, place
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, SceneObject, add_to_spec, body_name, place
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,5 @@
-"""Tests of studio.session and studio.jobs: commands, persistence, kinesthetic recording, jobs, restart."""
+"""Tests of studio.session.session and studio.session.job: commands, persistence, kinesthetic recording,
+jobs, restart."""
 
 from __future__ import annotations
 
@@ -20,9 +21,9 @@ import pytest
 from studio.exceptions import Conflict, DemonstrationError, ModelError, NotFound, SceneError, StudioError
 from studio.learn.improve.base import Rollout
 from studio.learn.reproduce import fit_task_model, reproduce
-from studio.robot import load_robot
-from studio.session_manager import SessionManager
-from studio.store import Store
+from studio.session.manager import SessionManager
+from studio.sim.robot import load_robot
+from studio.store.folder import Store
 
 ROOT = Path(__file__).resolve().parent.parent
 GOAL = np.array([0.45, -0.45])
@@ -53,7 +54,8 @@ class ReachProblem:
 
 
 def toy_rollout(delay: float = 0.0) -> SimpleNamespace:
-    """Stands in for studio.rollout: 'ds' methods via constraint-ik, relearning on :class:`ReachProblem`."""
+    """Stands in for studio.arm.rollout: 'ds' methods via constraint-ik, relearning on
+    :class:`ReachProblem`."""
 
     def reproduce_ds(**kwargs: Any) -> Any:
         assert set(kwargs) == {*ROLLOUT_INPUTS, "method"}  # The adapter's contract.
@@ -260,8 +262,8 @@ def test_sim_methods_go_through_the_rollout_adapter(tmp_path: Path) -> None:
     try:
         plain.rollout.function("reproduce_ds")
     except StudioError as error:
-        assert "studio.rollout" in str(error)
-        with pytest.raises(StudioError, match="studio.rollout"):
+        assert "studio.arm.rollout" in str(error)
+        with pytest.raises(StudioError, match="studio.arm.rollout"):
             plain.reproduce("ds")
     m.close()
 
@@ -280,8 +282,8 @@ CRASH_SCRIPT = """
 import sys, time
 sys.path.insert(0, {tests!r})
 from test_session import toy_rollout
-from studio.session_manager import SessionManager
-from studio.store import Store
+from studio.session.manager import SessionManager
+from studio.store.folder import Store
 m = SessionManager(Store({root!r}), recording=False, rollout=toy_rollout(delay=0.05))
 job = m.get({session!r}).start_relearning("cmaes", budget=1000, seed=0, stop_on_success=False)
 print(job["id"], flush=True)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput, SceneError
-from studio.scene import Scene, SceneObject, place
-from studio.sim import TIMESTEP, World
+from studio.sim.scene import Scene, SceneObject, place
+from studio.sim.world import TIMESTEP, World
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Tests of studio.store: atomic writes, validation of names, files and archives, round trips."""
+"""Tests of studio.store.folder: atomic writes, validation of names, files and archives, round trips."""
 
 from __future__ import annotations
 
@@ -16,9 +16,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from studio import store as store_module
 from studio.exceptions import InvalidInput, NotFound
-from studio.store import SCHEMA_VERSION, Store, atomic_write, check_relpath
+from studio.store import folder as store_module
+from studio.store.folder import SCHEMA_VERSION, Store, atomic_write, check_relpath
 
 
 @pytest.fixture

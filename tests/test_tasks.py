@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput
-from studio.robot import load_robot
-from studio.session import REPRODUCTION_METHODS
+from studio.session.session import REPRODUCTION_METHODS
+from studio.sim.robot import load_robot
 from studio.tasks import bucket, chess, dots, stirring, sugar
 from studio.tasks.box import BOX
 

@@ -5,10 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from studio.demos import load_demonstration
+from studio.demos.demonstration import load_demonstration
 from studio.exceptions import InvalidInput
-from studio.robot import load_robot
-from studio.teacher import BOX_SIZE, demonstrate_box, minimum_jerk_via, teach_box
+from studio.sim.robot import load_robot
+from studio.tasks.teacher import BOX_SIZE, demonstrate_box, minimum_jerk_via, teach_box
 
 
 @pytest.fixture(scope="module")

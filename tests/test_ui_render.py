@@ -28,7 +28,7 @@ def server() -> Iterator[viser.ViserServer]:
 def hoap3() -> mujoco.MjModel:
     if not HOAP3.exists():
         pytest.skip("robots/hoap3/scene.xml is not there yet")
-    from studio.robot import load_robot
+    from studio.sim.robot import load_robot
 
     return load_robot("hoap3").mj_model
 

@@ -18,9 +18,9 @@ from test_session import toy_rollout
 from ui_client import FakeBrowser
 
 from studio.api.security import SecurityMiddleware, Settings
-from studio.session import Session
-from studio.session_manager import SessionManager
-from studio.store import Store
+from studio.session.manager import SessionManager
+from studio.session.session import Session
+from studio.store.folder import Store
 from studio.ui import app_shell, gate
 from studio.ui.panels import PRACTICE_BUDGET, joint_label, normalised, plural, relative_weights
 from studio.ui.studio import StudioUI

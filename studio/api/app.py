@@ -1,7 +1,7 @@
 """The FastAPI application of the studio: routers per resource, error handlers, the security guard.
 
 ``create_app(settings)`` builds the app; its lifespan opens the
-:class:`~studio.session_manager.SessionManager` on ``settings.sessions`` (loading every session) and, on
+:class:`~studio.session.manager.SessionManager` on ``settings.sessions`` (loading every session) and, on
 shutdown, stops running jobs (reported ``interrupted``) and closes the Rerun recordings. While the app
 runs, BLAS uses one thread: sessions already run in parallel threads, and BLAS's own threads on top
 oversubscribe the cores (measured on 2 cores: one GMM training took 0.5-1.5 s instead of 0.06 s).
@@ -24,8 +24,7 @@ from studio.api.errors import describe
 from studio.api.routes import ROUTERS
 from studio.api.security import SecurityMiddleware, Settings
 from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, StudioError
-from studio.session_manager import SessionManager
-from studio.store import Store
+from studio.session.manager import SessionManager
 from studio.ui import app_shell, gate
 from studio.ui.studio import StudioUI
 
@@ -76,14 +75,14 @@ def create_app(settings: Settings | None = None, *, recording: bool = True, roll
     recording : bool, default True
         Keep a Rerun recording per session.
     rollout : object, optional
-        Provider of ``reproduce_ds`` / ``relearning_problem`` (default :mod:`studio.rollout`, lazily).
+        Provider of ``reproduce_ds`` / ``relearning_problem`` (default :mod:`studio.arm.rollout`, lazily).
     """
     settings = settings if settings is not None else Settings()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         with threadpool_limits(limits=1, user_api="blas"):
-            app.state.manager = SessionManager(Store(settings.sessions), recording, rollout=rollout)
+            app.state.manager = SessionManager(settings.sessions, recording, rollout=rollout)
             # The 3-D studio: viser on an internal loopback port, reached only through the gate's relay,
             # which sits behind the same security middleware as the API (studio/ui/gate.py).
             viser_server = app_shell.start_viser("127.0.0.1", settings.viser_port)

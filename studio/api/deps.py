@@ -12,8 +12,8 @@ from typing import Annotated
 from fastapi import Depends, Request
 
 from studio.api.security import Settings
-from studio.session import Session
-from studio.session_manager import SessionManager
+from studio.session.manager import SessionManager
+from studio.session.session import Session
 
 
 async def get_settings(request: Request) -> Settings:

@@ -28,7 +28,7 @@ from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
 from studio.exceptions import InvalidInput
-from studio.store import default_root
+from studio.session.manager import default_root
 
 Scope = MutableMapping[str, Any]
 Message = MutableMapping[str, Any]

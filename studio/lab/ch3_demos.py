@@ -1,8 +1,9 @@
 """A private scripted demonstrator for the chapter-3 experiments: dots, saucepan, chess, sugar and bucket.
 
 No scripted tasks for these exist in :mod:`studio.tasks` yet, so the demonstrations are made here by
-pure kinematics through :class:`studio.robot.Arm`: minimum-jerk hand paths
-(:func:`studio.teacher.minimum_jerk_via`) turned into joint angles by damped least squares with a null-space
+pure kinematics through :class:`studio.sim.robot.Arm`: minimum-jerk hand paths
+(:func:`studio.tasks.teacher.minimum_jerk_via`) turned into joint angles by damped least squares with a
+null-space
 pull to rest (3.30)-(3.32), plus a millimetre of noise. For the reaching experiment the demonstrator has a
 person's shoulder (the roll may swing 45 deg inward, where the robots stop at 0): the thesis's human
 demonstrator could cross the arms further than HOAP-2.
@@ -17,8 +18,8 @@ import numpy as np
 
 from studio.learn.kinematics import HOAP_MIRROR_SIGN
 from studio.learn.task_model import DemoArrays
-from studio.robot import Arm, load_robot
-from studio.teacher import minimum_jerk_via
+from studio.sim.robot import Arm, load_robot
+from studio.tasks.teacher import minimum_jerk_via
 
 SAMPLES = 100
 """T of every demonstration."""

@@ -20,7 +20,7 @@ from studio.lab.ch3_demos import (
 )
 from studio.learn.reproduce import Reproduction, reproduce
 from studio.learn.task_model import fit_task_model
-from studio.robot import load_robot
+from studio.sim.robot import load_robot
 
 ROBOTS_CH3 = ("hoap2", "hoap3")
 """The chapter-3 experiments run on HOAP-2, the thesis's robot there, and on HOAP-3."""

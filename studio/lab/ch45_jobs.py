@@ -12,20 +12,21 @@ from typing import Any
 
 import numpy as np
 
-from studio.arm_path import GOAL_LIFT, GOAL_TOLERANCE, ArmCollision, goal_posture, obstacle_repulsors
-from studio.ds_model import DSModel, attractor_trajectory, fit_ds_model
+from studio.arm.ds_model import DSModel, attractor_trajectory, fit_ds_model
+from studio.arm.path import GOAL_LIFT, GOAL_TOLERANCE, ArmCollision, goal_posture, obstacle_repulsors
+from studio.arm.rollout import ALPHAS, LEARNED_ATTRACT, relearning_problem, reproduce_ds
 from studio.exceptions import InvalidInput
 from studio.lab.ch45_problems import FirstVersionProblem, ForbiddenVolumeProblem
 from studio.learn.dynamics import Context, ModulatedDS, Repulsor, integrate
 from studio.learn.gmm import GMM
-from studio.learn.improve.base import RelearningResult, run
+from studio.learn.improve.base import RelearningResult
 from studio.learn.improve.problems import LearnedDSProblem, RepulsorProblem
+from studio.learn.improve.registry import run
 from studio.learn.learned_ds import LearnedDS
 from studio.learn.potential import PotentialFieldDS
 from studio.learn.rewards import fitness
-from studio.robot import load_robot
-from studio.rollout import ALPHAS, LEARNED_ATTRACT, relearning_problem, reproduce_ds
-from studio.sim import World
+from studio.sim.robot import load_robot
+from studio.sim.world import World
 from studio.tasks import box, chess
 
 ROBOT, ARM = "hoap3", "right"

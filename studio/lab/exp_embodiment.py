@@ -24,8 +24,8 @@ from studio.lab.report import Comparison, Section, new_figure, save_figure, sect
 from studio.learn.correspondence import ROBOTA2_TO_HOAP, arm_length_ratio, retarget
 from studio.learn.reproduce import reproduce
 from studio.learn.task_model import DemoArrays, fit_task_model
-from studio.robot import Arm, load_robot
-from studio.teacher import minimum_jerk_via
+from studio.sim.robot import Arm, load_robot
+from studio.tasks.teacher import minimum_jerk_via
 
 TEACHER, IMITATORS = "robota2", ("hoap3", "hoap2")
 FRAMES = ("joints", "hand", "object:cup")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
@@ -22,15 +22,35 @@ from studio.learn.modulation import (
     limit_weight,
 )
 
-if TYPE_CHECKING:
-    from studio.learn.dynamics import DSState, ModulatedDS
+
+class LoopDS(Protocol):
+    """What the loop reads of a :class:`~studio.learn.dynamics.ModulatedDS` (its settings, 4.1-4.11)."""
+
+    modulation: np.ndarray | None
+    dt: float
+    alpha: float
+    beta: float
+    gamma: str
+    tau: float
+    lower: np.ndarray | None
+    upper: np.ndarray | None
+
+
+class LoopState(Protocol):
+    """What the loop reads of a :class:`~studio.learn.dynamics.DSState`."""
+
+    t: float
+    position: np.ndarray
+    velocity: np.ndarray
+    gamma: float
+    gamma_velocity: float
 
 FLOAT_LOOP_SIZE = 8
 """Up to this many coordinates (systems x dimensions), :func:`run_steps` steps Python floats."""
 
 
 def run_steps(
-    ds: ModulatedDS, state: DSState, goal: np.ndarray, n_steps: int
+    ds: LoopDS, state: LoopState, goal: np.ndarray, n_steps: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``n_steps`` of ``ds`` from ``state`` toward ``goal`` (broadcast to the state's shape).
 
@@ -75,7 +95,7 @@ def _schedule(
     return tuple(times), tuple(steps), tuple(used), tuple(gammas)
 
 
-def _columns(ds: ModulatedDS, state: DSState, goal: np.ndarray, steps: tuple[int, ...]) -> tuple:
+def _columns(ds: LoopDS, state: LoopState, goal: np.ndarray, steps: tuple[int, ...]) -> tuple:
     """Shape, start position/velocity and goal flattened over coordinates (C,), the modulation at each
     step (S, C) (0 past the profile) and the limits (C,) or None."""
     shape = np.shape(state.position)
@@ -99,7 +119,7 @@ def _columns(ds: ModulatedDS, state: DSState, goal: np.ndarray, steps: tuple[int
 
 
 def _run_floats(
-    ds: ModulatedDS, state: DSState, goal: np.ndarray, steps: tuple[int, ...], used: tuple[float, ...]
+    ds: LoopDS, state: LoopState, goal: np.ndarray, steps: tuple[int, ...], used: tuple[float, ...]
 ) -> tuple[np.ndarray, np.ndarray]:
     """:meth:`ModulatedDS.run` coordinate by coordinate on Python floats; returns position, velocity."""
     shape, p0, v0, goal_, modulation, limits = _columns(ds, state, goal, steps)
@@ -172,7 +192,7 @@ def _limited_coordinate(
 
 
 def _run_arrays(
-    ds: ModulatedDS, state: DSState, goal: np.ndarray, steps: tuple[int, ...], used: tuple[float, ...]
+    ds: LoopDS, state: LoopState, goal: np.ndarray, steps: tuple[int, ...], used: tuple[float, ...]
 ) -> tuple[np.ndarray, np.ndarray]:
     """:meth:`ModulatedDS.run` with numpy on preallocated arrays, for many coordinates; returns position,
     velocity."""

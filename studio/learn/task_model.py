@@ -23,7 +23,8 @@ SCHEMA_VERSION = 1
 
 @dataclass(frozen=True)
 class DemoArrays:
-    """One demonstration as arrays; :class:`studio.demos.Demonstration` has the same attributes (duck typing).
+    """One demonstration as arrays; :class:`studio.demos.demonstration.Demonstration` has the same attributes
+    (duck typing).
 
     Attributes
     ----------

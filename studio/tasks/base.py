@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from studio.demos import Demonstration
-from studio.scene import Scene
+from studio.demos.demonstration import Demonstration
+from studio.sim.scene import Scene
 
 
 @dataclass(frozen=True)

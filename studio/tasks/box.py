@@ -1,6 +1,7 @@
 """The box task (thesis 4.6, 4.8, 5.3): put an object into a box by reaching it from above, with an obstacle.
 
-The right hand starts lifted to the side (the teacher's start posture, :data:`studio.teacher.START_OFFSETS`)
+The right hand starts lifted to the side (the teacher's start posture,
+:data:`studio.tasks.teacher.START_OFFSETS`)
 and must end over the box's opening, reached from above ("by looming over the box"); an obstacle stands
 between the start and the box, where it blocks the DS modulated by the demonstrations from the default start.
 The thesis's experiment moves the start along a vertical line (:func:`start_line`), box and obstacle fixed.
@@ -10,14 +11,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from studio.arm_path import goal_posture, reached
-from studio.demos import Demonstration
+from studio.arm.path import goal_posture, reached
+from studio.arm.rollout import ALPHAS
+from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput
-from studio.robot import load_robot
-from studio.rollout import ALPHAS
-from studio.scene import Scene, SceneObject, place
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, SceneObject, place
 from studio.tasks.base import Task
-from studio.teacher import BOX_SIZE, demonstrate_box, start_offset
+from studio.tasks.teacher import BOX_SIZE, demonstrate_box, start_offset
 
 BOX_POSITION = (0.18, -0.10)
 """Centre of the box on the table for the right arm, (x, y) [m]; mirrored in y for the left."""
@@ -49,14 +50,15 @@ def default_scene(robot: str = "hoap3", arm: str = "right", *, obstacle: bool = 
 def demonstrate(
     robot: str = "hoap3", arm: str = "right", count: int = 6, seed: int = 1
 ) -> list[Demonstration]:
-    """``count`` demonstrations by the scripted teacher (:func:`studio.teacher.demonstrate_box`), each with a
+    """``count`` demonstrations by the scripted teacher (:func:`studio.tasks.teacher.demonstrate_box`), each
+    with a
     new box position and start, without the obstacle (as in the thesis)."""
     return demonstrate_box(count, seed, robot=robot, arm=arm)
 
 
 def success(hand_path: np.ndarray, scene: Scene, collided: bool = False) -> bool:
     """The box was reached from above: no contact, and the hand ends over the opening, inside the footprint
-    and less than 8 cm above the rim (:func:`studio.rollout.reached`)."""
+    and less than 8 cm above the rim (:func:`studio.arm.rollout.reached`)."""
     hand = np.asarray(hand_path, float).reshape(-1, 3)[-1]
     return not collided and reached(hand, hand, scene["box"])
 

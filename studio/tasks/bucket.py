@@ -1,7 +1,7 @@
 """The bucket task (3.4.5): grasp a bucket by its two handles, one in each hand, and pull it toward the robot.
 
 The bucket is an open box centred in front of the robot; its handles are two posts (kind "dot", visual
-only, so the hands close on them) beside its left and right walls. A :class:`studio.sim.World` drags one
+only, so the hands close on them) beside its left and right walls. A :class:`studio.sim.world.World` drags one
 arm, so the teacher demonstrates each arm in turn on the same plan (bucket position, timing and both start
 postures are drawn once per pair): each hand goes over its handle, down onto it, closes, and both pull the
 bucket :data:`PULL` toward the robot together (the bucket and its handles move with the hands and are
@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from studio.demos import Demonstration
+from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput
-from studio.robot import load_robot
-from studio.scene import Scene, SceneObject, place
-from studio.sim import World
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, SceneObject, place
+from studio.sim.world import World
 from studio.tasks import scripted
 from studio.tasks.base import Task
 

@@ -18,12 +18,12 @@ from collections.abc import Callable
 
 import numpy as np
 
-from studio.arm_path import GOAL_TOLERANCE, goal_posture
-from studio.demos import Demonstration
+from studio.arm.path import GOAL_TOLERANCE, goal_posture
+from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput
-from studio.robot import load_robot
-from studio.scene import Scene, SceneObject, place
-from studio.sim import World
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, SceneObject, place
+from studio.sim.world import World
 from studio.tasks import scripted
 from studio.tasks.base import Task
 
@@ -89,7 +89,7 @@ def inside_forbidden(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
 
 
 def success(hand_path: np.ndarray, scene: Scene, collided: bool = False) -> bool:
-    """No contact, the hand never entered V, and it ends within :data:`studio.arm_path.GOAL_TOLERANCE` of
+    """No contact, the hand never entered V, and it ends within :data:`studio.arm.path.GOAL_TOLERANCE` of
     the grasp point (:func:`grasp_point`): the piece was not reached from a side."""
     path = np.asarray(hand_path, float).reshape(-1, 3)
     if collided or np.any(inside_forbidden(scene)(path)):

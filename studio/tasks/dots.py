@@ -20,11 +20,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from studio.arm_path import goal_posture
-from studio.demos import Demonstration
-from studio.robot import load_robot
-from studio.scene import Scene, SceneObject, place
-from studio.sim import World
+from studio.arm.path import goal_posture
+from studio.demos.demonstration import Demonstration
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, SceneObject, place
+from studio.sim.world import World
 from studio.tasks import scripted
 from studio.tasks.base import Task
 

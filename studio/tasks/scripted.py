@@ -1,7 +1,8 @@
 """What the scripted teachers of the chapter-3 tasks share: a start, a planned hand path, its recording.
 
-Each teacher plans a hand path as minimum-jerk strokes (:func:`studio.teacher.minimum_jerk_via`) joined at
-rest, and :func:`record` drags the simulated arm along it at :data:`studio.teacher.DRAG_RATE` with a few
+Each teacher plans a hand path as minimum-jerk strokes (:func:`studio.tasks.teacher.minimum_jerk_via`) joined
+at
+rest, and :func:`record` drags the simulated arm along it at :data:`studio.tasks.teacher.DRAG_RATE` with a few
 millimetres of smooth tremor, opening and closing the hand on a schedule, as a person's hand would (4.6).
 Demonstration ``i`` of seed ``s`` draws from ``SeedSequence(s, spawn_key=(i,))`` (:func:`demonstration_rng`),
 so it depends on ``(s, i)`` only. The tasks' geometry is set for the HOAP arms (HOAP-3 and HOAP-2): the
@@ -16,11 +17,11 @@ from typing import TypeVar
 
 import numpy as np
 
-from studio.demos import Demonstration
+from studio.demos.demonstration import Demonstration
 from studio.exceptions import DemonstrationError, InvalidInput
-from studio.robot import Arm
-from studio.sim import World
-from studio.teacher import (
+from studio.sim.robot import Arm
+from studio.sim.world import World
+from studio.tasks.teacher import (
     DRAG_RATE,
     MAX_ATTEMPTS,
     SETTLE_TIME,
@@ -62,13 +63,14 @@ def demonstration_rng(seed: int, index: int) -> np.random.Generator:
 
 
 def mean_start(arm: Arm, robot: str) -> np.ndarray:
-    """The box teacher's mean start: the arm lifted to the side (:data:`studio.teacher.START_OFFSETS`,
+    """The box teacher's mean start: the arm lifted to the side (:data:`studio.tasks.teacher.START_OFFSETS`,
     mirrored for the left arm), within the joint limits (n,) [rad]."""
     return np.clip(arm.rest + start_offset(robot, arm.side), arm.lower, arm.upper)
 
 
 def start_posture(arm: Arm, robot: str, rng: np.random.Generator) -> np.ndarray:
-    """:func:`mean_start` spread by :data:`studio.teacher.START_SPREAD` [rad], within the joint limits."""
+    """:func:`mean_start` spread by :data:`studio.tasks.teacher.START_SPREAD` [rad], within the joint
+    limits."""
     noise = rng.normal(0.0, START_SPREAD, size=len(arm.rest))
     return np.clip(mean_start(arm, robot) + noise, arm.lower, arm.upper)
 
@@ -169,7 +171,7 @@ def first_feasible(
 ) -> Drawn:
     """Call ``attempt(rng, k)`` for k = 0, 1, ... until it returns a demonstration (or a pair) that passed
     its checks, drawing from :func:`demonstration_rng`; InvalidInput after
-    :data:`studio.teacher.MAX_ATTEMPTS` draws."""
+    :data:`studio.tasks.teacher.MAX_ATTEMPTS` draws."""
     rng = demonstration_rng(seed, index)
     for k in range(MAX_ATTEMPTS):
         demo = attempt(rng, k)

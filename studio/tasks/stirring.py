@@ -20,10 +20,10 @@ from types import MappingProxyType
 
 import numpy as np
 
-from studio.demos import Demonstration
-from studio.robot import load_robot
-from studio.scene import Scene, SceneObject, place
-from studio.sim import World
+from studio.demos.demonstration import Demonstration
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, SceneObject, place
+from studio.sim.world import World
 from studio.tasks import scripted
 from studio.tasks.base import Task
 

@@ -16,11 +16,11 @@ from collections.abc import Callable
 
 import numpy as np
 
-from studio.demos import Demonstration
+from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput
-from studio.robot import load_robot
-from studio.scene import Scene, SceneObject, place
-from studio.sim import World
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, SceneObject, place
+from studio.sim.world import World
 from studio.tasks import scripted
 from studio.tasks.base import Task
 

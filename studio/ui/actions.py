@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.scene import SceneObject
-from studio.session import IMITATOR_METHODS
+from studio.session.session import IMITATOR_METHODS
+from studio.sim.scene import SceneObject
 from studio.ui.panels import (
     COMPONENT_OPTIONS,
     DEG,

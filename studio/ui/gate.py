@@ -6,7 +6,7 @@ accepted. So viser listens on an internal loopback port, and the studio's public
 - ``GET /viser/`` creates a session and redirects to ``/viser/s/<id>/`` (the id in the URL: a reload
   returns to the same session, and the id commands it); ``/viser/?session=<id>[&watch=1]`` redirects to
   ``/viser/s/<id>/`` or to the read-only ``/viser/w/<key>/``, whose key does not reveal the id
-  (:meth:`studio.session_manager.SessionManager.watch_key`); these pages are viser's own ``index.html``;
+  (:meth:`studio.session.manager.SessionManager.watch_key`); these pages are viser's own ``index.html``;
 - the page's websocket (``ws://<host>/viser/s/<id>``, ``.../w/<key>``: viser's client derives it from the
   page address) is relayed to viser, with a secret path prefix that tells the studio which session it shows.
 

@@ -2,7 +2,7 @@
 
 One :class:`SessionLive` per session, shared by every browser that shows it (the owner and its watchers).
 Browser callbacks only write the latest drag target under a small lock (:meth:`drag_to`) or queue a command;
-the worker thread applies them through the :class:`~studio.session.Session` (``set_target`` steps the
+the worker thread applies them through the :class:`~studio.session.session.Session` (``set_target`` steps the
 kinesthetic simulation, 4.6), reads the arm's body poses and pushes them to every view at up to
 :data:`RATE_HZ` while something moves, and not at all when nothing does. A second thread recomputes the
 reproduction while an object is dragged, always from the latest position (stale ones are dropped).
@@ -21,12 +21,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from studio.ds_model import as_ds_model
+from studio.arm.ds_model import as_ds_model
 from studio.exceptions import StudioError
-from studio.jobs import Event, RolloutAdapter
 from studio.learn.reproduce import reproduce
-from studio.robot import load_robot
-from studio.scene import Scene
+from studio.session.job import Event, RolloutAdapter
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene
 
 _log = logging.getLogger(__name__)
 RATE_HZ = 60.0
@@ -51,7 +51,8 @@ class View(Protocol):
 
 
 def planning_model(session: Any) -> Any:
-    """The model the live plan uses: with :mod:`studio.rollout` (the default adapter), the dynamical-system
+    """The model the live plan uses: with :mod:`studio.arm.rollout` (the default adapter), the
+    dynamical-system
     model it would fit from the session's task model on every call (chapter 5), fitted once here; with any
     other rollout, the task model itself."""
     model = session.model
@@ -87,7 +88,7 @@ class SessionLive:
 
     Parameters
     ----------
-    session : studio.session.Session
+    session : studio.session.session.Session
     rate_hz : float
         Render-loop rate while something moves.
     """

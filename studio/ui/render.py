@@ -39,7 +39,7 @@ OBJECT_COLOURS: Mapping[str, tuple[tuple[int, int, int], float]] = {
     "dot": ((217, 38, 38), 0.9),
     "forbidden": ((230, 51, 51), 0.25),
 }
-"""RGB and opacity of each kind of table object (studio.scene.KINDS)."""
+"""RGB and opacity of each kind of table object (studio.sim.scene.KINDS)."""
 
 _DEFAULT_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
 _FLOOR_EXTENT = 4.0  # [m] drawn size of an infinite plane
@@ -237,7 +237,7 @@ def fade(color: Sequence[int], amount: float, background: Sequence[int] = (255, 
 
 
 def draw_objects(target: Target, objects: Iterable, root: str = "/objects") -> dict[str, viser.BoxHandle]:
-    """Table objects (``studio.scene.SceneObject``: name, kind, position, size) as translucent boxes."""
+    """Table objects (``studio.sim.scene.SceneObject``: name, kind, position, size) as translucent boxes."""
     _fresh_root(target, root)
     handles = {}
     for obj in objects:

@@ -5,7 +5,7 @@
 address, relayed by :mod:`studio.ui.gate`: ``/viser/s/<id>/`` is the session ``<id>`` (a reload shows the
 same one), ``/viser/s/<id>/watch/`` mirrors it read-only (an educator projects a learner's session), and a
 connection without one gets a new session. The UI holds no state of its own: every control acts on the
-:class:`~studio.session.Session`, and every view is redrawn from it and from its events.
+:class:`~studio.session.session.Session`, and every view is redrawn from it and from its events.
 
 Usage (the API app: routes at creation, the server in its lifespan)::
 
@@ -40,7 +40,7 @@ class StudioUI:
 
     Parameters
     ----------
-    manager : studio.session_manager.SessionManager
+    manager : studio.session.manager.SessionManager
     server : viser.ViserServer
         Started with :func:`studio.ui.app_shell.start_viser`; for ``studio serve`` on ``127.0.0.1`` port 0,
         reached through :func:`studio.ui.gate.router`.

@@ -16,8 +16,8 @@ import numpy as np
 import viser
 
 from studio.exceptions import SceneError
-from studio.robot import load_robot
-from studio.scene import SceneObject
+from studio.sim.robot import load_robot
+from studio.sim.scene import SceneObject
 
 if TYPE_CHECKING:
     from studio.ui.view import ClientView

@@ -18,9 +18,9 @@ import numpy as np
 import viser
 
 from studio.exceptions import StudioError
-from studio.jobs import Event
-from studio.robot import load_robot
-from studio.session_data import model_arrays
+from studio.session.data import model_arrays
+from studio.session.job import Event
+from studio.sim.robot import load_robot
 from studio.ui import render
 from studio.ui.actions import Actions
 from studio.ui.live import SessionLive

@@ -13,7 +13,7 @@ from starlette.concurrency import run_in_threadpool
 
 from studio.api.deps import SessionDep
 from studio.api.schemas import JobPublic, RelearningIn
-from studio.jobs import Event
+from studio.session.job import Event
 
 router = APIRouter(prefix="/sessions/{session_id}/relearning", tags=["relearning"])
 KEEPALIVE = 15.0

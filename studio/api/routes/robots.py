@@ -6,7 +6,7 @@ from typing import Any
 from fastapi import APIRouter
 
 from studio.api.schemas import RobotPublic
-from studio.robot import ROBOTS, load_robot
+from studio.sim.robot import ROBOTS, load_robot
 
 router = APIRouter(tags=["robots"])
 

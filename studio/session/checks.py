@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.robot import Arm
+from studio.sim.robot import Arm
 
 
 def check_choice(value: object, options: Sequence[object], name: str) -> None:

@@ -20,10 +20,10 @@ from types import MappingProxyType
 
 import numpy as np
 
-from studio.demos import MIRROR_SIGNS, Demonstration, save_demonstration
+from studio.demos.demonstration import MIRROR_SIGNS, Demonstration, save_demonstration
 from studio.exceptions import DemonstrationError, InvalidInput
-from studio.scene import Scene, SceneObject
-from studio.sim import World
+from studio.sim.scene import Scene, SceneObject
+from studio.sim.world import World
 
 BOX_SIZE = (0.12, 0.12, 0.03)
 """Full extents of the box [m]."""
@@ -43,7 +43,7 @@ START_OFFSETS: Mapping[str, tuple[float, ...]] = MappingProxyType(
 )
 """Mean start posture relative to rest for the right arm [rad], per robot: the arm lifted to the side, as a
 person lifts it to begin (HOAP: shoulder pitch and roll; Robota II: shoulder flexion and abduction, whose
-signs run the other way); mirrored with :data:`studio.demos.MIRROR_SIGNS` for the left arm."""
+signs run the other way); mirrored with :data:`studio.demos.demonstration.MIRROR_SIGNS` for the left arm."""
 START_SPREAD = 0.15
 """Standard deviation of the start posture around its mean [rad]."""
 SETTLE_TIME = 0.3

@@ -2,8 +2,10 @@
 
 A rollout steps a DS from its current state (so a goal or an obstacle that moves changes the motion at once,
 6.2) and moves the arm along: in joint space the state is theta; in Cartesian hand space the DS gives the hand
-target, which damped-least-squares differential IK on :class:`studio.robot.Arm` follows step by step (joint
-limits and speed limits clipped). Collisions are tested by :class:`studio.arm_collision.ArmCollision` every
+target, which damped-least-squares differential IK on :class:`studio.sim.robot.Arm` follows step by step
+(joint
+limits and speed limits clipped). Collisions are tested by :class:`studio.sim.arm_collision.ArmCollision`
+every
 ``check_every`` steps (default every step, 10 ms: at the joint speed limits the hand moves at most about 2 cm
 a step, so a 4 mm box wall can be missed only at such speeds); a system in contact stops where it was, as an
 obstacle blocks the arm.
@@ -19,13 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from studio.arm_collision import ArmCollision
-from studio.ds_model import DSModel, as_ds_model
+from studio.arm.ds_model import DSModel, as_ds_model
 from studio.exceptions import InvalidInput
 from studio.learn.dynamics import Context, DSState, Dynamics, ModulatedDS, Repulsor
-from studio.robot import Arm
-from studio.scene import Scene, SceneObject
-from studio.sim import World
+from studio.sim.arm_collision import ArmCollision
+from studio.sim.robot import Arm
+from studio.sim.scene import Scene, SceneObject
+from studio.sim.world import World
 
 IK_DAMPING = 0.02
 """Damping lambda of the least-squares IK [m] (as the kinesthetic world's)."""
@@ -291,7 +293,7 @@ class ArmSetup:
     """What every rollout of one reaching problem shares, resolved and checked once.
 
     Attributes: ``world`` (its own :class:`World`, also used for physics playback), ``arm``, ``collision``
-    (a private MjData), ``model`` (:class:`~studio.ds_model.DSModel`), ``target`` (the goal object),
+    (a private MjData), ``model`` (:class:`~studio.arm.ds_model.DSModel`), ``target`` (the goal object),
     ``goal_point`` (3,) [m], ``goal_joints`` (n,) [rad] (IK of the goal point), ``goal_error`` [m] (how far
     that IK ends from it), ``start_joints`` (n,) [rad].
     """
@@ -324,7 +326,7 @@ def arm_setup(
     joint posture (n,) or None for the demonstrations' mean start. Raises when the start is outside the joint
     limits or touches an object or the table, when the goal object is missing, and when the goal posture
     touches an obstacle (obstacles enclose the goal). ``built`` is the world and collision test to use
-    instead of new ones (:func:`studio.arm_collision.borrowed_world` of the same robot, arm and scene).
+    instead of new ones (:func:`studio.sim.arm_collision.borrowed_world` of the same robot, arm and scene).
     """
     world = World(robot, arm, scene) if built is None else built[0]
     ds_model = as_ds_model(model, demonstrations, goal or "box")

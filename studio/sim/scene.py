@@ -5,7 +5,8 @@ what needs no robot (names, kinds, finite numbers, sizes); :func:`place` checks 
 footprint lies on the table top (``robot.table_bounds``), boxes, obstacles and dots rest on the table (their
 height is snapped to it), and it keeps :data:`CLEARANCE` from the collision geoms of the robot's body (torso,
 head, everything but the arms, which move) at its home pose, measured with MuJoCo's ``mj_geomDistance`` on the
-object's bounding box. :class:`studio.sim.World` checks the arms against the objects at its initial pose.
+object's bounding box. :class:`studio.sim.world.World` checks the arms against the objects at its initial
+pose.
 
 :func:`add_to_spec` turns the objects into MuJoCo mocap bodies, so an object moves during a run by setting
 ``mocap_pos`` without recompiling. A box is open-topped (a floor and four thin walls) so the hand can reach

@@ -4,7 +4,7 @@ Rerun's ``set_time`` is thread-local, so every ``log_*`` call only snapshots its
 queue; a single writer thread owns the :class:`rerun.RecordingStream` and does the logging. Recording is best
 effort: a bad call or a Rerun error is logged (``logging``), never raised to the caller.
 
-What is drawn, and where (the entity paths), is :mod:`studio.record_entities`.
+What is drawn, and where (the entity paths), is :mod:`studio.store.record_entities`.
 
 The file gets its footer (and passes ``rerun rrd verify``) when the recorder closes; :meth:`Recorder.snapshot`
 gives a complete copy while recording goes on. A recorder opened on an existing file (a session loaded again,
@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
-from studio.record_entities import (
+from studio.store.record_entities import (
     default_blueprint,
     draw_command,
     draw_demonstration,

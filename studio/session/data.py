@@ -1,8 +1,9 @@
 """What a session keeps and shows: demonstrations in and out, the trained model's summary and arrays, the
 task's scene and goal, and the judgement of a reproduction played back on the simulated arm.
 
-Pure helpers of :class:`~studio.session.Session`: arrays and small dicts in, validated values out; the only
-simulation they touch is the :class:`~studio.sim.World` handed to :func:`evaluate`.
+Pure helpers of :class:`~studio.session.session.Session`: arrays and small dicts in, validated values out;
+the only
+simulation they touch is the :class:`~studio.sim.world.World` handed to :func:`evaluate`.
 """
 
 from __future__ import annotations
@@ -13,14 +14,14 @@ from typing import Any
 
 import numpy as np
 
-from studio.demos import Demonstration
+from studio.demos.demonstration import Demonstration
 from studio.exceptions import DemonstrationError, ModelError
 from studio.learn.reproduce import TaskModel
-from studio.robot import Arm
-from studio.scene import Scene
-from studio.sim import World
+from studio.sim.robot import Arm
+from studio.sim.scene import Scene
+from studio.sim.world import World
 from studio.tasks import get_task
-from studio.teacher import GOAL_HEIGHT, START_SPREAD, start_offset
+from studio.tasks.teacher import GOAL_HEIGHT, START_SPREAD, start_offset
 
 START_ATTEMPTS = 50
 """Start postures drawn at most until one leaves the arm clear of the table and the objects."""
@@ -39,7 +40,7 @@ def task_scene(task: str | None, robot_name: str, arm: str) -> Scene:
 
 def new_start(world: World, seed: int) -> np.ndarray:
     """Set ``world``'s arm at a start posture drawn near rest as the scripted teacher draws its starts
-    (:data:`studio.teacher.START_OFFSETS` + N(0, START_SPREAD)), clear of the table and the objects, and
+    (:data:`studio.tasks.teacher.START_OFFSETS` + N(0, START_SPREAD)), clear of the table and the objects, and
     return it (n,) [rad]. The same ``seed`` gives the same posture."""
     arm, rng = world.arm, np.random.default_rng(seed)
     mean = start_offset(world.robot.name, arm.side)

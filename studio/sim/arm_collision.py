@@ -1,6 +1,6 @@
 """MuJoCo's own collision test of the arm along a rollout (thesis 4.6, 5.3).
 
-The joint angles go into a private ``MjData`` of a copy of the :class:`studio.sim.World`'s model,
+The joint angles go into a private ``MjData`` of a copy of the :class:`studio.sim.world.World`'s model,
 ``mj_kinematics`` + ``mj_collision`` run, and a contact of an arm geom with an object or the table counts, as
 :meth:`World.playback` counts it on the physics. The copy's collision masks are narrowed to the (arm geom,
 object or table geom) pairs, so ``mj_collision`` skips every other pair.
@@ -21,8 +21,8 @@ import mujoco
 import numpy as np
 
 from studio.exceptions import InvalidInput, RobotError
-from studio.scene import Scene, arm_bodies, body_name, robot_collision_geoms
-from studio.sim import World
+from studio.sim.scene import Scene, arm_bodies, body_name, robot_collision_geoms
+from studio.sim.world import World
 
 CONTACT_MARGIN = 0.003
 """The kinematic test counts arm geoms closer than this to an object or the table as a contact [m]: the
@@ -170,7 +170,7 @@ def borrowed_world(robot: str, arm: str, scene: Scene) -> Iterator[tuple[World, 
 
     Equal to building both afresh (same errors, same results) but compiled once per robot, arm and object
     geometry: a pair lent before is reset (:meth:`World.reset`, :meth:`ArmCollision.reset`) with the objects
-    at ``scene``'s positions, placed (:func:`studio.scene.place`) and checked clear of the robot as
+    at ``scene``'s positions, placed (:func:`studio.sim.scene.place`) and checked clear of the robot as
     ``World`` checks them. The block has the pair to itself (no other thread gets it until it ends).
     """
     key = (robot, arm, scene.geometry)

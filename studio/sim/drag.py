@@ -4,7 +4,7 @@ The hand pulls the arm in one of two ways. By its hand: :class:`DragIK` moves th
 q_cmd (never the measured one, which would ratchet down under gravity) toward the drag target, rate-limited
 to the joint speed limits and kept inside the joint limits, and position actuators track it. By a link:
 :func:`apply_grab_spring` pulls the grabbed point with a spring. Both work on the ``MjData`` of a
-:class:`studio.sim.World`, from the thread that owns it.
+:class:`studio.sim.world.World`, from the thread that owns it.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ C and reads the states and sensors back; only at the steps the contact sensors f
 pairs read, by a collision pass on the posture that step started from (the pass ``mj_step`` made). The
 result equals calling ``mj_step`` once per step and reading ``MjData.contact`` after each.
 
-Only :mod:`studio.sim` uses this module, on its own ``MjData``.
+Only :mod:`studio.sim.world` uses this module, on its own ``MjData``.
 """
 
 from __future__ import annotations

@@ -12,12 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from studio.demos import Demonstration
+from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput, ModelError, SceneError
 from studio.learn.correspondence import arm_length_ratio, joint_map, rescale_path, retarget
 from studio.learn.reproduce import TaskModel, fit_task_model
-from studio.robot import Arm, load_robot
-from studio.scene import Scene, SceneObject, place
+from studio.sim.robot import Arm, load_robot
+from studio.sim.scene import Scene, SceneObject, place
 
 
 def arm_reach(arm: Arm) -> float:

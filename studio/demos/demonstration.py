@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from studio.exceptions import DemonstrationError
-from studio.files import atomic_write
+from studio.store.files import atomic_write
 
 SCHEMA_VERSION = 1
 MIN_SAMPLES = 10

@@ -1,4 +1,4 @@
-"""The learned files of a session, read and written through the :class:`~studio.store.Store`.
+"""The learned files of a session, read and written through the :class:`~studio.store.folder.Store`.
 
 Under ``sessions/<id>/``: ``demonstrations/<k>.npz``, ``model.json`` (the task model, chapter 3),
 ``ds_model.json`` (the dynamical-system model of chapters 4-5, for tasks with a box) and
@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from studio.demos import Demonstration, demonstration_arrays, demonstration_from_arrays
-from studio.ds_model import DSModel
+from studio.arm.ds_model import DSModel
+from studio.demos.demonstration import Demonstration, demonstration_arrays, demonstration_from_arrays
 from studio.learn.reproduce import TaskModel
-from studio.store import Store
+from studio.store.folder import Store
 
 
 def demonstration_bundle(demo: Demonstration, index: int) -> tuple[dict[str, np.ndarray], dict[str, Any]]:

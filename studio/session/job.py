@@ -1,13 +1,13 @@
 """Events of a session, its background relearning jobs, and the adapter to the simulated-arm rollouts.
 
 Every session command emits an :class:`Event` to its subscribers (the API's event stream, the browser
-studio, the Rerun recorder). A :class:`RelearningJob` runs :func:`studio.learn.improve.base.run` (NAC,
+studio, the Rerun recorder). A :class:`RelearningJob` runs :func:`studio.learn.improve.registry.run` (NAC,
 Taguchi or CMA-ES, thesis 4.5, 4.7) in its own worker thread, builds its relearning problem in that thread
 (so any simulation it needs is owned by it), writes ``runs/<job>.json`` after every trial, and can be
 cancelled, keeping the best trial so far.
 
 The methods that need the simulated arm ("ds", "potential-field", "learned-ds" reproductions and the
-relearning problem of the box task with obstacles) come from :mod:`studio.rollout` through
+relearning problem of the box task with obstacles) come from :mod:`studio.arm.rollout` through
 :class:`RolloutAdapter`, which imports it when first used.
 """
 
@@ -25,11 +25,12 @@ from typing import Any
 import numpy as np
 
 from studio.exceptions import StudioError
-from studio.learn.improve.base import RelearningProblem, Trial, run
-from studio.record import Recorder
+from studio.learn.improve.base import RelearningProblem, Trial
+from studio.learn.improve.registry import run
+from studio.store.record import Recorder
 
 _log = logging.getLogger(__name__)
-ROLLOUT_MODULE = "studio.rollout"
+ROLLOUT_MODULE = "studio.arm.rollout"
 JOB_STATES = ("running", "done", "cancelled", "failed", "interrupted")
 
 
@@ -93,7 +94,7 @@ class EventBus:
 
 
 class RolloutAdapter:
-    """The simulated-arm methods of :mod:`studio.rollout`, imported when first used.
+    """The simulated-arm methods of :mod:`studio.arm.rollout`, imported when first used.
 
     Expected there (keyword arguments)::
 
@@ -109,7 +110,7 @@ class RolloutAdapter:
     """
 
     def function(self, name: str) -> Callable[..., Any]:
-        """``studio.rollout.<name>``, or :class:`StudioError` saying which methods need it."""
+        """``studio.arm.rollout.<name>``, or :class:`StudioError` saying which methods need it."""
         try:
             module: ModuleType | None = importlib.import_module(ROLLOUT_MODULE)
         except ModuleNotFoundError as error:
@@ -124,11 +125,11 @@ class RolloutAdapter:
         return getattr(module, name)
 
     def reproduce_ds(self, **kwargs: Any) -> Any:
-        """``studio.rollout.reproduce_ds(**kwargs)``."""
+        """``studio.arm.rollout.reproduce_ds(**kwargs)``."""
         return self.function("reproduce_ds")(**kwargs)
 
     def relearning_problem(self, **kwargs: Any) -> RelearningProblem:
-        """``studio.rollout.relearning_problem(**kwargs)``."""
+        """``studio.arm.rollout.relearning_problem(**kwargs)``."""
         return self.function("relearning_problem")(**kwargs)
 
 
@@ -145,7 +146,7 @@ class RelearningJob:
 
     Parameters
     ----------
-    job_id, method, budget, seed : as given to :func:`studio.learn.improve.base.run`
+    job_id, method, budget, seed : as given to :func:`studio.learn.improve.registry.run`
     make_problem : callable
         Builds the :class:`RelearningProblem`; called in the worker thread.
     save : callable
@@ -156,7 +157,7 @@ class RelearningJob:
         Turns a trial's trajectory into a hand path (T, 3) for the recorder and the 3-D view.
     options : dict
         ``stop_on_success``, ``reward_threshold`` and ``stop_if_first_succeeds`` of
-        :func:`~studio.learn.improve.base.run`.
+        :func:`~studio.learn.improve.registry.run`.
     """
 
     def __init__(

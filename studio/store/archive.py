@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from studio.exceptions import InvalidInput
-from studio.files import atomic_write, check_relpath, fsync_dir
+from studio.store.files import atomic_write, check_relpath, fsync_dir
 
 ARCHIVE_SUFFIXES = (".json", ".npz")
 
@@ -33,7 +33,7 @@ def read_archive(
 ) -> dict[str, bytes]:
     """The members of a zip archive (name -> content), checked.
 
-    Checked: the archive size, member names (:func:`studio.files.check_relpath`, JSON or .npz only, no
+    Checked: the archive size, member names (:func:`studio.store.files.check_relpath`, JSON or .npz only, no
     duplicates, no directories or symlinks), member and total uncompressed sizes, and that ``required`` is
     present. Contents are not parsed.
 

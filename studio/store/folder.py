@@ -6,10 +6,12 @@ Layout of one session (names are checked against :data:`RELPATH_PATTERN`; user t
     sessions/<id>/demonstrations/<k>.npz  one array bundle per demonstration (arrays + JSON metadata inside)
     sessions/<id>/model.json              the trained model (GMM.to_dict() and friends)
     sessions/<id>/runs/<job>.json         one relearning run
-    sessions/<id>/recording.rrd           the Rerun recording (studio.record)
+    sessions/<id>/recording.rrd           the Rerun recording (studio.store.record)
 
-Every write goes through :func:`studio.files.atomic_write`, so a crash leaves either the old file or the new
-one, never half of one; archives are packed and checked by :mod:`studio.archive`. Files in an archive or on
+Every write goes through :func:`studio.store.files.atomic_write`, so a crash leaves either the old file or
+the new
+one, never half of one; archives are packed and checked by :mod:`studio.store.archive`. Files in an archive
+or on
 disk are validated when read; a bad file raises :class:`InvalidInput` naming it and nothing is overwritten.
 """
 
@@ -30,9 +32,9 @@ from typing import Any
 
 import numpy as np
 
-from studio.archive import ARCHIVE_SUFFIXES, install_directory, pack_archive, read_archive
 from studio.exceptions import InvalidInput, NotFound
-from studio.files import RELPATH_PATTERN, atomic_write, check_relpath, fsync_dir
+from studio.store.archive import ARCHIVE_SUFFIXES, install_directory, pack_archive, read_archive
+from studio.store.files import RELPATH_PATTERN, atomic_write, check_relpath, fsync_dir
 
 SCHEMA_VERSION = 1
 SESSION_FILE = "session.json"
@@ -334,7 +336,8 @@ class Store:
     def import_archive(self, data: bytes) -> str:
         """Validate an archive made by :meth:`export` and store it as a new session; return the new id.
 
-        Checked: the archive itself as :func:`studio.archive.read_archive` says, every JSON parses, every
+        Checked: the archive itself as :func:`studio.store.archive.read_archive` says, every JSON parses,
+        every
         .npz loads without pickle with finite arrays, and session.json has a known schema version. On any
         failure nothing is written.
         """

@@ -18,7 +18,7 @@ Timelines: ``trial`` (sequence), ``demo_time`` (duration, seconds from the demon
 ``wall_clock`` (timestamp of the call).
 
 Each ``draw_*`` function logs to a :class:`rerun.RecordingStream` at the time already set on it; only the
-writer thread of :class:`studio.record.Recorder` calls them.
+writer thread of :class:`studio.store.record.Recorder` calls them.
 """
 
 from __future__ import annotations

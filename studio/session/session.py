@@ -1,15 +1,17 @@
 """A learner's session: robot, arm, task, scene, demonstrations, trained model, reproductions and relearning.
 
-Every command validates its input, changes the state, writes it to the :class:`~studio.store.Store` before
-it returns (a demonstration is on disk the moment it ends) and emits an :class:`~studio.jobs.Event`.
+Every command validates its input, changes the state, writes it to the :class:`~studio.store.folder.Store`
+before
+it returns (a demonstration is on disk the moment it ends) and emits an :class:`~studio.session.job.Event`.
 Nothing is half-applied: new files are written first and ``session.json``, which lists them, last.
 
 Threads: a per-session re-entrant lock serialises every command, and with it every use of the session's
-:class:`~studio.sim.World`: the thread holding the lock owns the simulation. A relearning job runs in its
+:class:`~studio.sim.world.World`: the thread holding the lock owns the simulation. A relearning job runs in
+its
 own worker thread on a problem it builds there, so the session answers while it runs.
 
 Files of a session (under ``sessions/<id>/``): ``session.json``, ``demonstrations/<k>.npz``, ``model.json``,
-``reproductions/<r>.npz``, ``runs/<job>.json``, ``recording.rrd`` (see :mod:`studio.store`).
+``reproductions/<r>.npz``, ``runs/<job>.json``, ``recording.rrd`` (see :mod:`studio.store.folder`).
 """
 
 from __future__ import annotations
@@ -21,17 +23,13 @@ from typing import Any
 
 import numpy as np
 
-from studio.checks import check_alphas, check_choice, check_components, check_integer, start_angles
-from studio.demos import Demonstration
-from studio.ds_model import DSModel, fit_ds_model
+from studio.arm.ds_model import DSModel, fit_ds_model
+from studio.arm.imitation import Imitations
+from studio.demos.demonstration import Demonstration
 from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound
-from studio.imitation import Imitations
-from studio.jobs import Event, EventBus, RolloutAdapter, record_event
 from studio.learn.reproduce import TaskModel, fit_task_model, reproduce
-from studio.record import Recorder
-from studio.robot import ROBOTS, load_robot
-from studio.scene import Scene, SceneObject, place
-from studio.session_data import (
+from studio.session.checks import check_alphas, check_choice, check_components, check_integer, start_angles
+from studio.session.data import (
     default_frames,
     demonstration_from_upload,
     describe_demonstration,
@@ -43,7 +41,7 @@ from studio.session_data import (
     task_goal,
     task_scene,
 )
-from studio.session_files import (
+from studio.session.files import (
     load_demonstrations,
     load_models,
     prune_reproductions,
@@ -51,9 +49,13 @@ from studio.session_files import (
     save_models,
     save_reproduction,
 )
-from studio.session_jobs import SessionJobs, trial_hand_path
-from studio.sim import World
-from studio.store import Store
+from studio.session.job import Event, EventBus, RolloutAdapter, record_event
+from studio.session.jobs import SessionJobs, trial_hand_path
+from studio.sim.robot import ROBOTS, load_robot
+from studio.sim.scene import Scene, SceneObject, place
+from studio.sim.world import World
+from studio.store.folder import Store
+from studio.store.record import Recorder
 from studio.tasks import TASKS as TASK_REGISTRY
 from studio.tasks import get_task
 
@@ -224,7 +226,7 @@ class Session:
             return self.summary()
 
     def set_scene(self, objects: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-        """Replace the objects on the table (validated and snapped by :mod:`studio.scene`)."""
+        """Replace the objects on the table (validated and snapped by :mod:`studio.sim.scene`)."""
         with self._lock:
             self._idle("changing the scene")
             if not isinstance(objects, Sequence) or len(objects) > 32:
@@ -395,10 +397,10 @@ class Session:
         """Reproduce the task in the current scene and play it back on the simulated arm.
 
         ``method``: "gamma-ik" (3.33-3.40), "constraint-ik" (3.47), or "ds", "potential-field",
-        "learned-ds" (chapters 4-5, from :mod:`studio.rollout`). ``start``: ``{"joint_angles": (n,)}`` of
+        "learned-ds" (chapters 4-5, from :mod:`studio.arm.rollout`). ``start``: ``{"joint_angles": (n,)}`` of
         the reproducing arm or None (the weighted compromise of the frames at t = 0). ``imitator``: a robot
         other than the session's (the demonstrator) reproduces the retargeted task on its own arm, in the
-        scene rescaled to its workspace (:class:`~studio.imitation.Imitations`; methods
+        scene rescaled to its workspace (:class:`~studio.arm.imitation.Imitations`; methods
         :data:`IMITATOR_METHODS`); None or the session's robot: the demonstrator. Returns the trajectory,
         the cost H (3.29) and H per frame of the robot that reproduced, success and the distance the
         simulated hand ended from the goal.
@@ -471,7 +473,7 @@ class Session:
             }
 
     def _rollout_inputs(self) -> dict[str, Any]:
-        """What :mod:`studio.rollout` needs besides the method, the start and the seed."""
+        """What :mod:`studio.arm.rollout` needs besides the method, the start and the seed."""
         return {
             "robot": self.robot,
             "arm": self.arm,
@@ -494,7 +496,7 @@ class Session:
         """Start relearning in a worker thread (NAC 4.5, Taguchi 4.7, CMA-ES); :class:`Conflict` if one runs.
 
         The problem is ``rollout.relearning_problem`` for the scene (the box task with its obstacles); the
-        stopping options are those of :func:`studio.learn.improve.base.run`.
+        stopping options are those of :func:`studio.learn.improve.registry.run`.
         Returns the job ``{id, status, ...}`` at once; progress comes as ``trial`` events, then ``job_done``.
         """
         with self._lock:

@@ -1,24 +1,37 @@
-"""The sessions of a studio: created, opened at start-up from the :class:`~studio.store.Store`, listed,
-deleted, exported and imported; each one a :class:`~studio.session.Session`."""
+"""The sessions of a studio: created, opened at start-up from the :class:`~studio.store.folder.Store`, listed,
+deleted, exported and imported; each one a :class:`~studio.session.session.Session`."""
 
 from __future__ import annotations
 
 import hashlib
 import hmac
 import logging
+import os
 import threading
+from pathlib import Path
 from typing import Any
 
-from studio.checks import check_choice
 from studio.exceptions import InvalidInput, NotFound, StudioError
-from studio.robot import ROBOTS
-from studio.session import TASKS, Session
-from studio.session_data import task_scene
-from studio.store import Store
+from studio.session.checks import check_choice
+from studio.session.data import task_scene
+from studio.session.session import TASKS, Session
+from studio.sim.robot import ROBOTS
+from studio.store.folder import Store
+from studio.store.folder import default_root as _default_root
 
 _log = logging.getLogger(__name__)
 WATCH_KEY_LENGTH = 24
 """Hex digits of a watch link's key (96 bits)."""
+
+
+def default_root() -> Path:
+    """The sessions folder: ``$STUDIO_SESSIONS`` if set, else ``./sessions``."""
+    return _default_root()
+
+
+def recording_file(session_id: str, root: str | os.PathLike[str] | None = None) -> Path:
+    """Where session ``session_id``'s Rerun recording lies in the sessions folder ``root``."""
+    return Store(root).path_of(session_id, "recording.rrd")
 
 
 class SessionManager:
@@ -26,14 +39,19 @@ class SessionManager:
 
     Parameters
     ----------
-    store : Store
+    store : Store or path
+        The sessions folder, or its :class:`~studio.store.folder.Store`.
     recording : bool, default True
         Write a Rerun recording per session.
     rollout : object, optional
-        Provides ``reproduce_ds`` and ``relearning_problem`` (default :class:`~studio.jobs.RolloutAdapter`).
+        Provides ``reproduce_ds`` and ``relearning_problem`` (default
+        :class:`~studio.session.job.RolloutAdapter`).
     """
 
-    def __init__(self, store: Store, recording: bool = True, *, rollout: Any = None) -> None:
+    def __init__(
+        self, store: Store | str | os.PathLike[str], recording: bool = True, *, rollout: Any = None
+    ) -> None:
+        store = store if isinstance(store, Store) else Store(store)
         self.store, self.recording, self.rollout = store, recording, rollout
         self._lock = threading.Lock()
         self._key = store.key()
@@ -70,7 +88,7 @@ class SessionManager:
 
     def watch_key(self, session_id: str) -> str:
         """The key of session ``session_id``'s read-only watch link: an HMAC of the id under the store's key
-        (:meth:`studio.store.Store.key`), so a watch link does not give away the id, which commands the
+        (:meth:`studio.store.folder.Store.key`), so a watch link does not give away the id, which commands the
         session."""
         return hmac.new(self._key, session_id.encode(), hashlib.sha256).hexdigest()[:WATCH_KEY_LENGTH]
 
@@ -98,7 +116,7 @@ class SessionManager:
         self.store.delete(session_id)
 
     def export(self, session_id: str) -> bytes:
-        """A single-file archive of the session (:meth:`studio.store.Store.export`)."""
+        """A single-file archive of the session (:meth:`studio.store.folder.Store.export`)."""
         with self.get(session_id).lock:
             return self.store.export(session_id)
 

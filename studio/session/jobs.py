@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 
 from studio.exceptions import Conflict, NotFound
-from studio.jobs import RelearningJob
 from studio.learn.improve.base import RelearningProblem
-from studio.robot import Arm
-from studio.store import Store
+from studio.session.job import RelearningJob
+from studio.sim.robot import Arm
+from studio.store.folder import Store
 
 
 def new_job_id() -> str:
@@ -80,7 +80,8 @@ class SessionJobs:
         options: Mapping[str, Any],
         save_session: Callable[[], None],
     ) -> dict[str, Any]:
-        """Start a :class:`~studio.jobs.RelearningJob` and ``save_session()`` (which lists it); on failure
+        """Start a :class:`~studio.session.job.RelearningJob` and ``save_session()`` (which lists it); on
+        failure
         the job is cancelled and forgotten. Returns its public state."""
         job_id = new_job_id()
         while job_id in self.running or job_id in self.past:

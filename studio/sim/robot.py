@@ -20,7 +20,7 @@ import pinocchio as pin
 from studio.exceptions import RobotError
 
 ROBOTS: tuple[str, ...] = ("hoap3", "hoap2", "robota2")
-ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
+ROBOTS_DIR = Path(__file__).resolve().parents[2] / "robots"
 SIDES: dict[str, str] = {"left": "l", "right": "r"}
 
 # Per robot: the arm's positioning joints, its extra (wrist) joints and its gripper, without the side prefix.

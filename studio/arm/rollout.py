@@ -1,10 +1,10 @@
 """Rollouts of the learned DSs on the simulated arm and the studio's entry points (4.5-4.8, 5.2-5.3).
 
 :class:`ArmReachingProblem` is the relearning problem of chapter 4 on the arm: the DS modulated by the
-learned speed profile, rolled out by :func:`studio.arm_path.roll` with MuJoCo's collision test (kinematic,
+learned speed profile, rolled out by :func:`studio.arm.path.roll` with MuJoCo's collision test (kinematic,
 fast) or played on the simulated arm (``physics=True``, :meth:`World.playback`, where the obstacle physically
 blocks it). :func:`reproduce_ds` runs the methods "ds", "potential-field" and "learned-ds" without learning;
-:func:`relearning_problem` builds the problem for :func:`studio.learn.improve.base.run`.
+:func:`relearning_problem` builds the problem for :func:`studio.learn.improve.registry.run`.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from studio.arm_collision import borrowed_world
-from studio.arm_path import (
+from studio.arm.ds_model import GoalFrameDS, GoalFrameField, attractor_trajectory, speed_policy
+from studio.arm.path import (
     GOAL_TOLERANCE,
     ArmPath,
     ArmSetup,
@@ -27,7 +27,6 @@ from studio.arm_path import (
     reached,
     roll,
 )
-from studio.ds_model import GoalFrameDS, GoalFrameField, attractor_trajectory, speed_policy
 from studio.exceptions import InvalidInput
 from studio.learn.dynamics import Context, DSState, ModulatedDS, Repulsor
 from studio.learn.improve.base import Rollout
@@ -36,7 +35,8 @@ from studio.learn.improve.taguchi import speed_limit_bounds
 from studio.learn.learned_ds import LearnedDS
 from studio.learn.potential import PotentialFieldDS
 from studio.learn.rewards import reward
-from studio.scene import Scene
+from studio.sim.arm_collision import borrowed_world
+from studio.sim.scene import Scene
 
 SPACES: tuple[str, ...] = ("joint", "cartesian")
 METHODS: tuple[str, ...] = ("ds", "potential-field", "learned-ds")
@@ -335,7 +335,7 @@ def relearning_problem(
     n_steps: int | None = None,
     check_every: int = 1,
 ) -> ArmReachingProblem:
-    """The :class:`ArmReachingProblem` for :func:`studio.learn.improve.base.run`.
+    """The :class:`ArmReachingProblem` for :func:`studio.learn.improve.registry.run`.
 
     Raises :class:`InvalidInput` when the goal is out of reach (the closest IK posture stays more than
     :data:`GOAL_TOLERANCE` from the goal point), the start touches something, or obstacles enclose the goal.

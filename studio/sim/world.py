@@ -1,13 +1,13 @@
 """The kinesthetic-teaching world: a simulated arm that a hand drags through a demonstration (thesis 4.6).
 
 The arm behaves as a back-drivable arm pulled by its hand: a drag target moves, and the drag IK of
-:mod:`studio.drag` moves the commanded configuration q_cmd toward it; MuJoCo position actuators track
+:mod:`studio.sim.drag` moves the commanded configuration q_cmd toward it; MuJoCo position actuators track
 ctrl = q_cmd at 500 Hz physics. Arm, hand, table, boxes and obstacles collide, so an obstacle stops the hand.
-In grab-a-link mode the grab spring of :mod:`studio.drag` pulls the grabbed point while the arm is
+In grab-a-link mode the grab spring of :mod:`studio.sim.drag` pulls the grabbed point while the arm is
 gravity-compensated and its actuators only damp. Recording samples what the robot's encoders gave
 (table 3.1) at 100 Hz.
 
-Only this module (and :mod:`studio.drag` and :mod:`studio.playback`, which World calls) touches
+Only this module (and :mod:`studio.sim.drag` and :mod:`studio.sim.playback`, which World calls) touches
 ``MjData``. A :class:`World` is owned by one thread: call it from that thread only.
 """
 
@@ -17,12 +17,12 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from studio.demos import Demonstration
-from studio.drag import DragIK, apply_grab_spring
+from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput, RobotError, SceneError
-from studio.playback import Playback, Player, add_sensors
-from studio.robot import load_robot
-from studio.scene import Scene, add_to_spec, arm_bodies, body_name, place, robot_collision_geoms
+from studio.sim.drag import DragIK, apply_grab_spring
+from studio.sim.playback import Playback, Player, add_sensors
+from studio.sim.robot import load_robot
+from studio.sim.scene import Scene, add_to_spec, arm_bodies, body_name, place, robot_collision_geoms
 
 TIMESTEP = 0.002
 """Physics time step [s] (500 Hz)."""
@@ -51,11 +51,11 @@ class World:
     Parameters
     ----------
     robot_name : str
-        A name in ``studio.robot.ROBOTS``.
+        A name in ``studio.sim.robot.ROBOTS``.
     arm : {"left", "right"}
         The arm the hand drags.
     scene : Scene or None
-        Objects on the table; validated and snapped with :func:`studio.scene.place`.
+        Objects on the table; validated and snapped with :func:`studio.sim.scene.place`.
     """
 
     def __init__(self, robot_name: str = "hoap3", arm: str = "right", scene: Scene | None = None) -> None:
@@ -78,7 +78,7 @@ class World:
         except ValueError as error:
             raise RobotError(f"file {self.robot.scene_file}: {error}", field="robot") from None
         self.spec = spec
-        """The MjSpec compiled into :attr:`model` (read it; :class:`studio.arm_collision.ArmCollision`
+        """The MjSpec compiled into :attr:`model` (read it; :class:`studio.sim.arm_collision.ArmCollision`
         copies it)."""
         m = self.model
         self.data = mujoco.MjData(m)
@@ -287,7 +287,7 @@ class World:
     # --- stepping ----------------------------------------------------------------------------------------
 
     def ik_step(self, dt: float = TIMESTEP) -> None:
-        """One step of q_cmd toward the drag target (:meth:`studio.drag.DragIK.step`); ctrl follows it."""
+        """One step of q_cmd toward the drag target (:meth:`studio.sim.drag.DragIK.step`); ctrl follows it."""
         self._q_cmd = self._drag.step(self.data.qpos, self._q_cmd, self._target, dt)
         self.data.ctrl[self._actuator] = self._q_cmd
 
@@ -368,7 +368,7 @@ class World:
 
         ctrl is interpolated linearly between samples at 500 Hz. Contacts between the arm's geoms and the
         objects or the table are reported at their onset. The steps run in one call of MuJoCo's rollout
-        (:class:`studio.playback.Player`), equal to stepping ``mj_step`` one at a time.
+        (:class:`studio.sim.playback.Player`), equal to stepping ``mj_step`` one at a time.
         """
         q = _finite(joint_trajectory, "joint_trajectory", np.shape(joint_trajectory))
         if q.ndim != 2 or q.shape[1] != len(self._qpos) or q.shape[0] < 2:

@@ -1,0 +1,8 @@
+"""The simulated robot and its table: robot models (MJCF -> MuJoCo + Pinocchio), scene objects, the MuJoCo
+world.
+
+:mod:`~studio.sim.world` owns the session's ``MjData`` (kinesthetic drag through :mod:`~studio.sim.drag`,
+recording, playback through :mod:`~studio.sim.playback`); :mod:`~studio.sim.arm_collision` tests the arm's
+contacts on a private copy of the model cut to the arm. May import :mod:`studio.demos` and
+:mod:`studio.learn`.
+"""
