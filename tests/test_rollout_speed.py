@@ -1,5 +1,5 @@
-"""The fast rollout paths give what stepping one by one gives: the DS loop, the joint-space sweep, the
-restricted collision masks (4.3-4.11, 4.6)."""
+"""The fast rollout paths give what stepping one by one gives (to 1e-12): the batched DS loop, the
+joint-space sweep, the restricted collision masks (4.3-4.11, 4.6)."""
 
 import copy
 
@@ -37,7 +37,7 @@ def model():
 @pytest.mark.parametrize("gamma", ["v1", "v2"])
 @pytest.mark.parametrize("shape", [(4,), (1, 4), (7, 4)])
 @pytest.mark.parametrize("limited", [True, False])
-def test_run_equals_stepping_bit_for_bit(gamma: str, shape: tuple[int, ...], limited: bool) -> None:
+def test_run_equals_stepping_to_1e_12(gamma: str, shape: tuple[int, ...], limited: bool) -> None:
     rng = np.random.default_rng(3)
     modulation = rng.normal(0.0, 0.8, (120, *shape))
     limits = (LOWER, UPPER) if limited else (None, None)
@@ -46,8 +46,10 @@ def test_run_equals_stepping_bit_for_bit(gamma: str, shape: tuple[int, ...], lim
     goal = rng.uniform(LOWER, UPPER)
     stepped = integrate(ds, state, Context(goal), 200)  # the profile ends at step 120, the DS runs on
     run = ds.run(state, goal, 200)
-    for name in ("t", "position", "velocity", "gamma", "blocked"):
+    for name in ("t", "gamma", "blocked"):
         np.testing.assert_array_equal(getattr(run, name), getattr(stepped, name), err_msg=name)
+    for name in ("position", "velocity"):
+        np.testing.assert_allclose(getattr(run, name), getattr(stepped, name), 0, 1e-12, err_msg=name)
 
 
 @pytest.mark.parametrize("shape", [(4,), (3, 4)])
@@ -57,8 +59,8 @@ def test_run_from_near_or_outside_the_limits_equals_stepping(shape: tuple[int, .
     for start in (near, UPPER + 1e-9):
         state = ds.initial_state(np.broadcast_to(start, shape))
         run, stepped = ds.run(state, np.zeros(4), 80), integrate(ds, state, Context(np.zeros(4)), 80)
-        np.testing.assert_array_equal(run.position, stepped.position)
-        np.testing.assert_array_equal(run.velocity, stepped.velocity)
+        np.testing.assert_allclose(run.position, stepped.position, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(run.velocity, stepped.velocity, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(run.velocity[1], 0.0)  # outside the limits L = 0: the first step stays
 
 
@@ -86,8 +88,10 @@ def test_the_free_roll_equals_the_step_by_step_roll(model, space: str, check_eve
             for dynamics in (ds, Stepwise(ds))
         ]  # fmt: skip
         fast, slow = paths
-        for name in ("t", "position", "velocity", "joint_angles", "hand_path", "collided"):
+        for name in ("t", "collided"):
             np.testing.assert_array_equal(getattr(fast, name), getattr(slow, name), err_msg=name)
+        for name in ("position", "velocity", "joint_angles", "hand_path"):
+            np.testing.assert_allclose(getattr(fast, name), getattr(slow, name), 0, 1e-12, err_msg=name)
         assert fast.contact == slow.contact
         verdicts.extend(fast.collided.tolist())
     assert 0 < sum(verdicts) < len(verdicts)  # both outcomes are compared

@@ -182,10 +182,9 @@ class ModulatedDS:
     def run(self, state: DSState, goal: np.ndarray, n_steps: int) -> Trajectory:
         """``n_steps`` of :meth:`step` toward a fixed ``goal`` in one loop, with no collision test.
 
-        The same floating-point operations as :meth:`step` (the result equals stepping one by one, bit for
-        bit), on Python floats for a few coordinates and on preallocated arrays for more
-        (:func:`studio.learn.ds_loop.run_steps`); ``blocked`` is all False. For the rollouts that read no
-        moving goal or obstacle (4.3-4.11).
+        All systems and coordinates are stepped at once as arrays (:func:`studio.learn.ds_loop.run_steps`);
+        the result equals stepping one by one to rounding (1e-12); ``blocked`` is all False. For the
+        rollouts that read no moving goal or obstacle (4.3-4.11).
         """
         if n_steps < 1:
             raise InvalidInput(f"n_steps must be >= 1, got {n_steps!r}", field="n_steps")

@@ -7,8 +7,6 @@ limits (4.9-4.11).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from studio.exceptions import InvalidInput
@@ -83,9 +81,5 @@ def joint_limit_factor(position: np.ndarray, lower: np.ndarray, upper: np.ndarra
 
 
 def limit_weight(z: np.ndarray) -> np.ndarray:
-    """|arctanh(z)|^10 of (4.10) element by element, with the C library's atanh and pow (Python's ``math``
-    and ``**``), as :mod:`studio.learn.ds_loop` computes it on floats: every path gives the same bits,
-    which numpy's own (SIMD) arctanh would not."""
-    z = np.asarray(z, dtype=float)
-    atanh = math.atanh
-    return np.array([abs(atanh(x)) ** 10 for x in z.ravel().tolist()]).reshape(z.shape)
+    """|arctanh(z)|^10 of (4.10), element by element."""
+    return np.abs(np.arctanh(np.asarray(z, dtype=float))) ** 10

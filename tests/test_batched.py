@@ -1,0 +1,58 @@
+"""The batched DS loop (:meth:`ModulatedDS.run`, N systems as arrays) against a plain reference loop that
+steps each system alone on Python floats (4.1-4.11): equal to 1e-12."""
+
+import math
+
+import numpy as np
+import pytest
+
+from studio.learn.dynamics import ModulatedDS
+from studio.learn.modulation import GAMMA_TIME_SCALE, gamma_v2_step
+
+LOWER, UPPER = np.array([-1.5, -1.6, -1.0, -2.0]), np.array([1.5, 0.2, 1.0, 0.0])
+
+
+def reference(ds: ModulatedDS, p0: np.ndarray, goal: np.ndarray, n_steps: int) -> tuple[list, list]:
+    """One system (d,) stepped by (4.1-4.11) written out, coordinate by coordinate."""
+    n = len(ds.modulation)
+    p, v = [float(x) for x in p0], [0.0] * len(p0)
+    g, g_velocity = 1.0, 0.0
+    positions, velocities = [list(p)], [list(v)]
+    for k in range(n_steps):
+        gamma = g if k < n else 0.0
+        factors = []
+        for c in range(len(p)):
+            lo, hi = float(ds.lower[c]), float(ds.upper[c])
+            z = min(max(1.52 * (p[c] - 0.5 * (lo + hi)) / (hi - lo), -0.999), 0.999)
+            inside = lo <= p[c] <= hi
+            factors.append(min(max(1.0 - abs(math.atanh(z)) ** 10, 0.0), 1.0) if inside else 0.0)
+        for c in range(len(p)):
+            a = ds.alpha * (-v[c] + ds.beta * (goal[c] - p[c]))  # (4.1)
+            speed = v[c] + ds.dt * a  # (4.2)
+            if k < n:
+                speed = (1.0 - gamma) * speed + gamma * float(ds.modulation[k][c])  # (4.3)
+            v[c] = factors[c] * speed  # (4.10)
+            p[c] = min(max(p[c] + ds.dt * v[c], float(ds.lower[c])), float(ds.upper[c]))  # (4.9)
+        if k < n:
+            g, g_velocity = gamma_v2_step(g, g_velocity, ds.tau, GAMMA_TIME_SCALE / n)  # (4.5-4.8)
+        positions.append(list(p))
+        velocities.append(list(v))
+    return positions, velocities
+
+
+@pytest.mark.parametrize("n_systems", [1, 55])
+def test_the_batched_loop_equals_a_reference_step_loop_to_1e_12(n_systems: int) -> None:
+    rng = np.random.default_rng(11)
+    modulation = rng.normal(0.0, 0.8, (150, n_systems, 4))
+    ds = ModulatedDS(modulation, 0.01, tau=70.0, lower=LOWER, upper=UPPER)
+    starts = rng.uniform(LOWER, UPPER, (n_systems, 4))
+    starts[0] = LOWER + 0.001 * (UPPER - LOWER)  # L near 0 at the start
+    goal = rng.uniform(LOWER, UPPER)
+    run = ds.run(ds.initial_state(starts), goal, 220)  # the profile ends at step 150, the DS runs on
+    for i in range(n_systems):
+        single = ModulatedDS(modulation[:, i], 0.01, tau=70.0, lower=LOWER, upper=UPPER)
+        positions, velocities = reference(single, starts[i], goal, 220)
+        np.testing.assert_allclose(run.position[:, i], positions, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(run.velocity[:, i], velocities, rtol=0, atol=1e-12)
+    assert np.all(run.position[-1] >= LOWER) and np.all(run.position[-1] <= UPPER)
+    assert np.any(np.abs(run.velocity[1:, 0]) < 1e-3)  # the system that starts near a limit is slowed
