@@ -1,13 +1,19 @@
-"""The batched DS loop (:meth:`ModulatedDS.run`, N systems as arrays) against a plain reference loop that
-steps each system alone on Python floats (4.1-4.11): equal to 1e-12."""
+"""The batched rollout against plain reference loops: the DS loop (:meth:`ModulatedDS.run`, N systems as
+arrays) against each system stepped alone on Python floats (4.1-4.11), equal to 1e-12; the compiled
+collision sweep against the same MuJoCo calls made row by row from Python (4.6)."""
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
 from studio.learn.dynamics import ModulatedDS
 from studio.learn.modulation import GAMMA_TIME_SCALE, gamma_v2_step
+from studio.sim.arm_collision import ArmCollision
+from studio.sim.compiled_sweep import ncon_view
+from studio.sim.world import World
+from studio.tasks.box import default_scene
 
 LOWER, UPPER = np.array([-1.5, -1.6, -1.0, -2.0]), np.array([1.5, 0.2, 1.0, 0.0])
 
@@ -56,3 +62,24 @@ def test_the_batched_loop_equals_a_reference_step_loop_to_1e_12(n_systems: int) 
         np.testing.assert_allclose(run.velocity[:, i], velocities, rtol=0, atol=1e-12)
     assert np.all(run.position[-1] >= LOWER) and np.all(run.position[-1] <= UPPER)
     assert np.any(np.abs(run.velocity[1:, 0]) < 1e-3)  # the system that starts near a limit is slowed
+
+
+def test_the_compiled_sweep_equals_the_python_sweep() -> None:
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    collision = ArmCollision(world)
+    rng = np.random.default_rng(2)
+    outcomes = []
+    for _ in range(12):
+        a, b = rng.uniform(world.arm.lower, world.arm.upper, (2, world.arm.n))
+        rows = a + np.linspace(0.0, 1.0, 60)[:, None] * (b - a)  # a straight sweep in joint space
+        test = rng.random(60) < 0.7
+        compiled = collision.sweep(rows, test)
+        python = collision._sweep_rows(list(rows), test.tolist())
+        assert compiled[1:] == python[1:]
+        end = len(rows) if compiled[1] is None else compiled[1]
+        np.testing.assert_array_equal(compiled[0][:end], python[0][:end])
+        outcomes.append(compiled[1] is None)
+    assert 0 < sum(outcomes) < len(outcomes)  # sweeps with and without a contact are compared
+    ncon = ncon_view(collision.data)
+    mujoco.mj_collision(collision.model, collision.data)
+    assert ncon[0] == collision.data.ncon

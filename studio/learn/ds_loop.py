@@ -2,7 +2,7 @@
 
 gamma (4.4-4.8) does not depend on the state, so its schedule is computed once (and cached); every
 coordinate of every system is independent of the others (4.1-4.3, 4.9-4.11), so all of them are stepped
-together, one numpy operation on a flat (N * d,) array per term of the step. The step is that of
+together on flat (N * d,) arrays, in one compiled loop over steps and coordinates. The step is that of
 :meth:`ModulatedDS.step` with (4.1-4.3) folded into one affine map per step,
 xi.^d = a_j xi.^r + b_j (xi^g - xi) + gamma_j xi.^m_j with a_j = (1 - gamma_j)(1 - dt alpha) and
 b_j = (1 - gamma_j) dt alpha beta: equal to stepping one by one to rounding (1e-12), not bit for bit.
@@ -10,6 +10,8 @@ b_j = (1 - gamma_j) dt alpha beta: equal to stepping one by one to rounding (1e-
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from functools import lru_cache
 from typing import Protocol
 
@@ -117,8 +119,8 @@ def _columns(ds: LoopDS, state: LoopState, goal: np.ndarray, steps: tuple[int, .
 def _run(
     ds: LoopDS, state: LoopState, goal: np.ndarray, steps: tuple[int, ...], used: tuple[float, ...]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`ModulatedDS.run` for all coordinates at once on preallocated arrays; returns position,
-    velocity (S+1, *shape)."""
+    """:meth:`ModulatedDS.run` for all coordinates at once in the compiled loop (:func:`_loop`); returns
+    position, velocity (S+1, *shape)."""
     shape, p0, v0, goal_, modulation, limits = _columns(ds, state, goal, steps)
     n_steps, size = len(steps), p0.size
     gamma = np.array(used)
@@ -128,39 +130,38 @@ def _run(
     modulation *= gamma[:, None]
     position, velocity = np.empty((n_steps + 1, size)), np.empty((n_steps + 1, size))
     position[0], velocity[0] = p0, v0
-    dt, scratch, factor = ds.dt, np.empty(size), np.empty(size)
-    add, subtract, multiply, maximum, minimum = np.add, np.subtract, np.multiply, np.maximum, np.minimum
-    if limits is not None:
+    if limits is None:
+        upper = np.full(size, np.inf)
+        lower, mean, gain, factor = -upper, np.zeros(size), np.zeros(size), np.ones(size)
+    else:
         lower, upper, mean, gain = limits
-        factor[...] = joint_limit_factor(p0, lower, upper)  # The start may lie outside the limits.
-    for j in range(n_steps):
-        p, v, v_next, p_next = position[j], velocity[j], velocity[j + 1], position[j + 1]
-        subtract(goal_, p, scratch)
-        multiply(b[j], scratch, scratch)
-        multiply(a[j], v, v_next)
-        add(v_next, scratch, v_next)
-        add(v_next, modulation[j], v_next)
-        if limits is not None:
-            if j > 0:  # (4.10-4.11) at a position clipped inside the limits (4.9).
-                _limit_factor(p, mean, gain, scratch, factor)
-            multiply(factor, v_next, v_next)
-        multiply(dt, v_next, p_next)  # (4.9)
-        add(p, p_next, p_next)
-        if limits is not None:
-            minimum(maximum(p_next, lower, out=p_next), upper, out=p_next)
+        factor = joint_limit_factor(p0, lower, upper)  # The start may lie outside the limits.
+    _loop()(a, b, modulation, goal_, lower, upper, mean, gain, factor, limits is not None, ds.dt, position,
+            velocity)  # fmt: skip
     return position.reshape(n_steps + 1, *shape), velocity.reshape(n_steps + 1, *shape)
 
 
-def _limit_factor(p: np.ndarray, mean: np.ndarray, gain: np.ndarray, z: np.ndarray, out: np.ndarray) -> None:
-    """L = max(0, 1 - arctanh(z)^10), z = clip(1.52 (xi - xi_mean) / span) (4.10-4.11) into ``out``,
-    ``z`` a scratch array; for positions inside the limits."""
-    np.subtract(p, mean, z)
-    np.multiply(z, gain, z)
-    np.minimum(np.maximum(z, -LIMIT_CLIP, out=z), LIMIT_CLIP, out=z)
-    np.arctanh(z, z)
-    np.multiply(z, z, z)  # arctanh^2
-    np.multiply(z, z, out)  # ^4
-    np.multiply(out, out, out)  # ^8
-    np.multiply(out, z, out)  # ^10
-    np.subtract(1.0, out, out)
-    np.maximum(out, 0.0, out=out)
+@lru_cache(maxsize=1)
+def _loop() -> Callable[..., None]:
+    """The step loop, compiled by numba (BSD-2-Clause; imported on first use, the machine code cached on
+    disk): ``loop(a, b, weighted modulation, goal, lower, upper, mean, gain, factor, limited, dt, position,
+    velocity)`` fills rows 1.. of position and velocity (S+1, C) from row 0, ``factor`` (C,) being L at
+    the start."""
+    import numba  # 0.3 s to import: only when the first rollout runs
+
+    @numba.njit(cache=True)
+    def loop(a, b, modulation, goal, lower, upper, mean, gain, factor, limited, dt, position, velocity):
+        for j in range(len(a)):
+            for c in range(len(goal)):
+                p = position[j, c]
+                if limited and j > 0:  # (4.10-4.11) at a position clipped inside the limits (4.9).
+                    z = min(max((p - mean[c]) * gain[c], -LIMIT_CLIP), LIMIT_CLIP)
+                    t = math.atanh(z)
+                    t2 = t * t
+                    t4 = t2 * t2
+                    factor[c] = max(1.0 - t4 * t4 * t2, 0.0)
+                v = factor[c] * (a[j] * velocity[j, c] + b[j] * (goal[c] - p) + modulation[j, c])
+                velocity[j + 1, c] = v
+                position[j + 1, c] = min(max(p + dt * v, lower[c]), upper[c])  # (4.9)
+
+    return loop

@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from studio.exceptions import InvalidInput, RobotError
+from studio.sim.compiled_sweep import CompiledSweep
 from studio.sim.scene import Scene, arm_bodies, body_name, robot_collision_geoms
 from studio.sim.world import World
 
@@ -73,6 +74,7 @@ class ArmCollision:
             o.name: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_name(o.name))])
             for o in world.scene
         }
+        self._compiled: CompiledSweep | None = None
         self.reset(world.scene)
 
     def reset(self, scene: Scene) -> None:
@@ -115,15 +117,37 @@ class ArmCollision:
         return self.contact()
 
     def sweep(
-        self, rows: Iterable[np.ndarray], test: Sequence[bool]
+        self, rows: Iterable[np.ndarray] | np.ndarray, test: Sequence[bool]
     ) -> tuple[np.ndarray, int | None, str | None]:
-        """Put the arm at each of the S joint vectors ``rows`` (n,) in turn (read one by one, so they may be
-        made on the way), testing for contact where ``test`` (S,) holds.
+        """Put the arm at each of the S joint vectors ``rows`` (n,) in turn (an iterable is read one by one,
+        so its rows may be made on the way), testing for contact where ``test`` (S,) holds.
 
         Returns the hand positions (S, 3) [m] (rows from the first contact on are not set), the index of
         the first row in contact (None if none) and that contact (:meth:`contact`). Equal to
-        :meth:`place` then :meth:`contact` row by row, without the per-row Python work.
+        :meth:`place` then :meth:`contact` row by row; an array of rows (S, n) runs in the compiled loop
+        (:class:`~studio.sim.compiled_sweep.CompiledSweep`).
         """
+        if not isinstance(rows, np.ndarray) or not isinstance(self._qslice, slice):
+            return self._sweep_rows(rows, test)
+        if self._compiled is None:
+            self._compiled = CompiledSweep(self.model, self.data, self._qslice.start, self._site)
+        rows = np.ascontiguousarray(rows, dtype=float)
+        tested = np.asarray(test, dtype=bool)
+        if rows.shape != (len(tested), len(self._qpos)):
+            raise ValueError(f"rows: shape {rows.shape}, expected ({len(tested)}, {len(self._qpos)})")
+        hands = np.empty((len(tested), 3))
+        start = 0
+        while (j := self._compiled.run(rows, tested, hands, start)) is not None:
+            if (found := self._found()) is not None:
+                return hands, j, found
+            hands[j] = self.data.site_xpos[self._site]  # A contact the test does not count.
+            start = j + 1
+        return hands, None, None
+
+    def _sweep_rows(
+        self, rows: Iterable[np.ndarray], test: Sequence[bool]
+    ) -> tuple[np.ndarray, int | None, str | None]:
+        """:meth:`sweep` of rows read one by one, in Python."""
         m, d = self.model, self.data
         qpos, index, site = d.qpos, self._qslice, d.site_xpos[self._site]
         kinematics, collision = mujoco.mj_kinematics, mujoco.mj_collision
