@@ -79,3 +79,41 @@ def test_bad_input() -> None:
         align_demonstrations([np.zeros((5, 2)), np.zeros((5, 3))])
     with pytest.raises(InvalidInput, match="reference"):
         align_demonstrations([np.zeros((5, 2))], reference=2)
+
+
+def reference_dtw_path(a: np.ndarray, b: np.ndarray) -> tuple[float, np.ndarray]:
+    """The numpy DTW the compiled one replaced: anti-diagonal fill, backtrack with Python's ``min`` (ties to
+    the diagonal, then (i - 1, j))."""
+    C = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2)
+    n, m = C.shape
+    D = np.full((n + 1, m + 1), np.inf)
+    D[0, 0] = 0.0
+    for s in range(2, n + m + 1):
+        i = np.arange(max(1, s - m), min(n, s - 1) + 1)
+        j = s - i
+        D[i, j] = C[i - 1, j - 1] + np.minimum(np.minimum(D[i - 1, j], D[i, j - 1]), D[i - 1, j - 1])
+    i, j = n, m
+    path = [(i - 1, j - 1)]
+    while i > 1 or j > 1:
+        i, j = min(((i - 1, j - 1), (i - 1, j), (i, j - 1)), key=lambda ij: D[ij])
+        path.append((i - 1, j - 1))
+    return float(D[-1, -1]), np.array(path[::-1])
+
+
+@pytest.mark.parametrize(("n", "m", "d"), [(2, 2, 1), (9, 31, 2), (150, 120, 3), (300, 300, 2)])
+def test_the_compiled_dtw_equals_the_numpy_one(n: int, m: int, d: int) -> None:
+    rng = np.random.default_rng(n + m)
+    a, b = np.cumsum(rng.normal(size=(n, d)), axis=0), np.cumsum(rng.normal(size=(m, d)), axis=0)
+    distance, path = dtw_path(a, b)
+    expected, expected_path = reference_dtw_path(a, b)
+    assert distance == pytest.approx(expected, rel=1e-12)
+    assert dtw_distance(a, b) == distance
+    np.testing.assert_array_equal(path, expected_path)
+
+
+def test_ties_go_to_the_diagonal_as_before() -> None:
+    a = np.zeros((6, 1))  # every cost is 0: every step ties
+    b = np.zeros((4, 1))
+    distance, path = dtw_path(a, b)
+    np.testing.assert_array_equal(path, reference_dtw_path(a, b)[1])
+    assert distance == 0.0

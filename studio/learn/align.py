@@ -1,12 +1,14 @@
 """Dynamic Time Warping (DTW) of demonstrations onto a reference, before they are encoded in a GMM (3.4.2).
 
-The accumulated cost D(i, j) = |a_i - b_j| + min(D(i-1, j), D(i, j-1), D(i-1, j-1)) is filled one
-anti-diagonal (i + j = s) at a time: every cell of a diagonal depends only on the two previous diagonals, so
-each is one vectorised numpy step and a T x T problem takes 2 T steps.
+The accumulated cost D(i, j) = |a_i - b_j| + min(D(i-1, j), D(i, j-1), D(i-1, j-1)) is filled row by row
+and the best path read back from (n, m), in a loop compiled by numba (BSD-2-Clause; imported on first use,
+the machine code cached on disk).
 """
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -48,21 +50,19 @@ def dtw_path(a: ArrayLike, b: ArrayLike) -> tuple[float, np.ndarray]:
     -------
     distance : float
     path : ndarray of shape (L, 2)
-        Index pairs (i, j) from (0, 0) to (n - 1, m - 1), non-decreasing in both and moving by at most 1.
+        Index pairs (i, j) from (0, 0) to (n - 1, m - 1), non-decreasing in both and moving by at most 1;
+        where steps tie, the diagonal is taken first, then (i - 1, j).
     """
-    D = _accumulated_cost(cdist(*_check_pair(a, b)))
-    i, j = D.shape[0] - 1, D.shape[1] - 1
-    path = [(i - 1, j - 1)]
-    while i > 1 or j > 1:  # Backtrack; ties go to the diagonal.
-        steps = ((i - 1, j - 1), (i - 1, j), (i, j - 1))
-        i, j = min(steps, key=lambda ij: D[ij])
-        path.append((i - 1, j - 1))
-    return float(D[-1, -1]), np.array(path[::-1])
+    a, b = _check_pair(a, b)
+    D = _kernels()[0](a, b)
+    path = np.empty((len(a) + len(b) - 1, 2), dtype=np.int64)
+    length = _kernels()[1](D, path)
+    return float(D[-1, -1]), path[len(path) - length :].copy()
 
 
 def dtw_distance(a: ArrayLike, b: ArrayLike) -> float:
     """DTW distance of curves (n, d) and (m, d): the sum of Euclidean costs along the best path."""
-    return float(_accumulated_cost(cdist(*_check_pair(a, b)))[-1, -1])
+    return float(_kernels()[0](*_check_pair(a, b))[-1, -1])
 
 
 def align_demonstrations(
@@ -113,16 +113,45 @@ def align_demonstrations(
     return Alignment(t, aligned, reference, distances)
 
 
-def _accumulated_cost(C: np.ndarray) -> np.ndarray:
-    """(n + 1, m + 1) accumulated DTW cost of the cost matrix C, with an infinite border and D(0, 0) = 0."""
-    n, m = C.shape
-    D = np.full((n + 1, m + 1), np.inf)
-    D[0, 0] = 0.0
-    for s in range(2, n + m + 1):
-        i = np.arange(max(1, s - m), min(n, s - 1) + 1)
-        j = s - i
-        D[i, j] = C[i - 1, j - 1] + np.minimum(np.minimum(D[i - 1, j], D[i, j - 1]), D[i - 1, j - 1])
-    return D
+@lru_cache(maxsize=1)
+def _kernels() -> tuple[
+    Callable[[np.ndarray, np.ndarray], np.ndarray], Callable[[np.ndarray, np.ndarray], int]
+]:
+    """The compiled loops: ``accumulated(a (n, d), b (m, d))`` -> D (n + 1, m + 1), with an infinite border
+    and D(0, 0) = 0; ``backtrack(D, path (n + m - 1, 2))`` -> L, the path's length, written into the last
+    L rows of ``path``."""
+    import numba  # 0.3 s to import: only when the first DTW runs
+
+    @numba.njit(cache=True)
+    def accumulated(a, b):
+        n, m, d = a.shape[0], b.shape[0], a.shape[1]
+        D = np.full((n + 1, m + 1), np.inf)
+        D[0, 0] = 0.0
+        for i in range(1, n + 1):
+            for j in range(1, m + 1):
+                squared = 0.0
+                for k in range(d):
+                    squared += (a[i - 1, k] - b[j - 1, k]) ** 2
+                D[i, j] = math.sqrt(squared) + min(min(D[i - 1, j], D[i, j - 1]), D[i - 1, j - 1])
+        return D
+
+    @numba.njit(cache=True)
+    def backtrack(D, path):
+        i, j, k = D.shape[0] - 1, D.shape[1] - 1, path.shape[0] - 1
+        path[k, 0], path[k, 1] = i - 1, j - 1
+        while i > 1 or j > 1:  # Ties go to the diagonal, then to (i - 1, j).
+            diagonal, up, left = D[i - 1, j - 1], D[i - 1, j], D[i, j - 1]
+            if diagonal <= up and diagonal <= left:
+                i, j = i - 1, j - 1
+            elif up <= left:
+                i = i - 1
+            else:
+                j = j - 1
+            k -= 1
+            path[k, 0], path[k, 1] = i - 1, j - 1
+        return path.shape[0] - k
+
+    return accumulated, backtrack
 
 
 def _resample(t: np.ndarray, x: np.ndarray, t_new: np.ndarray) -> np.ndarray:
