@@ -8,7 +8,8 @@ Data and units are the dataset's (positions [mm], velocities [mm/s]), at ds-opt'
 stateful methods (their velocity depends on time or on their own velocity) they are computed on the rollout,
 time step by time step against the demo. Rollouts run 2x the demo's duration (ds-opt simulates to
 convergence); the DTW distance uses the whole rollout, the swept error area its first T samples (the demo's
-time base). A rollout that leaves a box 10x the data's extent stops there and counts as diverged.
+time base). A rollout that leaves a box 10x the data's extent stops there and counts as diverged. The
+reproductions of a shape's seven demos are rolled together (one call of a method's model per step for all).
 """
 
 import csv
@@ -27,7 +28,7 @@ from sklearn.exceptions import ConvergenceWarning
 
 from studio.exceptions import InvalidInput
 from studio.lab.lasa import SINGLE_PATTERN_SHAPES, LasaDemo, list_shapes, load_shape
-from studio.lab.lasa_methods import FITTERS, METHODS, FittedMethod, Step
+from studio.lab.lasa_methods import FITTERS, METHODS, FittedMethod
 from studio.lab.metrics import direction_error, dtw_distance, swept_error_area, velocity_rmse
 
 SEDS_PUBLISHED: dict[tuple[str, str], float] = {
@@ -62,50 +63,38 @@ class LasaResults:
     files: dict[str, Path]
 
 
-def _roll(step: Step, x0: np.ndarray, n_steps: int, bound: float) -> tuple[np.ndarray, np.ndarray, bool]:
-    """Run ``step(x, v) -> (x, v)`` from rest; stop (hold) where the state leaves |x|_inf <= bound."""
-    x, v = x0.copy(), np.zeros_like(x0)
-    positions, velocities = [x], [v]
-    for _ in range(n_steps):
-        x_new, v_new = step(x, v)
-        if not (np.all(np.isfinite(x_new)) and np.max(np.abs(x_new)) <= bound):
-            pad = n_steps + 1 - len(positions)
-            return (
-                np.vstack([positions, np.repeat(x[None], pad, 0)]),
-                np.vstack([velocities, np.zeros((pad, len(x)))]),
-                True,
-            )
-        x, v = x_new, v_new
-        positions.append(x)
-        velocities.append(v)
-    return np.array(positions), np.array(velocities), False
-
-
 def evaluate_shape(
     data_dir: str | Path, shape: str, methods: Sequence[str], seed: int
 ) -> list[dict[str, Any]]:
-    """Fit each method on demos 1-4 of ``shape`` and score it on the train and test demos (one row each)."""
+    """Fit each method on demos 1-4 of ``shape`` and score it on the train and test demos (one row each).
+
+    The seven reproductions are rolled together, to the longest horizon, and each is cut at its own."""
     demos = [d.subsample(SAMPLE_STEP) for d in load_shape(data_dir, shape)]
     bound = 10.0 * max(np.max(np.abs(d.pos)) for d in demos)
+    horizons = [int(HORIZON * (len(d.pos) - 1)) for d in demos]  # T: the last velocity sample is padding
     rows = []
     for method in methods:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             fitted = FITTERS[method]([demos[n] for n in TRAIN], seed)
+        positions, velocities, diverged = fitted.rollout(demos, max(horizons), bound)
         for split, indices in (("train", TRAIN), ("test", TEST)):
-            scores = _score(fitted, [demos[n] for n in indices], bound)
+            rolled = [(positions[n, : horizons[n] + 1], velocities[n, : horizons[n] + 1]) for n in indices]
+            scores = _score(fitted, [demos[n] for n in indices], rolled)
+            scores["diverged"] = int(np.sum(diverged[list(indices)]))
             rows.append({"shape": shape, "method": method, "split": split} | scores
                         | {"n_components": fitted.n_components, "seed": seed})  # fmt: skip
     return rows
 
 
-def _score(fitted: FittedMethod, demos: Sequence[LasaDemo], bound: float) -> dict[str, Any]:
-    """Metrics over the demos of one split: velocity ones over all samples, DTW and area per demo, meaned."""
-    field_v, rollout_v, demo_v, dtw, sea, diverged = [], [], [], [], [], 0
-    for demo in demos:
-        T = len(demo.pos) - 1  # the last velocity sample is LASA's padding 0
-        positions, velocities, out = _roll(fitted.stepper(demo), demo.pos[0], int(HORIZON * T), bound)
-        diverged += out
+def _score(
+    fitted: FittedMethod, demos: Sequence[LasaDemo], rolled: Sequence[tuple[np.ndarray, np.ndarray]]
+) -> dict[str, Any]:
+    """Metrics over the demos of one split and their reproductions ``rolled`` (positions, velocities):
+    velocity ones over all samples, DTW and area per demo, meaned."""
+    field_v, rollout_v, demo_v, dtw, sea = [], [], [], [], []
+    for demo, (positions, velocities) in zip(demos, rolled, strict=True):
+        T = len(demo.pos) - 1
         demo_v.append(demo.vel[:T])
         rollout_v.append(velocities[1 : T + 1])
         if fitted.field is not None:
@@ -121,12 +110,13 @@ def _score(fitted: FittedMethod, demos: Sequence[LasaDemo], bound: float) -> dic
         "dir_err_rollout": direction_error(r, v),
         "dtw": float(np.mean(dtw)),
         "sea": float(np.mean(sea)),
-        "diverged": diverged,
     }
 
 
 def _job(data_dir: str, shape: str, methods: tuple[str, ...], seed: int) -> list[dict[str, Any]]:
-    from threadpoolctl import threadpool_limits  # One BLAS thread per worker process.
+    """:func:`evaluate_shape` on one BLAS thread: its matrices are small, and more threads only contend
+    (the peer's EM fit of one shape took 16 s instead of 0.9 s on a loaded 2-core machine)."""
+    from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1):
         return evaluate_shape(data_dir, shape, methods, seed)
@@ -136,7 +126,7 @@ def summarise(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Means over shapes per (method, split) for the 26 single-pattern shapes and for all shapes given.
 
     Also the median over shapes of the DTW distance, which a few diverged rollouts do not dominate; and the
-    number of diverged rollouts (:func:`_roll`).
+    number of diverged rollouts (:class:`~studio.lab.lasa_methods.FittedMethod`).
     """
     out = []
     methods = list(dict.fromkeys(r["method"] for r in rows))
@@ -224,7 +214,7 @@ def run_lasa_benchmark(
     by_shape: dict[str, list[dict[str, Any]]] = {}
     if workers == 1:
         for done, name in enumerate(shapes, 1):
-            by_shape[name] = evaluate_shape(data_dir, name, methods, seed)
+            by_shape[name] = _job(str(data_dir), name, methods, seed)
             if on_progress is not None:
                 on_progress(done, len(shapes), {"shape": name})
     else:

@@ -30,16 +30,54 @@ METHODS: dict[str, str] = {
 }
 GMR_DS_COMPONENTS = 8  # K of the peer (the gmr package has no model selection)
 Step = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+Rollout = Callable[[Sequence[LasaDemo], int, float], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
 
 @dataclass(frozen=True)
 class FittedMethod:
-    """A fitted method: ``stepper(demo)`` is the step ``(xi, xi.) -> (xi, xi.)`` of a rollout from that
-    demo's start at its dt; ``field(x) -> xi.`` for a first-order method, else None."""
+    """A fitted method: ``rollout(demos, n_steps, bound)`` -> positions, velocities (B, n_steps+1, d) and
+    ``diverged`` (B,) of the B reproductions from the demos' starts at rest, each at its demo's dt, rolled
+    together; a reproduction that leaves |xi|_inf <= bound stops there (held, at zero velocity).
+    ``field(x) -> xi.`` for a first-order method, else None."""
 
-    stepper: Callable[[LasaDemo], Step]
+    rollout: Rollout
     field: Callable[[np.ndarray], np.ndarray] | None
     n_components: int
+
+
+def roll_together(step: Step, x0: np.ndarray, n_steps: int, bound: float) -> tuple[np.ndarray, ...]:
+    """Run ``step(x (B, d), v (B, d)) -> (x, v)`` from rest for B systems at once; a system whose next
+    state leaves |x|_inf <= bound (or is not finite) is held where it was, at zero velocity, from then on.
+    Returns positions, velocities (B, n_steps+1, d) and diverged (B,)."""
+    x, v = np.array(x0, dtype=float), np.zeros_like(x0, dtype=float)
+    positions, velocities = np.empty((n_steps + 1, *x.shape)), np.zeros((n_steps + 1, *x.shape))
+    positions[0] = x
+    held = np.zeros(len(x), dtype=bool)
+    for k in range(1, n_steps + 1):
+        with np.errstate(all="ignore"):
+            x_new, v_new = step(x, v)
+            out = ~(np.all(np.isfinite(x_new), axis=1) & (np.max(np.abs(x_new), axis=1) <= bound))
+        held |= out
+        x = np.where(held[:, None], x, x_new)
+        v = np.where(held[:, None], 0.0, v_new)
+        positions[k], velocities[k] = x, v
+    return positions.swapaxes(0, 1), velocities.swapaxes(0, 1), held
+
+
+def held_outside(
+    positions: np.ndarray, velocities: np.ndarray, bound: float
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """One rollout (S+1, d) held from the first state after the start that leaves |x|_inf <= bound (or is
+    not finite), as :func:`roll_together` holds it step by step."""
+    with np.errstate(all="ignore"):
+        out = ~(np.all(np.isfinite(positions), axis=1) & (np.max(np.abs(positions), axis=1) <= bound))
+    out[0] = False
+    if not np.any(out):
+        return positions, velocities, False
+    k = int(np.argmax(out))
+    positions, velocities = positions.copy(), velocities.copy()
+    positions[k:], velocities[k:] = positions[k - 1], 0.0
+    return positions, velocities, True
 
 
 def fit_gmr_vite(train: Sequence[LasaDemo], seed: int) -> FittedMethod:
@@ -50,20 +88,18 @@ def fit_gmr_vite(train: Sequence[LasaDemo], seed: int) -> FittedMethod:
     )
     trajectory = condition(gmm, [0], [1, 2])
 
-    def stepper(demo: LasaDemo) -> Step:
-        t = np.arange(0.0, duration + 0.5 * demo.dt, demo.dt)
-        profile = np.gradient(trajectory.predict(t).mean, demo.dt, axis=0)  # xi.^m (4.3)
-        ds, goal = ModulatedDS(modulation=profile, dt=demo.dt), Context(np.zeros(2))
-        state = ds.initial_state(demo.pos[0])
+    def rollout(demos: Sequence[LasaDemo], n_steps: int, bound: float) -> tuple[np.ndarray, ...]:
+        rolled = []
+        for demo in demos:  # Each at its own dt: one compiled run each (ModulatedDS.run).
+            t = np.arange(0.0, duration + 0.5 * demo.dt, demo.dt)
+            profile = np.gradient(trajectory.predict(t).mean, demo.dt, axis=0)  # xi.^m (4.3)
+            ds = ModulatedDS(modulation=profile, dt=demo.dt)
+            run = ds.run(ds.initial_state(demo.pos[0]), np.zeros(2), n_steps)
+            rolled.append(held_outside(run.position, run.velocity, bound))
+        positions, velocities, diverged = zip(*rolled, strict=True)
+        return np.array(positions), np.array(velocities), np.array(diverged)
 
-        def step(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            nonlocal state
-            state = ds.step(state, goal)
-            return state.position, state.velocity
-
-        return step
-
-    return FittedMethod(stepper, None, gmm.n_components_)
+    return FittedMethod(rollout, None, gmm.n_components_)
 
 
 def fit_learned_ds(train: Sequence[LasaDemo], seed: int) -> FittedMethod:
@@ -73,16 +109,17 @@ def fit_learned_ds(train: Sequence[LasaDemo], seed: int) -> FittedMethod:
     gmm = GMM("auto", time_column=None, random_state=seed).fit(X, groups)
     goal = Context(np.zeros(2))
 
-    def stepper(demo: LasaDemo) -> Step:
-        ds = LearnedDS(gmm, dt=demo.dt)
+    def rollout(demos: Sequence[LasaDemo], n_steps: int, bound: float) -> tuple[np.ndarray, ...]:
+        ds = LearnedDS(gmm, dt=demos[0].dt)
+        dt = np.array([[d.dt] for d in demos])
 
         def step(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            state = ds.step(ds.initial_state(x, v), goal)
-            return state.position, state.velocity
+            v = v + dt * ds.acceleration(ds.initial_state(x, v), goal)  # semi-implicit Euler (5.5), dt (B, 1)
+            return x + dt * v, v
 
-        return step
+        return roll_together(step, np.array([d.pos[0] for d in demos]), n_steps, bound)
 
-    return FittedMethod(stepper, None, gmm.n_components_)
+    return FittedMethod(rollout, None, gmm.n_components_)
 
 
 def fit_gmr_ds(train: Sequence[LasaDemo], seed: int) -> FittedMethod:
@@ -96,14 +133,16 @@ def fit_gmr_ds(train: Sequence[LasaDemo], seed: int) -> FittedMethod:
     def field(x: np.ndarray) -> np.ndarray:
         return model.predict(position, x)
 
-    def stepper(demo: LasaDemo) -> Step:
+    def rollout(demos: Sequence[LasaDemo], n_steps: int, bound: float) -> tuple[np.ndarray, ...]:
+        dt = np.array([[d.dt] for d in demos])
+
         def step(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            v = field(x[None])[0]
-            return x + demo.dt * v, v
+            v = field(x)  # one call of the package for the B systems
+            return x + dt * v, v
 
-        return step
+        return roll_together(step, np.array([d.pos[0] for d in demos]), n_steps, bound)
 
-    return FittedMethod(stepper, field, GMR_DS_COMPONENTS)
+    return FittedMethod(rollout, field, GMR_DS_COMPONENTS)
 
 
 FITTERS: dict[str, Callable[[Sequence[LasaDemo], int], FittedMethod]] = {
