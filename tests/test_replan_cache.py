@@ -6,7 +6,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from studio.arm import path as arm_path
+from studio.arm import posture as arm_posture
 from studio.arm.ds_model import fit_ds_model
 from studio.arm.rollout import reproduce_ds
 from studio.exceptions import StudioError
@@ -47,7 +47,7 @@ def _fresh(scene, model, monkeypatch, **kwargs):
     """:func:`_outcome` with empty caches, so the world is compiled at this scene's positions."""
     with monkeypatch.context() as patch:
         patch.setattr(arm_collision, "_POOL", arm_collision._Pool())
-        patch.setattr(arm_path, "_GOAL_POSTURES", OrderedDict())
+        patch.setattr(arm_posture, "_GOAL_POSTURES", OrderedDict())
         return _outcome(scene, model, **kwargs)
 
 

@@ -16,17 +16,8 @@ from typing import Any
 import numpy as np
 
 from studio.arm.ds_model import GoalFrameDS, GoalFrameField, attractor_trajectory, speed_policy
-from studio.arm.path import (
-    GOAL_TOLERANCE,
-    ArmPath,
-    ArmSetup,
-    BatchOfOne,
-    BeforeStep,
-    arm_setup,
-    obstacle_repulsors,
-    reached,
-    roll,
-)
+from studio.arm.path import ArmPath, BatchOfOne, BeforeStep, roll
+from studio.arm.setup import GOAL_TOLERANCE, ArmSetup, arm_setup, obstacle_repulsors, reached
 from studio.exceptions import InvalidInput
 from studio.learn.dynamics import Context, DSState, ModulatedDS, Repulsor
 from studio.learn.improve.base import Rollout

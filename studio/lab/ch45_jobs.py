@@ -13,8 +13,9 @@ from typing import Any
 import numpy as np
 
 from studio.arm.ds_model import DSModel, attractor_trajectory, fit_ds_model
-from studio.arm.path import GOAL_LIFT, GOAL_TOLERANCE, ArmCollision, goal_posture, obstacle_repulsors
+from studio.arm.posture import goal_posture
 from studio.arm.rollout import ALPHAS, LEARNED_ATTRACT, relearning_problem, reproduce_ds
+from studio.arm.setup import GOAL_LIFT, GOAL_TOLERANCE, obstacle_repulsors
 from studio.exceptions import InvalidInput
 from studio.lab.ch45_problems import FirstVersionProblem, ForbiddenVolumeProblem
 from studio.learn.dynamics import Context, ModulatedDS, Repulsor, integrate
@@ -25,6 +26,7 @@ from studio.learn.improve.registry import run
 from studio.learn.learned_ds import LearnedDS
 from studio.learn.potential import PotentialFieldDS
 from studio.learn.rewards import fitness
+from studio.sim.arm_collision import ArmCollision
 from studio.sim.robot import load_robot
 from studio.sim.world import World
 from studio.tasks import box, chess

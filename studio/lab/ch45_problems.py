@@ -97,7 +97,7 @@ class ForbiddenVolumeProblem:
 
     ``inner`` must be a Cartesian :class:`ArmReachingProblem` on the chess scene with the piece as goal.
     Success (the stopping condition of A.1): no contact, the hand never inside V and ending within
-    :data:`studio.arm.path.GOAL_TOLERANCE` of the grasp point (:func:`studio.tasks.chess.success`).
+    :data:`studio.arm.setup.GOAL_TOLERANCE` of the grasp point (:func:`studio.tasks.chess.success`).
     """
 
     inner: ArmReachingProblem

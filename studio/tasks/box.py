@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from studio.arm.path import goal_posture, reached
+from studio.arm.posture import goal_posture
 from studio.arm.rollout import ALPHAS
+from studio.arm.setup import reached
 from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput
 from studio.sim.robot import load_robot

@@ -18,7 +18,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from studio.arm.path import GOAL_TOLERANCE, goal_posture
+from studio.arm.posture import goal_posture
+from studio.arm.setup import GOAL_TOLERANCE
 from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput
 from studio.sim.robot import load_robot
@@ -89,7 +90,7 @@ def inside_forbidden(scene: Scene) -> Callable[[np.ndarray], np.ndarray]:
 
 
 def success(hand_path: np.ndarray, scene: Scene, collided: bool = False) -> bool:
-    """No contact, the hand never entered V, and it ends within :data:`studio.arm.path.GOAL_TOLERANCE` of
+    """No contact, the hand never entered V, and it ends within :data:`studio.arm.setup.GOAL_TOLERANCE` of
     the grasp point (:func:`grasp_point`): the piece was not reached from a side."""
     path = np.asarray(hand_path, float).reshape(-1, 3)
     if collided or np.any(inside_forbidden(scene)(path)):

@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from studio.arm.path import goal_posture
+from studio.arm.posture import goal_posture
 from studio.demos.demonstration import Demonstration
 from studio.sim.robot import load_robot
 from studio.sim.scene import Scene, SceneObject, place
