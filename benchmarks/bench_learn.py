@@ -1,4 +1,5 @@
-"""Timings of the encoding (chapter 3): GMM fit with K chosen by BIC, GMR against the PyPI gmr package, DTW.
+"""Timings of the encoding (chapter 3): GMM fit with K chosen by BIC, GMR against the PyPI gmr package, DTW
+beside its floor.
 
 Run: ``.venv/bin/python benchmarks/bench_learn.py``. Prints figures; asserts nothing.
 """
@@ -9,7 +10,7 @@ from collections.abc import Callable
 import numpy as np
 from gmr import GMM as PyPIGMM
 
-from studio.learn.align import dtw_distance
+from studio.learn.align import _kernels, dtw_distance
 from studio.learn.gmm import GMM
 from studio.learn.gmr import condition, gmr
 
@@ -68,8 +69,13 @@ def main() -> None:
     s = np.linspace(0.0, 1.0, 1000)
     a = np.column_stack([np.cos(3 * s), np.sin(5 * s)])
     b = np.column_stack([np.cos(3 * s**1.5), np.sin(5 * s**1.5)])
-    dtw_s = best_of(lambda: dtw_distance(a, b), repeat=3)
-    print(f"(c) DTW of two 1000-sample 2-D curves: {dtw_s * 1e3:.0f} ms (distance {dtw_distance(a, b):.3f})")
+    accumulated = _kernels()[0]
+    dtw_s = best_of(lambda: dtw_distance(a, b), repeat=5)
+    floor_s = best_of(lambda: accumulated(a, b), repeat=5)
+    print(
+        f"(c) DTW of two 1000-sample 2-D curves: {dtw_s * 1e3:.1f} ms (target < 20 ms; distance "
+        f"{dtw_distance(a, b):.3f}) | floor, the compiled accumulated-cost loop alone: {floor_s * 1e3:.1f} ms"
+    )
 
 
 if __name__ == "__main__":

@@ -14,11 +14,15 @@ import argparse
 import time
 from concurrent.futures import ProcessPoolExecutor
 
+import mujoco
+import mujoco.rollout
 import numpy as np
 
 from studio.arm.ds_model import DSModel, fit_ds_model
-from studio.arm.rollout import relearning_problem
+from studio.arm.rollout import ArmReachingProblem, relearning_problem
+from studio.learn.dynamics import ModulatedDS
 from studio.learn.improve.registry import run
+from studio.sim.world import TIMESTEP
 from studio.tasks.box import default_scene, demonstrate, start_line
 
 ROBOT, ARM = "hoap3", "right"
@@ -44,22 +48,63 @@ def _median_time(function, repeats: int) -> float:
 
 
 def timings(model: DSModel) -> None:
-    """Print one rollout (kinematic, physics) and one Taguchi iteration."""
+    """Print one rollout (kinematic, physics) and one Taguchi iteration, each beside its floor: the same
+    MuJoCo calls made from a plain Python loop (kinematic), or in one ``mujoco.rollout`` call (physics)."""
     free = default_scene(ROBOT, ARM, obstacle=False)
     rng = np.random.default_rng(0)
     kinematic = relearning_problem(ROBOT, ARM, free, model=model, n_steps=300)
     physics = relearning_problem(ROBOT, ARM, free, model=model, n_steps=300, physics=True)
     theta = kinematic.initial_parameters()
     k = _median_time(lambda: kinematic.rollout(theta, rng), 20)
+    k_floor = _median_time(lambda: _collision_calls(kinematic, theta), 20)
     p = _median_time(lambda: physics.rollout(theta, rng), 5)
-    print(f"one kinematic rollout, 300 steps, collision test every step: {1e3 * k:.1f} ms (target < 2 ms)")
-    print(f"one MuJoCo-physics rollout, 300 steps (3 s at 500 Hz):        {1e3 * p:.1f} ms (target < 20 ms)")
+    p_floor = _median_time(lambda: _physics_steps(physics, theta), 5)
+    print(
+        f"one kinematic rollout, 300 steps, collision test every step: {1e3 * k:.1f} ms (target < 2 ms) "
+        f"| floor, its 300 mj_kinematics + mj_collision calls from a Python loop: {1e3 * k_floor:.1f} ms"
+    )
+    print(f"one MuJoCo-physics rollout, 300 steps (3 s at 500 Hz):        {1e3 * p:.1f} ms (target < 20 ms) "
+          f"| floor, its 1500 mj_step in one mujoco.rollout call: {1e3 * p_floor:.1f} ms")  # fmt: skip
     blocked = relearning_problem(ROBOT, ARM, default_scene(ROBOT, ARM), model=model)
     taguchi = _median_time(lambda: run("taguchi", blocked, 56, 0, stop_on_success=False), 3)
     print(
-        f"one Taguchi iteration (L54 + confirmation, 55 rollouts of 400 steps): {taguchi:.2f} s"
-        " (target < 0.3 s)"
+        f"one Taguchi iteration (L54 + confirmation, 55 rollouts of 400 steps): {taguchi:.3f} s"
+        " (target < 0.3 s; its batch beside the floor: benchmarks/bench_batch.py)"
     )
+
+
+def _joint_path(problem: ArmReachingProblem, theta: np.ndarray) -> np.ndarray:
+    """The joint path (S+1, n) of the DS modulated by ``theta``'s profile (no collision test)."""
+    s = problem.setup
+    ds = ModulatedDS(problem.policy.profile(theta)[:, None], s.model.dt, tau=problem.tau, lower=s.arm.lower,
+                     upper=s.arm.upper)  # fmt: skip
+    return ds.run(ds.initial_state(problem.start[None]), problem.goal, problem.n_steps).position[:, 0]
+
+
+def _collision_calls(problem: ArmReachingProblem, theta: np.ndarray) -> None:
+    """The rollout's postures through mj_kinematics + mj_collision, one by one from Python."""
+    c = problem.setup.collision
+    m, d, index = c.model, c.data, c._qslice
+    for q in _joint_path(problem, theta)[1:]:
+        d.qpos[index] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_collision(m, d)
+
+
+def _physics_steps(problem: ArmReachingProblem, theta: np.ndarray) -> None:
+    """The physics steps of the played rollout in one mujoco.rollout call: the same controls (the joint path
+    interpolated at 500 Hz, as :meth:`World.playback` makes them), without reading anything back."""
+    world, dt = problem.setup.world, problem.setup.model.dt
+    q = _joint_path(problem, theta)
+    world.set_joint_positions(q[0])
+    m, d = world.model, world.data
+    times = np.arange(len(q)) * dt
+    taus = np.arange(1, round(times[-1] / TIMESTEP) + 1) * TIMESTEP
+    ctrl = np.tile(d.ctrl, (len(taus), 1))
+    ctrl[:, world._actuator] = np.column_stack([np.interp(taus, times, column) for column in q.T])
+    state = np.empty((1, mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    mujoco.mj_getState(m, d, state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    mujoco.rollout.rollout(m, d, state, ctrl[None])
 
 
 def trials_at(job: tuple) -> tuple[int, str, int, int, bool, float]:

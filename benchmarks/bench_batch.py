@@ -1,0 +1,170 @@
+"""One Taguchi iteration's batch on the box task with the obstacle, each part beside its floor (4.6, 4.7).
+
+The batch is 55 kinematic rollouts of 400 steps (L54's rows and the confirmation run), 4-DOF HOAP-3 arm,
+MuJoCo collision test every step. Printed in CPU time (median of the repeats, ms):
+
+- the DS integration (``ModulatedDS.run`` of the 55 systems) beside the compiled step loop alone on
+  prepared arrays;
+- the collision sweep (``ArmCollision.sweep`` of each system) beside the same ``mj_kinematics`` +
+  ``mj_collision`` calls (the postures the sweep visits, up to each system's first contact) in a bare
+  compiled loop, and in a plain Python loop;
+- the whole batch (``rollout_batch``: profiles, DS, sweep, scoring) beside those collision calls, with the
+  targets (<= 25 ms, within 1.5x of the floor).
+
+Run: ``.venv/bin/python benchmarks/bench_batch.py [--repeats 15]``. Prints figures; asserts nothing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+
+import mujoco
+import numba
+import numpy as np
+
+from studio.arm.ds_model import fit_ds_model
+from studio.arm.rollout import ArmReachingProblem, relearning_problem
+from studio.learn.ds_loop import _columns, _loop, _schedule
+from studio.learn.dynamics import ModulatedDS
+from studio.sim.compiled_sweep import _library
+from studio.tasks.box import default_scene, demonstrate
+
+ROBOT, ARM = "hoap3", "right"
+ROWS = 55
+
+
+def cpu_ms(function: Callable[[], object], repeats: int) -> float:
+    """Median CPU time of ``function`` over ``repeats`` calls [ms]."""
+    times = []
+    for _ in range(repeats):
+        start = time.process_time()
+        function()
+        times.append(time.process_time() - start)
+    return 1e3 * float(np.median(times))
+
+
+def batch(seed: int = 0) -> tuple[ArmReachingProblem, np.ndarray]:
+    """The box problem with the obstacle and 55 parameter rows: the initial means and 54 uniform draws."""
+    problem = relearning_problem(
+        ROBOT, ARM, default_scene(ROBOT, ARM), model=fit_ds_model(demonstrate(ROBOT, ARM, 6, 1))
+    )
+    low, high = problem.bounds()
+    rows = np.random.default_rng(seed).uniform(low, high, (ROWS, len(low)))
+    rows[0] = problem.initial_parameters()
+    return problem, rows
+
+
+def the_ds(problem: ArmReachingProblem, rows: np.ndarray) -> ModulatedDS:
+    """The DS of the batch, as :meth:`ArmReachingProblem.simulate` builds it."""
+    s = problem.setup
+    return ModulatedDS(problem.policy.profile(rows), s.model.dt, tau=problem.tau, lower=s.arm.lower,
+                       upper=s.arm.upper)  # fmt: skip
+
+
+def ds_floor(ds: ModulatedDS, state, goal: np.ndarray, n_steps: int) -> Callable[[], None]:
+    """The compiled step loop alone, on arrays prepared once as
+    :func:`~studio.learn.ds_loop.run_steps` prepares them."""
+    n = len(ds.modulation)
+    _, steps, used, _ = _schedule(ds.gamma, ds.tau, ds.dt, n, 0.0, 1.0, 0.0, n_steps)
+    _, p0, v0, g, modulation, (lower, upper, mean, gain) = _columns(ds, state, goal, steps)
+    gamma = np.array(used)
+    a, b = (1 - gamma) * (1 - ds.dt * ds.alpha), (1 - gamma) * ds.dt * ds.alpha * ds.beta
+    modulation *= gamma[:, None]
+    position, velocity = np.empty((n_steps + 1, p0.size)), np.empty((n_steps + 1, p0.size))
+    position[0], velocity[0] = p0, v0
+    loop = _loop()
+    return lambda: loop(a, b, modulation, g, lower, upper, mean, gain, np.ones(p0.size), True, ds.dt,
+                        position, velocity)  # fmt: skip
+
+
+def visited(problem: ArmReachingProblem, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The postures (K, n) the sweep of the batch puts the arm in (each system up to its first contact,
+    inclusive) and whether each is tested (K,)."""
+    ds = the_ds(problem, rows)
+    free = ds.run(ds.initial_state(np.tile(problem.start, (ROWS, 1))), problem.goal, problem.n_steps)
+    test = np.ones(problem.n_steps, bool)
+    postures = []
+    for i in range(ROWS):
+        _, first, _ = problem.setup.collision.sweep(free.position[1:, i], test)
+        postures.append(free.position[1 : problem.n_steps + 1 if first is None else first + 2, i])
+    stacked = np.concatenate(postures)
+    return stacked, np.ones(len(stacked), bool)
+
+
+@numba.njit
+def _bare_calls(kinematics, collision, model, data, qpos, first, postures, test):
+    for j in range(postures.shape[0]):
+        for k in range(postures.shape[1]):
+            qpos[first + k] = postures[j, k]
+        kinematics(model, data)
+        if test[j]:
+            collision(model, data)
+
+
+def collision_floors(problem: ArmReachingProblem, postures: np.ndarray, test: np.ndarray) -> tuple:
+    """The same mj_kinematics + mj_collision calls as the sweep: (compiled loop, Python loop)."""
+    c = problem.setup.collision
+    m, d = c.model, c.data
+    first = int(c._qslice.start)
+    library = _library()
+    kinematics, collision = library.mj_kinematics, library.mj_collision
+
+    def compiled() -> None:
+        _bare_calls(kinematics, collision, m._address, d._address, d.qpos, first, postures, test)
+
+    def python() -> None:
+        qpos, index = d.qpos, c._qslice
+        for q, tested in zip(postures, test.tolist(), strict=True):
+            qpos[index] = q
+            mujoco.mj_kinematics(m, d)
+            if tested:
+                mujoco.mj_collision(m, d)
+
+    return compiled, python
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=15)
+    repeats = parser.parse_args().repeats
+    problem, rows = batch()
+    rng = np.random.default_rng(0)
+    ds = the_ds(problem, rows)
+    state = ds.initial_state(np.tile(problem.start, (ROWS, 1)))
+    postures, test = visited(problem, rows)
+    compiled, python = collision_floors(problem, postures, test)
+    floor_ds = ds_floor(ds, state, problem.goal, problem.n_steps)
+    free = ds.run(state, problem.goal, problem.n_steps)
+    flags = np.ones(problem.n_steps, bool)
+
+    def sweep() -> None:
+        for i in range(ROWS):
+            problem.setup.collision.sweep(free.position[1:, i], flags)
+
+    for warm in (floor_ds, compiled, sweep, lambda: problem.rollout_batch(rows, rng)):
+        warm()  # compile and cache
+    figures = {
+        "ds": (
+            cpu_ms(lambda: ds.run(state, problem.goal, problem.n_steps), repeats),
+            cpu_ms(floor_ds, repeats),
+        ),
+        "sweep": (cpu_ms(sweep, repeats), cpu_ms(compiled, repeats), cpu_ms(python, repeats)),
+        "batch": cpu_ms(lambda: problem.rollout_batch(rows, rng), repeats),
+    }
+    ds_ms, ds_floor_ms = figures["ds"]
+    sweep_ms, floor_ms, python_ms = figures["sweep"]
+    batch_ms = figures["batch"]
+    print(
+        f"{ROWS} rollouts of {problem.n_steps} steps; {len(postures)} postures swept (to each first contact)"
+    )
+    print(f"DS integration:     {ds_ms:6.1f} ms | floor, the compiled step loop alone: {ds_floor_ms:6.1f} ms")
+    print(f"collision sweep:    {sweep_ms:6.1f} ms | floor, the same mj_kinematics + mj_collision calls: "
+          f"{floor_ms:6.1f} ms compiled, {python_ms:6.1f} ms from a Python loop")  # fmt: skip
+    print(f"the whole batch:    {batch_ms:6.1f} ms | {batch_ms / floor_ms:.2f}x the collision calls' floor "
+          f"(targets <= 25 ms, <= 1.5x)")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
