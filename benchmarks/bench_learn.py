@@ -69,12 +69,12 @@ def main() -> None:
     s = np.linspace(0.0, 1.0, 1000)
     a = np.column_stack([np.cos(3 * s), np.sin(5 * s)])
     b = np.column_stack([np.cos(3 * s**1.5), np.sin(5 * s**1.5)])
-    accumulated = _kernels()[0]
+    compiled = _kernels()[2]
     dtw_s = best_of(lambda: dtw_distance(a, b), repeat=5)
-    floor_s = best_of(lambda: accumulated(a, b), repeat=5)
+    floor_s = best_of(lambda: compiled(a, b), repeat=5)
     print(
         f"(c) DTW of two 1000-sample 2-D curves: {dtw_s * 1e3:.1f} ms (target < 20 ms; distance "
-        f"{dtw_distance(a, b):.3f}) | floor, the compiled accumulated-cost loop alone: {floor_s * 1e3:.1f} ms"
+        f"{dtw_distance(a, b):.3f}) | floor, the compiled loop alone: {floor_s * 1e3:.1f} ms"
     )
 
 

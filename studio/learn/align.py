@@ -62,7 +62,7 @@ def dtw_path(a: ArrayLike, b: ArrayLike) -> tuple[float, np.ndarray]:
 
 def dtw_distance(a: ArrayLike, b: ArrayLike) -> float:
     """DTW distance of curves (n, d) and (m, d): the sum of Euclidean costs along the best path."""
-    return float(_kernels()[0](*_check_pair(a, b))[-1, -1])
+    return float(_kernels()[2](*_check_pair(a, b)))
 
 
 def align_demonstrations(
@@ -114,12 +114,10 @@ def align_demonstrations(
 
 
 @lru_cache(maxsize=1)
-def _kernels() -> tuple[
-    Callable[[np.ndarray, np.ndarray], np.ndarray], Callable[[np.ndarray, np.ndarray], int]
-]:
+def _kernels() -> tuple[Callable[..., np.ndarray], Callable[..., int], Callable[..., float]]:
     """The compiled loops: ``accumulated(a (n, d), b (m, d))`` -> D (n + 1, m + 1), with an infinite border
     and D(0, 0) = 0; ``backtrack(D, path (n + m - 1, 2))`` -> L, the path's length, written into the last
-    L rows of ``path``."""
+    L rows of ``path``; ``distance(a, b)`` -> D(n, m) in the same operations, two rows of D at a time."""
     import numba  # 0.3 s to import: only when the first DTW runs
 
     @numba.njit(cache=True)
@@ -151,7 +149,22 @@ def _kernels() -> tuple[
             path[k, 0], path[k, 1] = i - 1, j - 1
         return path.shape[0] - k
 
-    return accumulated, backtrack
+    @numba.njit(cache=True)
+    def distance(a, b):
+        n, m, d = a.shape[0], b.shape[0], a.shape[1]
+        previous, row = np.full(m + 1, np.inf), np.full(m + 1, np.inf)
+        previous[0] = 0.0
+        for i in range(1, n + 1):
+            row[0] = np.inf
+            for j in range(1, m + 1):
+                squared = 0.0
+                for k in range(d):
+                    squared += (a[i - 1, k] - b[j - 1, k]) ** 2
+                row[j] = math.sqrt(squared) + min(min(previous[j], row[j - 1]), previous[j - 1])
+            previous, row = row, previous
+        return previous[m]
+
+    return accumulated, backtrack, distance
 
 
 def _resample(t: np.ndarray, x: np.ndarray, t_new: np.ndarray) -> np.ndarray:
