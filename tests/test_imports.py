@@ -44,7 +44,8 @@ def _imports(path: Path, module: str) -> set[str]:
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1] + [base]).strip(".")
+                parts = package.split(".")
+                base = ".".join(parts[: len(parts) - node.level + 1] + [base]).strip(".")
             if base.split(".")[0] != "studio":
                 continue
             for alias in node.names:
@@ -64,7 +65,7 @@ def _package(module: str) -> str:
 
 def test_the_walk_sees_the_layout() -> None:
     assert "studio.session.session" in MODULES and "studio.sim.world" in MODULES
-    assert "studio.sim.world" in GRAPH["studio.session.session"]
+    assert "studio.sim.world" in GRAPH["studio.session.state"]
     assert "studio.learn.improve.base" in GRAPH["studio.learn.improve.registry"]
 
 

@@ -1,0 +1,81 @@
+"""Relearning jobs: NAC (4.5), Taguchi (4.7) or CMA-ES in a worker thread; their state,
+cancelling.
+
+One group of :class:`~studio.session.session.Session`'s commands, on the shared state of
+:class:`~studio.session.state.SessionState`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from studio.exceptions import InvalidInput, ModelError
+from studio.session.checks import check_choice, check_integer, start_angles
+from studio.session.jobs import trial_hand_path
+from studio.session.state import MAX_BUDGET, RELEARNING_METHODS, SessionState
+from studio.sim.robot import load_robot
+
+
+class RelearningCommands(SessionState):
+    """The session's relearning commands."""
+
+    def start_relearning(
+        self,
+        method: str = "taguchi",
+        budget: int = 30,
+        seed: int = 0,
+        start: Mapping[str, Any] | None = None,
+        stop_on_success: bool = True,
+        reward_threshold: float | None = None,
+        stop_if_first_succeeds: bool = False,
+    ) -> dict[str, Any]:
+        """Start relearning in a worker thread (NAC 4.5, Taguchi 4.7, CMA-ES); :class:`Conflict` if one runs.
+
+        The problem is ``rollout.relearning_problem`` for the scene (the box task with its obstacles); the
+        stopping options are those of :func:`studio.learn.improve.registry.run`.
+        Returns the job ``{id, status, ...}`` at once; progress comes as ``trial`` events, then ``job_done``.
+        """
+        with self._lock:
+            self._idle("relearning")
+            check_choice(method, RELEARNING_METHODS, "method")
+            check_integer(budget, "budget", 1, MAX_BUDGET)
+            check_integer(seed, "seed", 0)
+            if reward_threshold is not None and not np.isfinite(reward_threshold):
+                raise InvalidInput("reward_threshold: a finite number or null", field="reward_threshold")
+            self.jobs.check_no_running()
+            if self.model is None:
+                raise ModelError("relearning: train a model first (Teach in the studio, POST .../model)")
+            arm = load_robot(self.robot).arm(self.arm)
+            q0 = start_angles(start, arm)
+            kwargs = self._rollout_inputs()
+            return self.jobs.start(
+                method,
+                budget,
+                seed,
+                make_problem=lambda: self.rollout.relearning_problem(**kwargs, start=q0, seed=seed),
+                emit=lambda kind, data, arrays: self._emit(kind, data, arrays),
+                hand_path=lambda trajectory: trial_hand_path(arm, trajectory),
+                options={
+                    "stop_on_success": bool(stop_on_success),
+                    "reward_threshold": reward_threshold,
+                    "stop_if_first_succeeds": bool(stop_if_first_succeeds),
+                },
+                save_session=self._save,
+            )
+
+    def job(self, job_id: str) -> dict[str, Any]:
+        """State of a relearning job: status, trials, best reward, success (:class:`NotFound` if unknown)."""
+        with self._lock:
+            return self.jobs.get(job_id)
+
+    def list_jobs(self) -> list[dict[str, Any]]:
+        """Every relearning job of the session, oldest first."""
+        with self._lock:
+            return self.jobs.list()
+
+    def cancel_job(self, job_id: str) -> dict[str, Any]:
+        """Cancel a running job (it stops before its next trial); the best trial so far is kept."""
+        return self.jobs.cancel(job_id)

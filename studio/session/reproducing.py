@@ -1,0 +1,130 @@
+"""Reproductions: chapter 3's IK methods and chapters 4-5's dynamical systems, on the
+demonstrator or on an imitator robot (3.4.1).
+
+One group of :class:`~studio.session.session.Session`'s commands, on the shared state of
+:class:`~studio.session.state.SessionState`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from studio.exceptions import InvalidInput, ModelError, NotFound
+from studio.learn.reproduce import reproduce
+from studio.session.checks import check_choice, start_angles
+from studio.session.data import (
+    evaluate,
+    reproduction_record,
+    task_goal,
+)
+from studio.session.files import (
+    prune_reproductions,
+    save_reproduction,
+)
+from studio.session.state import (
+    IMITATOR_METHODS,
+    MAX_REPRODUCTIONS,
+    REPRODUCTION_METHODS,
+    SIM_METHODS,
+    SessionState,
+)
+from studio.sim.robot import ROBOTS, load_robot
+from studio.sim.world import World
+
+
+class ReproductionCommands(SessionState):
+    """The session's reproducing commands."""
+
+    def reproduce(
+        self, method: str = "gamma-ik", start: Mapping[str, Any] | None = None, imitator: str | None = None
+    ) -> dict[str, Any]:
+        """Reproduce the task in the current scene and play it back on the simulated arm.
+
+        ``method``: "gamma-ik" (3.33-3.40), "constraint-ik" (3.47), or "ds", "potential-field",
+        "learned-ds" (chapters 4-5, from :mod:`studio.arm.rollout`). ``start``: ``{"joint_angles": (n,)}`` of
+        the reproducing arm or None (the weighted compromise of the frames at t = 0). ``imitator``: a robot
+        other than the session's (the demonstrator) reproduces the retargeted task on its own arm, in the
+        scene rescaled to its workspace (:class:`~studio.arm.imitation.Imitations`; methods
+        :data:`IMITATOR_METHODS`); None or the session's robot: the demonstrator. Returns the trajectory,
+        the cost H (3.29) and H per frame of the robot that reproduced, success and the distance the
+        simulated hand ended from the goal.
+        """
+        with self._lock:
+            self._idle("reproducing")
+            check_choice(method, REPRODUCTION_METHODS, "method")
+            imitator = None if imitator in (None, self.robot) else imitator
+            if imitator is not None:
+                check_choice(imitator, ROBOTS, "imitator")
+                if method not in IMITATOR_METHODS:
+                    raise InvalidInput(
+                        f"imitator: {imitator!r} reproduces with the methods {list(IMITATOR_METHODS)}, not "
+                        f"{method!r} (the dynamical systems run on the demonstrator {self.robot!r})",
+                        field="imitator",
+                    )
+            if self.model is None:
+                raise ModelError("reproduce: train a model first (Teach in the studio, POST .../model)")
+            robot = imitator or self.robot
+            arm = load_robot(robot).arm(self.arm)
+            q0 = start_angles(start, arm)
+            model, scene = self.model, self.scene
+            if imitator is not None:
+                demonstrator = load_robot(self.robot).arm(self.arm)
+                model, scene = self._imitations.task(
+                    imitator, demonstrator, self.demonstrations, self.scene, self.model, self.model_info or {}
+                )
+            if method in SIM_METHODS:
+                result = self.rollout.reproduce_ds(**self._rollout_inputs(), method=method, start=q0, seed=0)
+            else:
+                objects = {o.name: o.position for o in scene}
+                result = reproduce(
+                    model, {self.arm: arm}, None if q0 is None else {self.arm: q0}, objects, method
+                )
+            world = self.world() if imitator is None else World(robot, self.arm, scene)
+            outcome = evaluate(world, result, task_goal(self.task, scene, model))
+            r = self._next_reproduction
+            view = {"id": r, "method": method, "arm": self.arm, "robot": robot, "imitator": imitator}
+            view, arrays = reproduction_record(view, result, outcome)
+            save_reproduction(self.store, self.id, view, arrays)
+            self._next_reproduction = r + 1
+            self.reproductions = [*self.reproductions, view][-MAX_REPRODUCTIONS:]
+            self._save()
+            prune_reproductions(self.store, self.id, self.reproductions[0]["id"])
+            full = {
+                **view,
+                "joint_names": list(arm.joint_names),
+                **{k: v.tolist() for k, v in arrays.items()},
+            }
+            self._emit("reproduction", {**view, "joint_names": full["joint_names"]}, arrays)
+            return full
+
+    def list_reproductions(self) -> list[dict[str, Any]]:
+        """The kept reproductions (the last :data:`MAX_REPRODUCTIONS`), oldest first, without their arrays."""
+        with self._lock:
+            return [dict(view) for view in self.reproductions]
+
+    def reproduction(self, r: int) -> dict[str, Any]:
+        """Reproduction ``r`` as :meth:`reproduce` returned it, read back from disk."""
+        with self._lock:
+            kept = [view["id"] for view in self.reproductions]
+            if r not in kept:
+                raise NotFound(f"reproduction {r} not found; reproductions kept: {kept}")
+            arrays, view = self.store.load_array_bundle(self.id, f"reproductions/{r}.npz")
+            arm = load_robot(view["robot"]).arm(view["arm"])
+            return {
+                **view,
+                "joint_names": list(arm.joint_names),
+                **{k: v.tolist() for k, v in arrays.items()},
+            }
+
+    def _rollout_inputs(self) -> dict[str, Any]:
+        """What :mod:`studio.arm.rollout` needs besides the method, the start and the seed."""
+        return {
+            "robot": self.robot,
+            "arm": self.arm,
+            "scene": self.scene,
+            "demonstrations": [self.demonstrations[k] for k in sorted(self.demonstrations)],
+            "model": self.ds_model if self.ds_model is not None else self.model,
+        }
+
+    # --- commands: relearning ----------------------------------------------------------------------------

@@ -1,0 +1,160 @@
+"""The state every command of a session shares: robot, arm, task, scene, demonstrations, model, jobs.
+
+Every command validates its input, changes the state, writes it to the :class:`~studio.store.folder.Store`
+before
+it returns (a demonstration is on disk the moment it ends) and emits an :class:`~studio.session.job.Event`.
+Nothing is half-applied: new files are written first and ``session.json``, which lists them, last.
+
+Threads: a per-session re-entrant lock serialises every command, and with it every use of the session's
+:class:`~studio.sim.world.World`: the thread holding the lock owns the simulation. A relearning job runs in
+its
+own worker thread on a problem it builds there, so the session answers while it runs.
+
+Files of a session (under ``sessions/<id>/``): ``session.json``, ``demonstrations/<k>.npz``, ``model.json``,
+``reproductions/<r>.npz``, ``runs/<job>.json``, ``recording.rrd`` (see :mod:`studio.store.folder`).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from studio.arm.ds_model import DSModel
+from studio.arm.imitation import Imitations
+from studio.exceptions import Conflict, InvalidInput
+from studio.learn.reproduce import TaskModel
+from studio.session.checks import check_choice
+from studio.session.files import (
+    load_demonstrations,
+    load_models,
+)
+from studio.session.job import Event, EventBus, RolloutAdapter, record_event
+from studio.session.jobs import SessionJobs
+from studio.sim.robot import ROBOTS, load_robot
+from studio.sim.scene import Scene, place
+from studio.sim.world import World
+from studio.store.folder import Store
+from studio.store.record import Recorder
+from studio.tasks import TASKS as TASK_REGISTRY
+
+TASKS: tuple[str, ...] = tuple(TASK_REGISTRY)
+MAX_BUDGET = 10_000  # the thesis capped its runs at 10 000 trials (4.6.1)
+REPRODUCTION_METHODS = ("gamma-ik", "constraint-ik", "ds", "potential-field", "learned-ds")
+SIM_METHODS = ("ds", "potential-field", "learned-ds")
+IMITATOR_METHODS = ("gamma-ik", "constraint-ik")
+"""Methods that reproduce on an imitator robot other than the demonstrator (chapter 3, 3.4.1)."""
+RELEARNING_METHODS = ("nac", "taguchi", "cmaes")
+MAX_REPRODUCTIONS = 50
+"""Reproductions kept per session (the oldest are removed)."""
+DRAG_STEP = 0.05
+"""Simulated time a drag target advances the arm by default [s] (the browser sends targets at 20 Hz)."""
+
+class SessionState:
+    """One learner's world. Build it with :class:`SessionManager`; every public method is a command.
+
+    Commands return JSON-safe dicts (what the API answers) and raise :class:`~studio.exceptions.InvalidInput`
+    (bad value), :class:`~studio.exceptions.Conflict` (a command that conflicts with the state),
+    :class:`~studio.exceptions.NotFound` or :class:`~studio.exceptions.ModelError` (train first).
+    """
+
+    def __init__(self, store: Store, session_id: str, *, recording: bool = True, rollout: Any = None) -> None:
+        self.store, self.id = store, session_id
+        self.rollout = rollout if rollout is not None else RolloutAdapter()
+        self._lock = threading.RLock()
+        self.events = EventBus()
+        meta = store.load_meta(session_id)
+        try:
+            self.robot, self.arm, self.task = meta["robot"], meta["arm"], meta.get("task")
+            check_choice(self.robot, ROBOTS, "robot")
+            check_choice(self.arm, ("left", "right"), "arm")
+            check_choice(self.task, (*TASKS, None), "task")
+            self.scene = place(Scene.from_dict(meta["scene"]), load_robot(self.robot))
+            self.created = float(meta.get("created", time.time()))
+            self._next_demo = int(meta.get("next_demonstration", 0))
+            self._next_reproduction = int(meta.get("next_reproduction", 0))
+            self.reproductions: list[dict[str, Any]] = list(meta.get("reproductions", []))
+            self.model_info: dict[str, Any] | None = meta.get("model")
+            self.record_each_drag = meta.get("record_each_drag", True)
+            if not isinstance(self.record_each_drag, bool):
+                raise TypeError(f"record_each_drag: {self.record_each_drag!r}, expected true or false")
+        except (KeyError, TypeError, ValueError) as error:
+            raise InvalidInput(f"{session_id}/session.json: {error}", field="session.json") from None
+        self.demonstrations = load_demonstrations(store, session_id, meta.get("demonstrations", []))
+        self.model: TaskModel | None = None
+        self.ds_model: DSModel | None = None
+        if self.model_info is not None:
+            self.model, self.ds_model = load_models(store, session_id)
+        self.jobs = SessionJobs(store, session_id, meta.get("jobs", []))
+        self._world: World | None = None
+        self._imitations = Imitations()
+        self._recording, self._recording_since = False, 0.0
+        self.recorder = Recorder(store.path_of(session_id, "recording.rrd"), session_id, enabled=recording)
+        self.events.subscribe(lambda event: record_event(self.recorder, event))
+
+    # --- state -----------------------------------------------------------------------------------------
+    def _meta(self) -> dict[str, Any]:
+        return {
+            "robot": self.robot,
+            "arm": self.arm,
+            "task": self.task,
+            "scene": self.scene.to_dict(),
+            "created": self.created,
+            "demonstrations": sorted(self.demonstrations),
+            "next_demonstration": self._next_demo,
+            "next_reproduction": self._next_reproduction,
+            "reproductions": self.reproductions,
+            "model": self.model_info,
+            "jobs": self.jobs.ids(),
+            "record_each_drag": self.record_each_drag,
+        }
+
+    def _save(self) -> None:
+        self.store.save_meta(self.id, self._meta())
+
+    def _emit(self, kind: str, data: dict[str, Any], arrays: Mapping[str, np.ndarray] | None = None) -> None:
+        self.events.emit(Event(kind, self.id, data, dict(arrays or {})))
+
+    def subscribe(self, callback: Callable[[Event], None]) -> Callable[[], None]:
+        """Call ``callback(event)`` on every event of this session; returns the unsubscribe function."""
+        return self.events.subscribe(callback)
+
+    def world(self) -> World:
+        """The session's simulated world (built on first use); call it only while holding :attr:`lock`."""
+        if self._world is None:
+            self._world = World(self.robot, self.arm, self.scene)
+        return self._world
+
+    @property
+    def lock(self) -> threading.RLock:
+        """The lock that serialises the session's commands and its simulation."""
+        return self._lock
+
+    def summary(self) -> dict[str, Any]:
+        """Robot, arm, task, scene, counts, model summary and jobs."""
+        with self._lock:
+            return {
+                "id": self.id,
+                "robot": self.robot,
+                "arm": self.arm,
+                "task": self.task,
+                "created": self.created,
+                "scene": self.scene_view(),
+                "demonstrations": sorted(self.demonstrations),
+                "recording": self._recording,
+                "model": self.model_info,
+                "reproductions": len(self.reproductions),
+                "jobs": self.jobs.list(),
+                "record_each_drag": self.record_each_drag,
+            }
+
+    def scene_view(self) -> dict[str, Any]:
+        """The objects on the table."""
+        return {"objects": [o.to_dict() for o in self.scene]}
+
+    def _idle(self, what: str) -> None:
+        if self._recording:
+            raise Conflict(f"a demonstration is being recorded: stop it (recording/stop) before {what}")
