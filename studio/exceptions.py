@@ -45,3 +45,8 @@ class NotFound(StudioError, KeyError):
 
     def __str__(self) -> str:  # KeyError quotes its message; keep it readable.
         return str(self.args[0]) if self.args else ""
+
+
+class ResourceMissing(StudioError):
+    """A file that ships with the studio (a robot model, the landing page) is not installed (HTTP 500): the
+    installation is broken, the request was fine."""

@@ -22,8 +22,8 @@ LOWER = {
     "store": set(),
     "session": {"tasks", "arm", "sim", "demos", "learn", "store"},
 }
-"""What each inner package may import besides itself and :mod:`studio.exceptions`."""
-FRONT_ENDS = {"api", "ui", "lab", "cli", "serve"}
+"""What each inner package may import besides itself, :mod:`studio.exceptions` and :mod:`studio.resources`."""
+FRONT_ENDS = {"api", "ui", "lab", "cli", "serve", "__main__", "studio_api"}
 """They may import each other and every inner package but the store, which only the session reaches."""
 EXCEPTIONS = {("demos", "studio.store.files")}
 """A demonstration is saved with the store's atomic write (``studio teach --out`` saves without a session)."""
@@ -70,7 +70,7 @@ def test_the_walk_sees_the_layout() -> None:
 
 @pytest.mark.parametrize("package", sorted(LOWER))
 def test_inner_packages_import_only_below_them(package: str) -> None:
-    allowed = LOWER[package] | {package, "exceptions", ""}
+    allowed = LOWER[package] | {package, "exceptions", "resources", ""}
     wrong = sorted(
         (module, target)
         for module, targets in GRAPH.items()
@@ -91,6 +91,11 @@ def test_the_store_is_reached_from_the_session_only() -> None:
         and (_package(module), target) not in EXCEPTIONS
     )
     assert not wrong, wrong
+
+
+def test_the_resources_lookup_is_a_leaf() -> None:
+    """``studio.resources`` (where robots/ and frontend_assets/ are installed) imports only the exceptions."""
+    assert GRAPH["studio.resources"] <= {"studio.exceptions"}, GRAPH["studio.resources"]
 
 
 def test_front_ends_are_imported_by_front_ends_only() -> None:

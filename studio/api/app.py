@@ -23,7 +23,7 @@ from studio.api.docs import mount_docs
 from studio.api.errors import describe
 from studio.api.routes import ROUTERS
 from studio.api.security import SecurityMiddleware, Settings
-from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, StudioError
+from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, ResourceMissing, StudioError
 from studio.session.manager import SessionManager
 from studio.ui import app_shell, gate
 from studio.ui.studio import StudioUI
@@ -38,6 +38,7 @@ _STATUS: tuple[tuple[type[StudioError], int], ...] = (
     (Conflict, 409),
     (ModelError, 409),
     (InvalidInput, 422),
+    (ResourceMissing, 500),
     (StudioError, 501),
 )
 

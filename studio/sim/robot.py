@@ -17,10 +17,12 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from studio.exceptions import RobotError
+from studio.exceptions import ResourceMissing, RobotError
+from studio.resources import resource_dir, resource_path
 
 ROBOTS: tuple[str, ...] = ("hoap3", "hoap2", "robota2")
-ROBOTS_DIR = Path(__file__).resolve().parents[2] / "robots"
+ROBOTS_DIR = resource_path("robots")
+"""The robot models: ``studio/_robots`` in an installed package, ``robots/`` in a checkout."""
 SIDES: dict[str, str] = {"left": "l", "right": "r"}
 
 # Per robot: the arm's positioning joints, its extra (wrist) joints and its gripper, without the side prefix.
@@ -77,6 +79,15 @@ def _load_pinocchio(path: Path) -> pin.Model:
         ) from err
 
 
+def _installed_folder(name: str) -> Path:
+    """``robots/<name>/`` of this installation; :class:`ResourceMissing` (HTTP 500) if a file is absent."""
+    folder = resource_dir("robots") / name
+    for file in (f"{name}.xml", "scene.xml"):
+        if not (folder / file).is_file():
+            raise ResourceMissing(f"this installation of RbD Studio lacks the robot model {folder / file}")
+    return folder
+
+
 class Robot:
     """A robot of ``robots/``: MuJoCo scene model, Pinocchio model, arms, keyframes and table.
 
@@ -107,7 +118,7 @@ class Robot:
 
     def __init__(self, name: str, folder: Path | None = None) -> None:
         _check_name(name)
-        folder = ROBOTS_DIR / name if folder is None else Path(folder)
+        folder = _installed_folder(name) if folder is None else Path(folder)
         self.name = name
         self.robot_file = folder / f"{name}.xml"
         self.scene_file = folder / "scene.xml"

@@ -11,14 +11,17 @@ from __future__ import annotations
 import contextlib
 import io
 from collections.abc import Callable
-from pathlib import Path
 
 import viser
 from fastapi import APIRouter, HTTPException, Request
 from fastapi.responses import FileResponse, RedirectResponse
 
-ASSETS = Path(__file__).resolve().parent.parent.parent / "frontend_assets"
-"""The landing page, its style sheet and the educators' lesson (no external resources)."""
+from studio.exceptions import ResourceMissing
+from studio.resources import resource_dir, resource_path
+
+ASSETS = resource_path("frontend_assets")
+"""The landing page, its style sheet and the educators' lesson (no external resources): ``studio/_assets`` in
+an installed package, ``frontend_assets/`` in a checkout."""
 
 TITLE = "RbD Studio"
 BRAND_COLOUR = (31, 119, 180)
@@ -64,7 +67,11 @@ def viser_url(request: Request, port: int) -> str:
 
 
 def _asset(name: str) -> FileResponse:
-    files = {path.name: path for path in ASSETS.iterdir() if path.is_file()}
+    try:
+        folder = resource_dir("frontend_assets")
+    except ResourceMissing as error:  # an installation fault, not the client's: a 500 that says so
+        raise HTTPException(status_code=500, detail=str(error)) from None
+    files = {path.name: path for path in folder.iterdir() if path.is_file()}
     if name not in files:
         raise HTTPException(status_code=404, detail=f"asset: {name!r} not found; available: {sorted(files)}")
     return FileResponse(files[name])
