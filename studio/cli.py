@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import errno
+import logging
+import os
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -12,6 +16,7 @@ from studio.exceptions import StudioError
 from studio.serve import add_replay_arguments, add_serve_arguments
 
 _Handler = Callable[[argparse.Namespace], int]
+LOG_LEVELS = ("debug", "info", "warning", "error", "critical")
 
 
 def _robots(args: argparse.Namespace) -> int:
@@ -33,12 +38,52 @@ def _robots(args: argparse.Namespace) -> int:
 
 
 def _teach(args: argparse.Namespace) -> int:
-    """Record demonstrations of a task with the scripted teacher."""
-    from studio.tasks.teacher import teach_box
+    """Record demonstrations of a task with its scripted teacher; write ``<task>_<i>.npz`` + ``.json``."""
+    from studio.demos.demonstration import save_demonstration
+    from studio.tasks import get_task
 
-    paths = teach_box(robot=args.robot, arm=args.arm, count=args.demos, seed=args.seed, out=Path(args.out))
-    print(f"recorded {len(paths)} demonstrations of the {args.task} task into {args.out}")
+    task = get_task(args.task)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    demos = task.demonstrate(args.robot, args.arm, args.demos, args.seed)
+    for i, demo in enumerate(_progress(demos, f"teach {task.name}", len(demos))):
+        save_demonstration(demo, out / f"{task.name}_{i:03d}")
+    print(f"recorded {len(demos)} demonstrations of the {task.name} task into {out}")
     return 0
+
+
+def _progress(items: Sequence, label: str, total: int) -> Sequence:
+    """``items`` with a tqdm bar on stderr when it is a terminal."""
+    from tqdm import tqdm
+
+    return tqdm(items, desc=label, total=total, unit="demo", disable=not sys.stderr.isatty())
+
+
+class _LazyHelp(argparse.Action):
+    """``-h/--help`` whose epilog is built when asked for, so that ``studio --help`` imports nothing heavy."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str, epilog: Callable[[], str], **kw) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help="show this help")
+        self._epilog = epilog
+
+    def __call__(self, parser: argparse.ArgumentParser, *args: object) -> None:
+        parser.epilog = self._epilog()
+        parser.print_help()
+        parser.exit()
+
+
+def _tasks_help() -> str:
+    from studio.tasks import TASKS
+
+    lines = [f"  {name:<10} {re.split('[:;,.]', task.description)[0]}" for name, task in TASKS.items()]
+    return "tasks:\n" + "\n".join(lines)
+
+
+def _experiments_help() -> str:
+    from studio.lab.experiments import EXPERIMENTS
+
+    lines = [f"  {name:<16} {e.title}" for name, e in EXPERIMENTS.items()]
+    return "experiments:\n" + "\n".join(lines) + "\n  all              every experiment, and report.md"
 
 
 def _experiment(args: argparse.Namespace) -> int:
@@ -49,8 +94,14 @@ def _experiment(args: argparse.Namespace) -> int:
 
 
 def _add_experiment(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("experiment", help="rerun a thesis experiment: tables, plots and a report section")
-    p.add_argument("name", help="experiment name (reaching-dot, stirring, cost-maps, ...) or all")
+    p = sub.add_parser(
+        "experiment",
+        help="rerun a thesis experiment: tables, plots and a report section",
+        add_help=False,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("-h", "--help", action=_LazyHelp, epilog=_experiments_help)
+    p.add_argument("name", help="an experiment listed below, or all")
     p.add_argument("--quick", action="store_true", help="reduced version (coarse grids, few demonstrations)")
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default min(2, CPUs))")
     p.add_argument("--out", default="lab-report", help="output folder (default ./lab-report)")
@@ -92,6 +143,12 @@ def _parser() -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument("--version", action="version", version=f"studio {__version__}")
+    parser.add_argument(
+        "--log-level",
+        choices=LOG_LEVELS,
+        default="warning",
+        help="what the studio and its server log to stderr (default warning)",
+    )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     add_serve_arguments(
@@ -111,8 +168,11 @@ def _parser() -> argparse.ArgumentParser:
         help="record demonstrations with the scripted teacher",
         description="Drive the simulated arm through a task like a person's hand would, and save each "
         "demonstration (.npz + .json) as the robot's encoders would have recorded it.",
+        add_help=False,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("task", choices=["box"], help="the task to demonstrate")
+    p.add_argument("-h", "--help", action=_LazyHelp, epilog=_tasks_help)
+    p.add_argument("task", help="the task to demonstrate (listed below)")
     p.add_argument("--demos", type=int, default=26, help="number of demonstrations (default 26)")
     p.add_argument("--seed", type=int, default=1, help="seed of the teacher's variations (default 1)")
     p.add_argument("--robot", default="hoap3", help="robot that is taught (default hoap3)")
@@ -125,15 +185,34 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+EXIT_INPUT, EXIT_INTERRUPTED, EXIT_CLOSED_PIPE = 2, 130, 141
+"""Exit statuses besides 0 and a subcommand's own: a bad argument or input (and a port in use), Ctrl-C,
+and a reader that closed the pipe (``studio robots | head``), as a shell reports SIGINT and SIGPIPE."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the `studio` command; returns the process exit status."""
+    """Run the `studio` command; returns the process exit status (see :data:`EXIT_INPUT`)."""
     args = _parser().parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(), format="%(levelname)s %(name)s: %(message)s")
     handler: _Handler = args.handler
     try:
         return handler(args)
     except StudioError as error:
         print(f"studio: error: {error}", file=sys.stderr)
-        return 2
+        return EXIT_INPUT
+    except BrokenPipeError:
+        # The reader went away: nothing more to say, and no second error when Python flushes stdout at exit.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_CLOSED_PIPE
+    except KeyboardInterrupt:
+        print("studio: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except OSError as error:
+        if error.errno not in (errno.EADDRINUSE, errno.EACCES) or getattr(args, "port", None) is None:
+            raise
+        reason = "is in use (another studio?)" if error.errno == errno.EADDRINUSE else "needs more rights"
+        print(f"studio: error: port {args.port} {reason}; choose another with --port", file=sys.stderr)
+        return EXIT_INPUT
 
 
 if __name__ == "__main__":

@@ -38,6 +38,9 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     )
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     parser.add_argument("--token", default=None, help="bearer token every request must carry")
+    parser.add_argument(
+        "--access-log", action="store_true", help="print one line per HTTP request (uvicorn's access log)"
+    )
     parser.set_defaults(handler=serve_command)
     return parser
 
@@ -80,8 +83,10 @@ def listening_socket(settings: Settings) -> socket.socket:
     return sock
 
 
-def serve(settings: Settings) -> None:
-    """Run the API on uvicorn until interrupted; print the address to open (and a warning off loopback)."""
+def serve(settings: Settings, *, log_level: str = "warning", access_log: bool = False) -> None:
+    """Run the API on uvicorn until interrupted; print the address to open (and a warning off loopback).
+
+    ``log_level`` is uvicorn's ("debug" ... "critical"); ``access_log`` prints a line per request."""
     import uvicorn
 
     from studio.api.app import create_app
@@ -98,13 +103,16 @@ def serve(settings: Settings) -> None:
         "?session=ID&watch=1 to follow one read-only)",
         flush=True,
     )
-    config = uvicorn.Config(create_app(settings), host=settings.host, port=port, log_level="warning")
+    config = uvicorn.Config(
+        create_app(settings), host=settings.host, port=port, log_level=log_level, access_log=access_log
+    )
     uvicorn.Server(config).run(sockets=[sock])
 
 
 def serve_command(args: argparse.Namespace) -> int:
     """``studio serve``."""
-    serve(settings_from_args(args))
+    level = getattr(args, "log_level", "warning")
+    serve(settings_from_args(args), log_level=level, access_log=bool(getattr(args, "access_log", False)))
     return 0
 
 
