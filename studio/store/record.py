@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import rerun as rr
+import rerun_bindings
 
 from studio.store.record_entities import (
     default_blueprint,
@@ -53,6 +54,50 @@ class _Request:
 def rerun_disabled_by_env() -> bool:
     """True when the environment variable ``RERUN`` is ``off`` (or ``0``, ``false``, ``no``)."""
     return os.environ.get("RERUN", "").strip().lower() in ("off", "0", "false", "no")
+
+
+def _release() -> None:
+    """Free the native threads and buffers of every :class:`rerun.RecordingStream` no longer referenced.
+
+    A disconnected stream keeps its two native threads (``RecordingStream``, ``ChunkBatcher``) and its
+    buffers until this sweep, which ``rr.init`` also runs; without it every recorder closed (or every
+    snapshot, which reopens the stream) left its threads and ~4 MB behind. Drop the reference first.
+    """
+    rerun_bindings.flush_and_cleanup_orphaned_recordings()
+
+
+class _Blueprints:
+    """The default blueprint of every file, logged by one blueprint stream for the whole process.
+
+    ``rec.save(path, default_blueprint=...)`` builds the blueprint in a new stream every time, and Rerun
+    0.41 (pinned to 0.41.x) never frees that stream's two native threads. One stream, given a fresh memory
+    sink per file, costs them once.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._streams: dict[str, rr.RecordingStream] = {}
+
+    def storage(self, application_id: str) -> Any:
+        """A memory sink holding the default blueprint, for one ``rerun_bindings.save``."""
+        with self._lock:
+            stream = self._streams.get(application_id)
+            if stream is None:
+                native = rerun_bindings.new_blueprint(
+                    application_id=application_id,
+                    make_default=False,
+                    make_thread_default=False,
+                    default_enabled=True,
+                )
+                stream = self._streams[application_id] = rr.RecordingStream._from_native(native)  # noqa: SLF001
+            memory = stream.memory_recording()
+            stream.set_time("blueprint", sequence=0)
+            default_blueprint().to_blueprint()._log_to_stream(stream)  # noqa: SLF001
+            stream.flush(timeout_sec=5.0)
+            return memory.storage
+
+
+_BLUEPRINTS = _Blueprints()
 
 
 class Recorder:
@@ -181,6 +226,8 @@ class Recorder:
         while (item := self._queue.get()) is not _STOP:
             if isinstance(item, _Request):
                 if item.kind == "snapshot" and rec is not None and self._finish(rec):
+                    rec = None
+                    _release()
                     item.result = self.path.read_bytes()
                     rec = self._open(recording_id, application_id)
                 elif rec is not None:
@@ -198,6 +245,8 @@ class Recorder:
                 _log.exception("Rerun: %s failed", write.__name__)
         if rec is not None:
             self._finish(rec)
+            rec = None
+            _release()
 
     def _open(self, recording_id: str, application_id: str) -> rr.RecordingStream | None:
         """Start the file; the content of an earlier file of this session is moved aside and carried in."""
@@ -206,7 +255,12 @@ class Recorder:
             if self.path.is_file() and self.path.stat().st_size > 0:
                 os.replace(self.path, previous)
             rec = rr.RecordingStream(application_id, recording_id=recording_id)
-            rec.save(self.path, default_blueprint=default_blueprint())
+            rerun_bindings.save(
+                path=str(self.path),
+                default_blueprint=_BLUEPRINTS.storage(application_id),
+                recording=rec.to_native(),
+                write_footer=True,
+            )
             if previous.is_file():
                 rec.log_file_from_path(previous)
             self._carried = True

@@ -1,0 +1,68 @@
+"""Hardening of studio.store.record: no native thread or memory outlives a snapshot or a closed recorder."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from studio.store.record import Recorder
+
+RERUN = str(Path(sys.executable).parent / "rerun")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _no_analytics() -> None:
+    subprocess.run([RERUN, "analytics", "disable"], capture_output=True, timeout=60, check=False)
+
+
+def os_threads() -> int:
+    """Threads of this process as the kernel counts them (Rerun's native threads included)."""
+    return len(os.listdir("/proc/self/task"))
+
+
+def rss_mb() -> float:
+    """Resident memory of this process [MB], from /proc/self/status."""
+    with open("/proc/self/status") as f:
+        line = next(x for x in f if x.startswith("VmRSS:"))
+    return int(line.split()[1]) / 1024
+
+
+def test_100_snapshots_leave_no_thread_and_little_memory(tmp_path: Path) -> None:
+    with Recorder(tmp_path / "recording.rrd", "0123456789c0") as recorder:
+        recorder.log_trial("job", 0, 1.0, False, np.zeros((20, 3)))
+        assert recorder.snapshot() is not None  # the first one builds what is built once per process
+        threads, rss = os_threads(), rss_mb()
+        for k in range(100):
+            recorder.log_command(f"command {k}")
+            assert recorder.snapshot() is not None
+        assert abs(os_threads() - threads) <= 2
+        assert rss_mb() - rss < 50.0
+    copy = tmp_path / "download.rrd"
+    copy.write_bytes(recorder.snapshot() or b"")
+    assert not copy.stat().st_size  # closed: no snapshot
+
+
+def test_closed_recorders_free_their_threads(tmp_path: Path) -> None:
+    with Recorder(tmp_path / "warm.rrd", "0123456789c1") as recorder:
+        recorder.log_command("warm up")
+    threads = os_threads()
+    for k in range(30):
+        with Recorder(tmp_path / f"{k}.rrd", f"0123456789{k:02x}") as recorder:
+            recorder.log_command("one")
+    assert abs(os_threads() - threads) <= 2
+
+
+def test_every_file_keeps_the_default_blueprint(tmp_path: Path) -> None:
+    """The blueprint built once is written into every recording, not only the first."""
+    for k in range(3):
+        with Recorder(tmp_path / f"{k}.rrd", f"0123456789d{k}") as recorder:
+            recorder.log_command("one")
+    out = subprocess.run(
+        [RERUN, "rrd", "print", str(tmp_path / "2.rrd")], capture_output=True, text=True, timeout=60
+    ).stdout
+    assert "Blueprint" in out
