@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from studio.exceptions import InvalidInput, NotFound
-from studio.store import folder as store_module
+from studio.store import codec as store_module
 from studio.store.folder import SCHEMA_VERSION, Store, atomic_write, check_relpath
 
 

@@ -1,7 +1,9 @@
 """Zip archives of a session's files: packing, and the checks an uploaded archive must pass before use.
 
 Only JSON and .npz files travel (:data:`ARCHIVE_SUFFIXES`); the Rerun recording is rebuilt, not trusted.
-An archive is read whole into memory under size caps, so a bad one is refused before anything is written.
+An archive is read into memory under size caps, so a bad one is refused before anything is written: each
+member is decompressed in chunks and refused as soon as it outgrows the size it declares or the caps (a zip
+bomb costs at most the cap), and at most :data:`MAX_MEMBERS` members are read.
 """
 
 import io
@@ -10,6 +12,7 @@ import shutil
 import stat
 import tempfile
 import zipfile
+import zlib
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -17,6 +20,9 @@ from studio.exceptions import InvalidInput
 from studio.store.files import atomic_write, check_relpath, fsync_dir
 
 ARCHIVE_SUFFIXES = (".json", ".npz")
+MAX_MEMBERS = 2000
+"""Most members an archive may hold (a session of 1000 demonstrations, its reproductions and runs)."""
+CHUNK = 1 << 16
 
 
 def pack_archive(files: Mapping[str, bytes]) -> bytes:
@@ -51,6 +57,10 @@ def read_archive(
     members: dict[str, bytes] = {}
     total = 0
     with z:
+        if len(z.infolist()) > MAX_MEMBERS:
+            raise InvalidInput(
+                f"archive: {len(z.infolist())} members, at most {MAX_MEMBERS}", field="archive"
+            )
         for info in z.infolist():
             name = info.filename
             if stat.S_ISLNK(info.external_attr >> 16) or info.is_dir():
@@ -65,10 +75,7 @@ def read_archive(
                     f"{max_archive_bytes} in all)",
                     field="archive",
                 )
-            try:
-                members[name] = z.read(info)
-            except (zipfile.BadZipFile, OSError, EOFError, RuntimeError) as exc:
-                raise InvalidInput(f"archive member {name!r}: cannot be read ({exc})") from exc
+            members[name] = _read_member(z, info, min(info.file_size, max_file_bytes))
     if required not in members:
         raise InvalidInput(f"archive: no {required}", field="archive")
     return members
@@ -91,3 +98,25 @@ def install_directory(directory: Path, files: Mapping[str, bytes]) -> None:
     except BaseException:
         shutil.rmtree(staging, ignore_errors=True)
         raise
+
+
+def _read_member(z: zipfile.ZipFile, info: zipfile.ZipInfo, limit: int) -> bytes:
+    """The bytes of one member, decompressed in chunks; refused once more than ``limit`` (what it declares,
+    within the cap) come out, before the rest is inflated."""
+    chunks, size = [], 0
+    try:
+        with z.open(info) as f:
+            while chunk := f.read(CHUNK):
+                size += len(chunk)
+                if size > limit:
+                    raise InvalidInput(
+                        f"archive member {info.filename!r}: larger than the {info.file_size} bytes it "
+                        "declares (or over the cap)",
+                        field="archive",
+                    )
+                chunks.append(chunk)
+    except (zipfile.BadZipFile, OSError, EOFError, RuntimeError, zlib.error) as exc:
+        raise InvalidInput(
+            f"archive member {info.filename!r}: cannot be read ({exc})", field="archive"
+        ) from exc
+    return b"".join(chunks)

@@ -9,23 +9,20 @@ Layout of one session (names are checked against :data:`RELPATH_PATTERN`; user t
     sessions/<id>/recording.rrd           the Rerun recording (studio.store.record)
 
 Every write goes through :func:`studio.store.files.atomic_write`, so a crash leaves either the old file or
-the new
-one, never half of one; archives are packed and checked by :mod:`studio.store.archive`. Files in an archive
-or on
-disk are validated when read; a bad file raises :class:`InvalidInput` naming it and nothing is overwritten.
+the new one, never half of one; archives are packed and checked by :mod:`studio.store.archive`. Files in an
+archive or on disk are validated when read; a bad file raises :class:`InvalidInput` naming it and nothing is
+overwritten. What a crash leaves (``.deleted-*``, ``.import-*`` directories, ``.tmp-*`` files) is removed
+when the store opens.
 """
 
 from __future__ import annotations
 
 import builtins
-import io
-import json
 import os
 import re
 import secrets
 import shutil
 import time
-import zipfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -34,14 +31,33 @@ import numpy as np
 
 from studio.exceptions import InvalidInput, NotFound
 from studio.store.archive import ARCHIVE_SUFFIXES, install_directory, pack_archive, read_archive
+from studio.store.codec import (
+    MIGRATIONS,
+    SCHEMA_VERSION,
+    decode_array_bundle,
+    dumps_json,
+    encode_array_bundle,
+    loads_json,
+    migrate,
+)
 from studio.store.files import RELPATH_PATTERN, atomic_write, check_relpath, fsync_dir
+from studio.store.upkeep import KEY_FILE, folder_key, remove_leftovers
 
-SCHEMA_VERSION = 1
+__all__ = [
+    "MIGRATIONS",
+    "SCHEMA_VERSION",
+    "SESSION_FILE",
+    "Store",
+    "atomic_write",
+    "check_id",
+    "check_relpath",
+    "default_root",
+    "dumps_json",
+    "loads_json",
+]
+
 SESSION_FILE = "session.json"
 ID_PATTERN = re.compile(r"[0-9a-f]{12}")
-META_KEY = "__meta__"
-MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {}
-"""``MIGRATIONS[v]`` upgrades a session.json of version ``v`` to ``v + 1`` (none yet: 1 is the first)."""
 
 
 def default_root() -> Path:
@@ -56,47 +72,6 @@ def check_id(session_id: object) -> str:
     return session_id
 
 
-def _reject_constant(name: str) -> None:
-    raise ValueError(f"{name} is not a finite number")
-
-
-def dumps_json(obj: Any, name: str) -> bytes:
-    """Serialise ``obj`` to JSON bytes; NaN, infinity and non-JSON types raise :class:`InvalidInput`."""
-    try:
-        return json.dumps(obj, allow_nan=False, indent=1, sort_keys=True).encode()
-    except (TypeError, ValueError) as exc:
-        raise InvalidInput(f"{name}: cannot be written as JSON ({exc})", field=name) from exc
-
-
-def loads_json(data: bytes, name: str) -> Any:
-    """Parse JSON bytes; a syntax error or NaN/Infinity raises :class:`InvalidInput` naming ``name``."""
-    try:
-        return json.loads(data.decode("utf-8"), parse_constant=_reject_constant)
-    except (UnicodeDecodeError, ValueError) as exc:
-        raise InvalidInput(f"{name}: not valid JSON ({exc})", field=name) from exc
-
-
-def check_arrays(arrays: Mapping[str, Any], name: str, max_elements: int) -> dict[str, np.ndarray]:
-    """Return ``arrays`` as numpy arrays after checking names, dtypes, finiteness and size."""
-    out: dict[str, np.ndarray] = {}
-    for key, value in arrays.items():
-        if not isinstance(key, str) or not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_:.-]{0,63}", key):
-            raise InvalidInput(f"{name}: array name {str(key)[:40]!r} is not accepted", field=name)
-        a = np.asarray(value)
-        if a.dtype.kind not in "biufU":
-            raise InvalidInput(f"{name}: array {key!r} has dtype {a.dtype}; numbers, bool or str", field=name)
-        if a.size > max_elements:
-            raise InvalidInput(
-                f"{name}: array {key!r} has {a.size} elements, at most {max_elements}", field=name
-            )
-        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
-            raise InvalidInput(f"{name}: array {key!r} has NaN or infinite values", field=name)
-        out[key] = a
-    return out
-
-
-KEY_FILE = ".studio-key"
-"""The folder's key (:meth:`Store.key`)."""
 
 
 class Store:
@@ -124,29 +99,15 @@ class Store:
     ) -> None:
         self.root = Path(root) if root is not None else default_root()
         self.root.mkdir(parents=True, exist_ok=True)
-        for trash in self.root.glob(".deleted-*"):  # Left by a crash during delete().
-            shutil.rmtree(trash, ignore_errors=True)
+        remove_leftovers(self.root)
         self.max_file_bytes = max_file_bytes
         self.max_archive_bytes = max_archive_bytes
         self.max_array_elements = max_array_elements
 
     def key(self) -> bytes:
-        """A random key kept in the folder (``.studio-key``, created on first use, readable by its owner
-        only): the studio signs its watch links with it, so they survive a restart."""
-        path = self.root / KEY_FILE
-        if not path.is_file():
-            try:
-                with open(path, "xb") as f:  # the first caller writes it; a concurrent one reads it
-                    os.chmod(path, 0o600)
-                    f.write(secrets.token_bytes(32))
-                    f.flush()
-                    os.fsync(f.fileno())
-            except FileExistsError:
-                pass
-        key = path.read_bytes()
-        if len(key) != 32:
-            raise InvalidInput(f"{path}: expected a 32-byte key; delete it to make a new one", field="key")
-        return key
+        """A random key kept in the folder (:func:`studio.store.upkeep.folder_key`): the studio signs its
+        watch links with it, so they survive a restart."""
+        return folder_key(self.root / KEY_FILE)
 
     # --- sessions -------------------------------------------------------------------------------------------
     def create(self, meta: Mapping[str, Any]) -> str:
@@ -265,14 +226,7 @@ class Store:
         are replaced together. Arrays must be numeric, bool or str, finite and within the size cap.
         """
         path = self._writable(session_id, relpath, ".npz")
-        checked = check_arrays(arrays, relpath, self.max_array_elements)
-        if META_KEY in arrays:
-            raise InvalidInput(f"{relpath}: array name {META_KEY!r} is reserved", field=relpath)
-        buffer = io.BytesIO()
-        np.savez_compressed(
-            buffer, **checked, **{META_KEY: np.array(dumps_json(dict(meta), relpath).decode())}
-        )
-        self._write_capped(path, buffer.getvalue(), relpath)
+        self._write_capped(path, encode_array_bundle(arrays, meta, relpath, self.max_array_elements), relpath)
 
     def load_array_bundle(
         self, session_id: str, relpath: str
@@ -283,29 +237,14 @@ class Store:
     def parse_array_bundle(
         self, data: bytes, name: str, *, require_meta: bool = True
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """Validate and decode the bytes of an .npz (no pickle; finite; size-capped): ``(arrays, meta)``.
-
-        With ``require_meta=False`` a plain .npz (no ``__meta__``) is accepted and its meta is ``{}``.
-        """
-        try:
-            with zipfile.ZipFile(io.BytesIO(data)) as z:
-                if sum(i.file_size for i in z.infolist()) > self.max_file_bytes:
-                    raise InvalidInput(f"{name}: arrays larger than {self.max_file_bytes} bytes", field=name)
-            with np.load(io.BytesIO(data), allow_pickle=False) as npz:
-                raw = {key: npz[key] for key in npz.files}
-        except InvalidInput:
-            raise
-        except Exception as exc:  # np.load raises many types (ValueError, BadZipFile, EOFError, OSError).
-            raise InvalidInput(f"{name}: not a valid array bundle ({exc})", field=name) from exc
-        meta_array = raw.pop(META_KEY, None)
-        if meta_array is None and not require_meta:
-            return check_arrays(raw, name, self.max_array_elements), {}
-        if meta_array is None or meta_array.dtype.kind != "U" or meta_array.ndim != 0:
-            raise InvalidInput(f"{name}: array bundle has no {META_KEY} metadata", field=name)
-        meta = loads_json(str(meta_array).encode(), name)
-        if not isinstance(meta, dict):
-            raise InvalidInput(f"{name}: metadata must be a JSON object", field=name)
-        return check_arrays(raw, name, self.max_array_elements), meta
+        """:func:`studio.store.codec.decode_array_bundle` under this store's caps."""
+        return decode_array_bundle(
+            data,
+            name,
+            max_bytes=self.max_file_bytes,
+            max_elements=self.max_array_elements,
+            require_meta=require_meta,
+        )
 
     def delete_file(self, session_id: str, relpath: str) -> None:
         """Remove one file of a session; :class:`NotFound` if it is not there."""
@@ -333,13 +272,14 @@ class Store:
             }
         )
 
-    def import_archive(self, data: bytes) -> str:
+    def import_archive(
+        self, data: bytes, check: Callable[[dict[str, Any], builtins.list[str]], None] | None = None
+    ) -> str:
         """Validate an archive made by :meth:`export` and store it as a new session; return the new id.
 
         Checked: the archive itself as :func:`studio.store.archive.read_archive` says, every JSON parses,
-        every
-        .npz loads without pickle with finite arrays, and session.json has a known schema version. On any
-        failure nothing is written.
+        every .npz loads without pickle with finite arrays, session.json has a known schema version, and
+        ``check(meta, member names)`` (the session's own checks) passes. On any failure nothing is written.
         """
         members = read_archive(
             data, SESSION_FILE, max_file_bytes=self.max_file_bytes, max_archive_bytes=self.max_archive_bytes
@@ -350,27 +290,9 @@ class Store:
                 loads_json(content, f"archive member {name}")
             else:
                 self.parse_array_bundle(content, f"archive member {name}", require_meta=False)
+        if check is not None:
+            check(meta, sorted(members))
         session_id = secrets.token_hex(6)
         meta = {**meta, "imported_from": meta.get("id"), "id": session_id, "updated": time.time()}
         install_directory(self.root / session_id, {**members, SESSION_FILE: dumps_json(meta, SESSION_FILE)})
         return session_id
-
-
-def migrate(meta: Any, name: str) -> dict[str, Any]:
-    """Bring a session.json to :data:`SCHEMA_VERSION` through :data:`MIGRATIONS`; refuse unknown versions."""
-    if not isinstance(meta, dict):
-        raise InvalidInput(f"{name}: must be a JSON object", field=name)
-    version = meta.get("schema_version")
-    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
-        raise InvalidInput(
-            f"{name}: schema_version {version!r} is not a version (1..{SCHEMA_VERSION})", field=name
-        )
-    if version > SCHEMA_VERSION:
-        raise InvalidInput(
-            f"{name}: schema_version {version} is from a newer studio (this one reads 1..{SCHEMA_VERSION})",
-            field=name,
-        )
-    while version < SCHEMA_VERSION:
-        meta = {**MIGRATIONS[version](meta), "schema_version": version + 1}
-        version += 1
-    return meta
