@@ -237,7 +237,8 @@ def test_relearning_job_emits_trials_succeeds_and_refuses_a_second(manager: Sess
     trials = [i for kind, i in seen if kind == "trial"]
     assert trials == list(range(len(final["trials"]))) and seen[-1][0] == "job_done"
     on_disk = manager.store.load_json(s.id, f"runs/{job['id']}.json")
-    assert on_disk["status"] == "done" and len(on_disk["trials"]) == len(trials)
+    trials_on_disk = manager.store.load_json_lines(s.id, f"runs/{job['id']}-trials.jsonl")
+    assert on_disk["status"] == "done" and len(trials_on_disk) == len(trials)
     manager.rollout.relearning_problem = lambda **kwargs: ReachProblem(delay=0.05)
     slow = s.start_relearning("cmaes", budget=500, seed=0, stop_on_success=False)
     with pytest.raises(Conflict):
@@ -303,8 +304,8 @@ def test_a_job_running_when_the_process_dies_is_reported_interrupted(tmp_path: P
     )
     try:
         job_id = child.stdout.readline().strip()
-        runs = tmp_path / s.id / "runs" / f"{job_id}.json"
-        wait_for(lambda: runs.is_file() and '"index": 2' in runs.read_text())
+        runs = tmp_path / s.id / "runs" / f"{job_id}-trials.jsonl"
+        wait_for(lambda: runs.is_file() and '"index":2' in runs.read_text().replace(" ", ""))
     finally:
         os.kill(child.pid, signal.SIGKILL)
         child.wait()

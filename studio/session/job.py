@@ -3,8 +3,9 @@
 Every session command emits an :class:`Event` to its subscribers (the API's event stream, the browser
 studio, the Rerun recorder). A :class:`RelearningJob` runs :func:`studio.learn.improve.registry.run` (NAC,
 Taguchi or CMA-ES, thesis 4.5, 4.7) in its own worker thread, builds its relearning problem in that thread
-(so any simulation it needs is owned by it), writes ``runs/<job>.json`` after every trial, and can be
-cancelled, keeping the best trial so far.
+(so any simulation it needs is owned by it), appends every trial to ``runs/<job>-trials.jsonl`` and
+rewrites the small ``runs/<job>.json`` (status, best trial) after it, so the cost of a trial does not grow
+with the run, and can be cancelled, keeping the best trial so far.
 
 The methods that need the simulated arm ("ds", "potential-field", "learned-ds" reproductions and the
 relearning problem of the box task with obstacles) come from :mod:`studio.arm.rollout` through
@@ -18,7 +19,6 @@ import logging
 import threading
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
 from types import ModuleType
 from typing import Any
 
@@ -27,70 +27,13 @@ import numpy as np
 from studio.exceptions import StudioError
 from studio.learn.improve.base import RelearningProblem, Trial
 from studio.learn.improve.registry import run
-from studio.store.record import Recorder
+from studio.session.events import Event as Event
+from studio.session.events import EventBus as EventBus
+from studio.session.events import record_event as record_event
 
 _log = logging.getLogger(__name__)
 ROLLOUT_MODULE = "studio.arm.rollout"
 JOB_STATES = ("running", "done", "cancelled", "failed", "interrupted")
-
-
-@dataclass(frozen=True)
-class Event:
-    """Something that happened in a session.
-
-    Attributes
-    ----------
-    kind : str
-        ``session_configured``, ``scene_changed``, ``demonstration_recorded``, ``demonstration_deleted``,
-        ``recording_started``, ``model_trained``, ``reproduction``, ``job_started``, ``trial``, ``job_done``.
-    session : str
-        Session id.
-    data : dict
-        JSON-safe payload (what the API's event stream sends).
-    arrays : mapping of str to ndarray
-        Trajectories for the 3-D view and the recorder (not sent over the event stream).
-    time : float
-        Wall clock [s since the epoch].
-    """
-
-    kind: str
-    session: str
-    data: dict[str, Any]
-    arrays: Mapping[str, np.ndarray] = field(default_factory=dict)
-    time: float = field(default_factory=time.time)
-
-
-Subscriber = Callable[[Event], None]
-
-
-class EventBus:
-    """Callbacks called, in subscription order, with every event; a failing callback is logged and kept."""
-
-    def __init__(self) -> None:
-        self._subscribers: list[Subscriber] = []
-        self._lock = threading.Lock()
-
-    def subscribe(self, callback: Subscriber) -> Callable[[], None]:
-        """Add ``callback``; return a function that removes it."""
-        with self._lock:
-            self._subscribers.append(callback)
-
-        def unsubscribe() -> None:
-            with self._lock:
-                if callback in self._subscribers:
-                    self._subscribers.remove(callback)
-
-        return unsubscribe
-
-    def emit(self, event: Event) -> None:
-        """Call every subscriber with ``event`` (from the calling thread; they must not block)."""
-        with self._lock:
-            subscribers = list(self._subscribers)
-        for callback in subscribers:
-            try:
-                callback(event)
-            except Exception:
-                _log.exception("event subscriber failed on %s", event.kind)
 
 
 class RolloutAdapter:
@@ -150,7 +93,10 @@ class RelearningJob:
     make_problem : callable
         Builds the :class:`RelearningProblem`; called in the worker thread.
     save : callable
-        ``save(state)`` writes the job's state (a JSON-safe dict) to disk; called after every trial.
+        ``save(state)`` writes the job's state without its trials (a JSON-safe dict) to disk; called at the
+        start, after every trial and at the end.
+    append : callable
+        ``append(trial)`` adds one trial (a JSON-safe dict) to the job's trials on disk, before ``save``.
     emit : callable
         ``emit(kind, data, arrays)`` sends an event (``job_started``, ``trial``, ``job_done``).
     hand_path : callable
@@ -168,6 +114,7 @@ class RelearningJob:
         seed: int,
         make_problem: Callable[[], RelearningProblem],
         save: Callable[[dict[str, Any]], None],
+        append: Callable[[dict[str, Any]], None],
         emit: Callable[[str, dict[str, Any], Mapping[str, np.ndarray]], None],
         hand_path: Callable[[np.ndarray], np.ndarray],
         options: Mapping[str, Any],
@@ -176,6 +123,7 @@ class RelearningJob:
         self._lock = threading.Lock()
         self._interrupting = False
         self._make_problem, self._save, self._emit, self._hand_path = make_problem, save, emit, hand_path
+        self._append = append
         self.state: dict[str, Any] = {
             "id": job_id,
             "method": method,
@@ -201,7 +149,7 @@ class RelearningJob:
 
     def start(self) -> None:
         """Write the job to disk, announce it and start the worker."""
-        self._save(self.snapshot())
+        self._save(self.header())
         self._emit("job_started", self.public(), {})
         self._thread.start()
 
@@ -209,6 +157,11 @@ class RelearningJob:
         """A copy of the full state (what is on disk)."""
         with self._lock:
             return {**self.state, "trials": list(self.state["trials"])}
+
+    def header(self) -> dict[str, Any]:
+        """The state without its trials (``runs/<job>.json``; the trials are appended apart)."""
+        with self._lock:
+            return {**{k: v for k, v in self.state.items() if k != "trials"}, "trials_file": True}
 
     def public(self) -> dict[str, Any]:
         """The state without the best trajectory."""
@@ -251,7 +204,8 @@ class RelearningJob:
                     success=entry["success"],
                     best_hand_path=path.tolist(),
                 )
-        self._save(self.snapshot())
+        self._append(entry)
+        self._save(self.header())
         self._emit("trial", {"job": self.id, **entry}, {"hand_path": path})
 
     def _work(self) -> None:
@@ -280,47 +234,6 @@ class RelearningJob:
         with self._lock:
             self.state.update(status=status, reason=reason, error=error, finished=time.time())
         try:
-            self._save(self.snapshot())
+            self._save(self.header())
         finally:
             self._emit("job_done", self.public(), {})
-
-
-def record_event(recorder: Recorder, event: Event) -> None:
-    """Log ``event`` in the session's Rerun recording (a subscriber of every session)."""
-    data, arrays = event.data, event.arrays
-    if event.kind != "trial":
-        recorder.log_command(f"{event.kind}: {_brief(data)}")
-    if event.kind == "scene_changed":
-        recorder.log_scene(data["objects"])
-    elif event.kind == "demonstration_recorded":
-        recorder.log_demonstration(
-            data["index"], arrays["t"], data["joint_names"], arrays["joint_angles"], arrays["hand_path"]
-        )
-    elif event.kind == "model_trained":
-        for frame in (key.removesuffix("/means") for key in arrays if key.endswith("/means")):
-            recorder.log_gmm(frame, arrays[f"{frame}/means"], arrays[f"{frame}/covariances"])
-            recorder.log_gmr(frame, arrays["t"], arrays[f"{frame}/gmr_mean"], arrays[f"{frame}/gmr_cov"])
-    elif event.kind == "reproduction":
-        recorder.log_reproduction(
-            f"{data['id']}-{data['method']}",
-            arrays["t"],
-            arrays["simulated_hand_path"],
-            arrays["joint_angles"],
-            data["success"],
-            data["H"],
-            data["joint_names"],
-        )
-    elif event.kind == "trial":
-        recorder.log_trial(data["job"], data["index"], data["reward"], data["success"], arrays["hand_path"])
-
-
-def _brief(data: Mapping[str, Any]) -> str:
-    keys = ("id", "index", "method", "status", "reason", "success", "H", "best_reward", "trials")
-    parts = []
-    for key in keys:
-        value = data.get(key)
-        if isinstance(value, list):
-            value = len(value)
-        if value is not None:
-            parts.append(f"{key}={value:.4g}" if isinstance(value, float) else f"{key}={value}")
-    return ", ".join(parts)

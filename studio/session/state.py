@@ -7,8 +7,8 @@ Nothing is half-applied: new files are written first and ``session.json``, which
 
 Threads: a per-session re-entrant lock serialises every command, and with it every use of the session's
 :class:`~studio.sim.world.World`: the thread holding the lock owns the simulation. A relearning job runs in
-its
-own worker thread on a problem it builds there, so the session answers while it runs.
+its own worker thread on a problem it builds there, so the session answers while it runs. Reads of the
+summary never wait for a command: they answer the snapshot taken after the last change (:meth:`summary`).
 
 Files of a session (under ``sessions/<id>/``): ``session.json``, ``demonstrations/<k>.npz``, ``model.json``,
 ``reproductions/<r>.npz``, ``runs/<job>.json``, ``recording.rrd`` (see :mod:`studio.store.folder`).
@@ -34,6 +34,7 @@ from studio.session.files import (
 )
 from studio.session.job import Event, EventBus, RolloutAdapter, record_event
 from studio.session.jobs import SessionJobs
+from studio.session.records import check_session_record
 from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.scene import Scene, place
 from studio.sim.world import World
@@ -50,6 +51,8 @@ IMITATOR_METHODS = ("gamma-ik", "constraint-ik")
 RELEARNING_METHODS = ("nac", "taguchi", "cmaes")
 MAX_REPRODUCTIONS = 50
 """Reproductions kept per session (the oldest are removed)."""
+JOB_WORKER_EVENTS = ("trial", "job_done")
+"""Events a relearning job's worker emits, without the session's lock."""
 DRAG_STEP = 0.05
 """Simulated time a drag target advances the arm by default [s] (the browser sends targets at 20 Hz)."""
 
@@ -66,7 +69,7 @@ class SessionState:
         self.rollout = rollout if rollout is not None else RolloutAdapter()
         self._lock = threading.RLock()
         self.events = EventBus()
-        meta = store.load_meta(session_id)
+        meta = check_session_record(store.load_meta(session_id), f"{session_id}/session.json")
         try:
             self.robot, self.arm, self.task = meta["robot"], meta["arm"], meta.get("task")
             check_choice(self.robot, ROBOTS, "robot")
@@ -94,6 +97,7 @@ class SessionState:
         self._recording, self._recording_since = False, 0.0
         self.recorder = Recorder(store.path_of(session_id, "recording.rrd"), session_id, enabled=recording)
         self.events.subscribe(lambda event: record_event(self.recorder, event))
+        self._snapshot = self._summary_now()
 
     # --- state -----------------------------------------------------------------------------------------
     def _meta(self) -> dict[str, Any]:
@@ -116,6 +120,8 @@ class SessionState:
         self.store.save_meta(self.id, self._meta())
 
     def _emit(self, kind: str, data: dict[str, Any], arrays: Mapping[str, np.ndarray] | None = None) -> None:
+        if kind not in JOB_WORKER_EVENTS:  # a command's event: it holds the lock, the state is whole
+            self._snapshot = self._summary_now()
         self.events.emit(Event(kind, self.id, data, dict(arrays or {})))
 
     def subscribe(self, callback: Callable[[Event], None]) -> Callable[[], None]:
@@ -134,7 +140,21 @@ class SessionState:
         return self._lock
 
     def summary(self) -> dict[str, Any]:
-        """Robot, arm, task, scene, counts, model summary and jobs."""
+        """Robot, arm, task, scene, counts, model summary and jobs, without waiting for a running command:
+        while one holds the lock, the snapshot taken at its last change (jobs are always current)."""
+        if self._lock.acquire(blocking=False):
+            try:
+                self._snapshot = self._summary_now()
+            finally:
+                self._lock.release()
+        return {**self._snapshot, "jobs": self.jobs.list()}
+
+    def busy(self) -> bool:
+        """True while a demonstration is being recorded, a job runs or someone (a browser) follows the
+        session's events: the manager keeps such a session open."""
+        return self._recording or self.jobs.any_running() or self.events.count() > 1
+
+    def _summary_now(self) -> dict[str, Any]:
         with self._lock:
             return {
                 "id": self.id,
@@ -147,7 +167,6 @@ class SessionState:
                 "recording": self._recording,
                 "model": self.model_info,
                 "reproductions": len(self.reproductions),
-                "jobs": self.jobs.list(),
                 "record_each_drag": self.record_each_drag,
             }
 

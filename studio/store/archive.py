@@ -19,7 +19,7 @@ from pathlib import Path
 from studio.exceptions import InvalidInput
 from studio.store.files import atomic_write, check_relpath, fsync_dir
 
-ARCHIVE_SUFFIXES = (".json", ".npz")
+ARCHIVE_SUFFIXES = (".json", ".jsonl", ".npz")
 MAX_MEMBERS = 2000
 """Most members an archive may hold (a session of 1000 demonstrations, its reproductions and runs)."""
 CHUNK = 1 << 16
@@ -67,7 +67,9 @@ def read_archive(
                 raise InvalidInput(f"archive member {name[:80]!r}: links and directories are refused")
             check_relpath(name)
             if not name.endswith(ARCHIVE_SUFFIXES) or name in members:
-                raise InvalidInput(f"archive member {name!r}: only unique .json and .npz files are accepted")
+                raise InvalidInput(
+                    f"archive member {name!r}: only unique .json, .jsonl and .npz files are accepted"
+                )
             total += info.file_size
             if info.file_size > max_file_bytes or total > max_archive_bytes:
                 raise InvalidInput(

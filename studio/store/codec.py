@@ -59,6 +59,12 @@ def check_arrays(arrays: Mapping[str, Any], name: str, max_elements: int) -> dic
     return out
 
 
+def loads_json_lines(data: bytes, name: str) -> list[Any]:
+    """Parse JSON lines; an unfinished last line (no newline: a crash while appending) is left out."""
+    lines = data.split(b"\n")
+    return [loads_json(line, f"{name} line {k + 1}") for k, line in enumerate(lines[:-1]) if line.strip()]
+
+
 def encode_array_bundle(
     arrays: Mapping[str, Any], meta: Mapping[str, Any], name: str, max_elements: int
 ) -> bytes:

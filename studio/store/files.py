@@ -12,20 +12,22 @@ from typing import IO
 
 from studio.exceptions import InvalidInput
 
-RELPATH_PATTERN = re.compile(r"(?:[a-z][a-z0-9_-]{0,31}/)?[A-Za-z0-9][A-Za-z0-9_-]{0,63}\.(?:json|npz|rrd)")
+RELPATH_PATTERN = re.compile(
+    r"(?:[a-z][a-z0-9_-]{0,31}/)?[A-Za-z0-9][A-Za-z0-9_-]{0,63}\.(?:json|jsonl|npz|rrd)"
+)
 
 
 def check_relpath(relpath: object) -> str:
     """Return ``relpath`` if it names a session file allowed by :data:`RELPATH_PATTERN`, else raise.
 
     Accepted: ``name.ext`` or ``dir/name.ext`` with ``dir`` lowercase ``[a-z][a-z0-9_-]*``, ``name`` of
-    letters, digits, ``_`` and ``-`` (not starting with either), ``ext`` in json, npz, rrd. No ``..``, no
-    absolute path, no backslash, no hidden file.
+    letters, digits, ``_`` and ``-`` (not starting with either), ``ext`` in json, jsonl, npz, rrd. No
+    ``..``, no absolute path, no backslash, no hidden file.
     """
     if not isinstance(relpath, str) or not RELPATH_PATTERN.fullmatch(relpath):
         raise InvalidInput(
             f"file name {str(relpath)[:80]!r} is not accepted: use 'name.ext' or 'dir/name.ext' with "
-            "letters, digits, '_' or '-' and ext in json, npz, rrd",
+            "letters, digits, '_' or '-' and ext in json, jsonl, npz, rrd",
             field="relpath",
         )
     return relpath
@@ -48,6 +50,20 @@ def atomic_write(path: Path, write: Callable[[IO[bytes]], None]) -> None:
         Path(tmp).unlink(missing_ok=True)
         raise
     fsync_dir(path.parent)
+
+
+def append_line(path: Path, line: bytes) -> None:
+    """Append ``line`` and a newline to ``path`` (created if missing) and fsync: the cost of one append does
+    not grow with the file. A crash mid-append leaves at most an unfinished last line, which readers skip."""
+    new = not path.exists()
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        os.write(fd, line + b"\n")
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+    if new:
+        fsync_dir(path.parent)
 
 
 def fsync_dir(directory: Path) -> None:

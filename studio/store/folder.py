@@ -31,30 +31,14 @@ import numpy as np
 
 from studio.exceptions import InvalidInput, NotFound
 from studio.store.archive import ARCHIVE_SUFFIXES, install_directory, pack_archive, read_archive
-from studio.store.codec import (
-    MIGRATIONS,
-    SCHEMA_VERSION,
-    decode_array_bundle,
-    dumps_json,
-    encode_array_bundle,
-    loads_json,
-    migrate,
-)
-from studio.store.files import RELPATH_PATTERN, atomic_write, check_relpath, fsync_dir
+from studio.store.codec import MIGRATIONS as MIGRATIONS
+from studio.store.codec import SCHEMA_VERSION as SCHEMA_VERSION
+from studio.store.codec import decode_array_bundle, dumps_json, encode_array_bundle, loads_json_lines, migrate
+from studio.store.codec import loads_json as loads_json
+from studio.store.files import RELPATH_PATTERN, append_line, fsync_dir
+from studio.store.files import atomic_write as atomic_write
+from studio.store.files import check_relpath as check_relpath
 from studio.store.upkeep import KEY_FILE, folder_key, remove_leftovers
-
-__all__ = [
-    "MIGRATIONS",
-    "SCHEMA_VERSION",
-    "SESSION_FILE",
-    "Store",
-    "atomic_write",
-    "check_id",
-    "check_relpath",
-    "default_root",
-    "dumps_json",
-    "loads_json",
-]
 
 SESSION_FILE = "session.json"
 ID_PATTERN = re.compile(r"[0-9a-f]{12}")
@@ -213,6 +197,15 @@ class Store:
             raise InvalidInput(f"{name}: {len(data)} bytes, at most {self.max_file_bytes}", field=name)
         atomic_write(path, lambda f: f.write(data))
 
+    def append_json_line(self, session_id: str, relpath: str, obj: Any) -> None:
+        """Append ``obj`` as one JSON line to ``relpath`` (a ``.jsonl`` name), on disk before it returns."""
+        path = self._writable(session_id, relpath, ".jsonl")
+        append_line(path, dumps_json(obj, relpath).replace(b"\n", b""))
+
+    def load_json_lines(self, session_id: str, relpath: str) -> builtins.list[Any]:
+        """The JSON lines of ``relpath``; an unfinished last line (a crash while appending) is left out."""
+        return loads_json_lines(self._read(session_id, relpath), f"{session_id}/{relpath}")
+
     def load_json(self, session_id: str, relpath: str) -> Any:
         """Read the JSON file ``relpath``; :class:`NotFound` if absent, :class:`InvalidInput` if corrupted."""
         return loads_json(self._read(session_id, relpath), f"{session_id}/{relpath}")
@@ -288,6 +281,8 @@ class Store:
         for name, content in members.items():
             if name.endswith(".json"):
                 loads_json(content, f"archive member {name}")
+            elif name.endswith(".jsonl"):
+                loads_json_lines(content, f"archive member {name}")
             else:
                 self.parse_array_bundle(content, f"archive member {name}", require_meta=False)
         if check is not None:

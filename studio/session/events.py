@@ -1,0 +1,122 @@
+"""Events of a session: what every command emits to its subscribers (the API's event stream, the browser
+studio, the Rerun recorder), and how an event is drawn in the session's recording."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from studio.store.record import Recorder
+
+_log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something that happened in a session.
+
+    Attributes
+    ----------
+    kind : str
+        ``session_configured``, ``scene_changed``, ``demonstration_recorded``, ``demonstration_deleted``,
+        ``recording_started``, ``model_trained``, ``reproduction``, ``job_started``, ``trial``, ``job_done``.
+    session : str
+        Session id.
+    data : dict
+        JSON-safe payload (what the API's event stream sends).
+    arrays : mapping of str to ndarray
+        Trajectories for the 3-D view and the recorder (not sent over the event stream).
+    time : float
+        Wall clock [s since the epoch].
+    """
+
+    kind: str
+    session: str
+    data: dict[str, Any]
+    arrays: Mapping[str, np.ndarray] = field(default_factory=dict)
+    time: float = field(default_factory=time.time)
+
+
+Subscriber = Callable[[Event], None]
+
+
+class EventBus:
+    """Callbacks called, in subscription order, with every event; a failing callback is logged and kept."""
+
+    def __init__(self) -> None:
+        self._subscribers: list[Subscriber] = []
+        self._lock = threading.Lock()
+
+    def subscribe(self, callback: Subscriber) -> Callable[[], None]:
+        """Add ``callback``; return a function that removes it."""
+        with self._lock:
+            self._subscribers.append(callback)
+
+        def unsubscribe() -> None:
+            with self._lock:
+                if callback in self._subscribers:
+                    self._subscribers.remove(callback)
+
+        return unsubscribe
+
+    def count(self) -> int:
+        """How many callbacks are subscribed."""
+        with self._lock:
+            return len(self._subscribers)
+
+    def emit(self, event: Event) -> None:
+        """Call every subscriber with ``event`` (from the calling thread; they must not block)."""
+        with self._lock:
+            subscribers = list(self._subscribers)
+        for callback in subscribers:
+            try:
+                callback(event)
+            except Exception:
+                _log.exception("event subscriber failed on %s", event.kind)
+
+
+def record_event(recorder: Recorder, event: Event) -> None:
+    """Log ``event`` in the session's Rerun recording (a subscriber of every session)."""
+    data, arrays = event.data, event.arrays
+    if event.kind != "trial":
+        recorder.log_command(f"{event.kind}: {_brief(data)}")
+    if event.kind == "scene_changed":
+        recorder.log_scene(data["objects"])
+    elif event.kind == "demonstration_recorded":
+        recorder.log_demonstration(
+            data["index"], arrays["t"], data["joint_names"], arrays["joint_angles"], arrays["hand_path"]
+        )
+    elif event.kind == "model_trained":
+        for frame in (key.removesuffix("/means") for key in arrays if key.endswith("/means")):
+            recorder.log_gmm(frame, arrays[f"{frame}/means"], arrays[f"{frame}/covariances"])
+            recorder.log_gmr(frame, arrays["t"], arrays[f"{frame}/gmr_mean"], arrays[f"{frame}/gmr_cov"])
+    elif event.kind == "reproduction":
+        recorder.log_reproduction(
+            f"{data['id']}-{data['method']}",
+            arrays["t"],
+            arrays["simulated_hand_path"],
+            arrays["joint_angles"],
+            data["success"],
+            data["H"],
+            data["joint_names"],
+        )
+    elif event.kind == "trial":
+        recorder.log_trial(data["job"], data["index"], data["reward"], data["success"], arrays["hand_path"])
+
+
+def _brief(data: Mapping[str, Any]) -> str:
+    keys = ("id", "index", "method", "status", "reason", "success", "H", "best_reward", "trials")
+    parts = []
+    for key in keys:
+        value = data.get(key)
+        if isinstance(value, list):
+            value = len(value)
+        if value is not None:
+            parts.append(f"{key}={value:.4g}" if isinstance(value, float) else f"{key}={value}")
+    return ", ".join(parts)
