@@ -138,3 +138,63 @@ def test_forgetting_keeps_part_of_the_statistics() -> None:
     evaluations = [t for t in result.history if not t.exploratory]
     assert len(evaluations) == 1 + (400 - 1) // 9  # an update and its evaluation every 8 episodes
     assert result.best_reward > evaluations[0].reward + 0.5
+
+
+def test_explore_batch_equals_explore_one_by_one() -> None:
+    from studio.learn.improve.policy import toy_reaching_problem
+
+    problem = toy_reaching_problem(n_components=3)
+    theta = problem.initial_parameters()
+    batch = problem.explore_batch(theta, 4, np.random.default_rng(5))
+    rng = np.random.default_rng(5)
+    for rollout, psi in batch:
+        single, single_psi = problem.explore(theta, rng)
+        assert rollout.reward == pytest.approx(single.reward, abs=1e-9)
+        np.testing.assert_allclose(psi, single_psi)
+
+
+def test_one_regression_per_component_equals_separate_regressions() -> None:
+    from studio.learn.improve.nac import _regression
+
+    rng = np.random.default_rng(0)
+    psis, rewards = rng.normal(size=(40, 6)), rng.normal(size=40)
+    phi = np.column_stack([psis, np.ones(40)])
+    w = _regression(phi.T @ phi, phi.T @ rewards, 1e-8, blocks=3)
+    for k in range(3):
+        alone, _ = enac_gradient(psis[:, 2 * k : 2 * k + 2], rewards)
+        np.testing.assert_allclose(w[2 * k : 2 * k + 2], alone, atol=1e-9)
+    np.testing.assert_allclose(
+        _regression(phi.T @ phi, phi.T @ rewards, 1e-8, 1), enac_gradient(psis, rewards)[0]
+    )
+
+
+def test_per_component_updates_after_fewer_episodes() -> None:
+    problem = Bowl(np.array([1.0, -0.5, 0.5, 0.2]))
+    whole = run("nac", problem, 40, seed=1, max_episodes=100, window=1, angle_tolerance=180.0)
+    split = run(
+        "nac", problem, 40, seed=1, max_episodes=100, window=1, angle_tolerance=180.0, per_component=2
+    )
+    first = [t.index for t in whole.history if not t.exploratory][1]
+    first_split = [t.index for t in split.history if not t.exploratory][1]
+    assert first == 1 + 5 + 1 and first_split == 1 + 3 + 1  # P + 1 = 5 episodes, P / K + 1 = 3 (+ one check)
+    with pytest.raises(InvalidInput, match="per_component"):
+        run("nac", problem, 10, seed=0, per_component=3)
+
+
+def test_action_exploration_of_4_12_needs_more_trials_than_taguchi_over_10_starts() -> None:
+    """The thesis's ordering of chapter 4 (fig. 4.23, final fitness 142 vs 14): on the toy stand-in of the
+    box task (modulated DS, GMR profile, reward 4.14-4.15, an obstacle on the way), eNAC exploring with the
+    noisy profile of (4.12) needs more trials to R_t than Taguchi, on average over 10 starts."""
+    from studio.learn.improve.policy import toy_reaching_problem
+
+    budget, nac, taguchi = 300, [], []
+    for i in range(10):
+        problem = toy_reaching_problem(start=(0.0, -0.04 + 0.008 * i), n_components=3)
+        a = run(
+            "nac", problem, budget, seed=i, stop="threshold", threshold=-10.0, exploration="action", batch=5
+        )
+        b = run("taguchi", problem, budget, seed=i, stop="threshold", threshold=-10.0)
+        nac.append(a.trials_to_threshold or budget)
+        taguchi.append(b.trials_to_threshold or budget)
+    assert np.mean(nac) > np.mean(taguchi)
+    assert sum(t < budget for t in taguchi) >= 5  # Taguchi reaches R_t from most starts within the budget

@@ -7,12 +7,19 @@ method, counts every rollout as a trial, calls ``on_trial`` after each, checks `
 returns the history
 and the best parameters. The first trial always uses the unmodified parameters, so no learning happens when
 the plain DS already succeeds (4.5.5).
+
+The stopping rule is a parameter (4.5.5): "reached" (the first noise-free trial that reaches the goal without
+contact), "threshold" (the first noise-free reward above R_t, 4.35) or "convergence" (the method's own test:
+4.34, 4.48, pycma's). Whatever the rule, the recorder notes the trials to each of the three, so one run to
+convergence gives all of them. A population method opens an :meth:`Recorder.iteration`; a rule that holds
+inside it ends the run only when the iteration (all its rows, Taguchi's confirmation run) is done.
 """
 
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -73,6 +80,17 @@ class ExploringProblem(RelearningProblem, Protocol):
 
 
 @runtime_checkable
+class BatchExploringProblem(ExploringProblem, Protocol):
+    """An exploring problem that rolls out several noisy episodes at once (eNAC's episodes of one update)."""
+
+    def explore_batch(
+        self, params: np.ndarray, count: int, rng: np.random.Generator
+    ) -> list[tuple[Rollout, np.ndarray]]:
+        """``count`` noisy rollouts around ``params`` and their psi, as ``count`` calls of ``explore``."""
+        ...
+
+
+@runtime_checkable
 class BatchProblem(RelearningProblem, Protocol):
     """A problem that evaluates a population at once (Taguchi's rows, CMA-ES's population)."""
 
@@ -94,9 +112,19 @@ class Trial:
     exploratory: bool = False
 
 
+STOPS: tuple[str, ...] = ("reached", "threshold", "convergence")
+"""The stopping rules of 4.5.5: the goal reached without contact, r_q > R_t (4.35), convergence."""
+
+
 @dataclass(frozen=True)
 class RelearningResult:
-    """History of a run and its best noise-free trial (a successful one if any)."""
+    """History of a run and its best noise-free trial (a successful one if any).
+
+    ``trials_to_reached``, ``trials_to_threshold`` and ``trials_to_convergence`` count the trials up to and
+    including the first noise-free trial that reached the goal, the first whose reward exceeded
+    ``threshold`` (R_t), and the end of the iteration where the method's convergence test held; None where
+    the run ended before it.
+    """
 
     history: list[Trial]
     best_params: np.ndarray
@@ -105,6 +133,11 @@ class RelearningResult:
     reason: str
     seed: int
     method: str
+    stop: str = "reached"
+    threshold: float | None = None
+    trials_to_reached: int | None = None
+    trials_to_threshold: int | None = None
+    trials_to_convergence: int | None = None
 
 
 class StopRelearning(Exception):
@@ -131,12 +164,24 @@ def check_bounds(lower: np.ndarray, upper: np.ndarray, size: int) -> tuple[np.nd
     return lower, upper
 
 
+def check_stop(stop: str, threshold: float | None) -> None:
+    """Raise :class:`InvalidInput` unless ``stop`` is one of :data:`STOPS` and R_t is finite (needed by
+    "threshold")."""
+    if stop not in STOPS:
+        raise InvalidInput(f"stop must be one of {STOPS}, got {stop!r}", field="stop")
+    if threshold is None:
+        if stop == "threshold":
+            raise InvalidInput("stop 'threshold' needs a threshold R_t (4.35)", field="threshold")
+    elif isinstance(threshold, bool) or not np.isfinite(threshold):
+        raise InvalidInput(f"threshold must be a finite reward, got {threshold!r}", field="threshold")
+
+
 class Recorder:
     """Runs the rollouts of a method, records them as trials and ends the run when a stopping rule holds.
 
-    Stopping rules (4.5.5), tested after each noise-free trial: ``stop_on_success`` (|xi_T - xi^g| < d and no
-    collision, as the problem defines success) and ``reward_threshold`` R_t (4.35); after any trial: the
-    budget; before any trial: ``cancel``.
+    The rule ``stop`` (:data:`STOPS`) is tested after each noise-free trial, at once outside an
+    :meth:`iteration` and at its end inside one; "convergence" is the method's return. The budget ends the
+    run after any trial, ``cancel`` before any trial.
     """
 
     def __init__(
@@ -147,18 +192,24 @@ class Recorder:
         *,
         on_trial: Callable[[Trial], None] | None = None,
         cancel: threading.Event | None = None,
-        stop_on_success: bool = True,
-        reward_threshold: float | None = None,
+        stop: str = "reached",
+        threshold: float | None = None,
     ) -> None:
+        check_stop(stop, threshold)
         self.problem = problem
         self.budget = budget
         self.rng = rng
         self.on_trial = on_trial
         self.cancel = cancel
-        self.stop_on_success = stop_on_success
-        self.reward_threshold = reward_threshold
+        self.stop = stop
+        self.threshold = threshold
         self.history: list[Trial] = []
         self.lower, self.upper = check_bounds(*problem.bounds(), len(problem.initial_parameters()))
+        self.trials_to_reached: int | None = None
+        self.trials_to_threshold: int | None = None
+        self.trials_to_convergence: int | None = None
+        self._pending: str | None = None
+        self._depth = 0
 
     @property
     def remaining(self) -> int:
@@ -180,12 +231,39 @@ class Recorder:
         if self.on_trial is not None:
             self.on_trial(trial)
         if not exploratory:
-            if self.stop_on_success and trial.success:
-                raise StopRelearning("success")
-            if self.reward_threshold is not None and reward > self.reward_threshold:
-                raise StopRelearning("reward threshold")
+            count = len(self.history)
+            if trial.success and self.trials_to_reached is None:
+                self.trials_to_reached = count
+                if self.stop == "reached":
+                    self._pending = "success"
+            above = self.threshold is not None and reward > self.threshold
+            if above and self.trials_to_threshold is None:
+                self.trials_to_threshold = count
+                if self.stop == "threshold":
+                    self._pending = "reward threshold"
+            if self._pending is not None and self._depth == 0:
+                raise StopRelearning(self._pending)
         if self.remaining <= 0:
             raise StopRelearning("budget")
+
+    @contextmanager
+    def iteration(self) -> Iterator[None]:
+        """One iteration of a population method (Taguchi's rows and confirmation, a CMA-ES generation): a
+        stopping rule that holds inside it ends the run when it is complete (budget and cancel still end it
+        at once)."""
+        self._depth += 1
+        try:
+            yield
+        finally:
+            self._depth -= 1
+        if self._pending is not None and self._depth == 0:
+            raise StopRelearning(self._pending)
+
+    def converged(self) -> str:
+        """Note that the method's convergence test held after the trials so far; returns "converged"."""
+        if self.trials_to_convergence is None:
+            self.trials_to_convergence = len(self.history)
+        return "converged"
 
     def evaluate(self, params: np.ndarray) -> Rollout:
         """One noise-free rollout, recorded as a trial."""
@@ -220,11 +298,13 @@ class Recorder:
 
     def result(self, reason: str, seed: int, method: str) -> RelearningResult:
         """The result: best noise-free trial, preferring successful ones, then higher reward."""
+        counts = (self.stop, self.threshold, self.trials_to_reached, self.trials_to_threshold,
+                  self.trials_to_convergence)  # fmt: skip
         candidates = [t for t in self.history if not t.exploratory]
         if not candidates:  # cancelled before the first trial
             initial = np.asarray(self.problem.initial_parameters(), dtype=float)
-            return RelearningResult(self.history, initial, -np.inf, False, reason, seed, method)
+            return RelearningResult(self.history, initial, -np.inf, False, reason, seed, method, *counts)
         best = max(candidates, key=lambda t: (t.success, t.reward))
         return RelearningResult(
-            self.history, best.params.copy(), best.reward, best.success, reason, seed, method
+            self.history, best.params.copy(), best.reward, best.success, reason, seed, method, *counts
         )

@@ -15,7 +15,7 @@ from studio.learn.rewards import fitness
 
 
 def run_cmaes(recorder: Recorder, *, sigma0: float = 0.2, popsize: int | None = None) -> str:
-    """CMA-ES generations until pycma stops or a stopping rule ends the run.
+    """CMA-ES generations until pycma stops or a stopping rule ends the run after a generation.
 
     Parameters
     ----------
@@ -47,7 +47,8 @@ def run_cmaes(recorder: Recorder, *, sigma0: float = 0.2, popsize: int | None = 
         options["popsize"] = popsize
     es = cma.CMAEvolutionStrategy(start, sigma0, options)
     while not es.stop():
-        population = np.array(es.ask())
-        rollouts = recorder.evaluate_batch(lower + population * span)
-        es.tell(list(population), [fitness(r.reward) for r in rollouts])
-    return "converged"
+        with recorder.iteration():  # a stopping rule ends the run after the whole generation
+            population = np.array(es.ask())
+            rollouts = recorder.evaluate_batch(lower + population * span)
+            es.tell(list(population), [fitness(r.reward) for r in rollouts])
+    return recorder.converged()

@@ -9,12 +9,10 @@ beta (4.32-4.33), and the new noise-free parameters are evaluated, which feeds t
 
 from __future__ import annotations
 
-from functools import partial
-
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import ExploringProblem, Recorder, Rollout
+from studio.learn.improve.base import BatchExploringProblem, BatchProblem, ExploringProblem, Recorder
 from studio.learn.improve.rprop import Rprop
 
 UPDATES: tuple[str, ...] = ("rprop", "gradient")
@@ -46,6 +44,42 @@ def reward_slope(rewards: np.ndarray) -> float:
     return float(np.polyfit(np.arange(len(rewards)), rewards, 1)[0])
 
 
+def _regression(phi_outer: np.ndarray, phi_reward: np.ndarray, ridge: float, blocks: int) -> np.ndarray:
+    """w of (4.28) from the whole statistics (``blocks`` 1), or one regression per mu_k (4.5.3: "applied
+    separately on each mu_k"), each on its own o columns of psi and the constant, when ``blocks`` is K."""
+    if blocks == 1:
+        return enac_regression(phi_outer, phi_reward, ridge)[0]
+    size = len(phi_reward) - 1
+    parts = []
+    for indices in np.split(np.arange(size), blocks):
+        chosen = np.append(indices, size)
+        parts.append(enac_regression(phi_outer[np.ix_(chosen, chosen)], phi_reward[chosen], ridge)[0])
+    return np.concatenate(parts)
+
+
+def _episodes(
+    recorder: Recorder, theta: np.ndarray, count: int, exploration: str, sigma: np.ndarray
+) -> list[np.ndarray]:
+    """Roll out ``count`` exploring episodes around ``theta``, as one batch where the problem offers one,
+    record them as exploratory trials and return their psi: in action space (4.12) through ``explore`` or
+    ``explore_batch``, or in parameter space, theta~ = theta + N(0, sigma^2),
+    psi = (theta~ - theta) / sigma^2."""
+    problem, rng = recorder.problem, recorder.rng
+    if exploration == "action":
+        if isinstance(problem, BatchExploringProblem):
+            samples = problem.explore_batch(theta, count, rng)
+        else:
+            samples = [problem.explore(theta, rng) for _ in range(count)]
+    else:
+        perturbed = theta + sigma * rng.standard_normal((count, len(theta)))
+        if isinstance(problem, BatchProblem):
+            rollouts = problem.rollout_batch(perturbed, rng)
+        else:
+            rollouts = [problem.rollout(row, rng) for row in perturbed]
+        samples = list(zip(rollouts, (perturbed - theta) / sigma**2, strict=True))
+    return [recorder.explore(theta, lambda sample=sample: sample) for sample in samples]
+
+
 def run_nac(
     recorder: Recorder,
     *,
@@ -62,6 +96,8 @@ def run_nac(
     delta_max: float | np.ndarray | None = None,
     convergence_window: int | None = None,
     slope_tolerance: float = 1e-3,
+    per_component: int | None = None,
+    batch: int = 1,
 ) -> str:
     """eNAC with Rprop or plain-gradient updates, until a stopping rule ends the run.
 
@@ -70,7 +106,8 @@ def run_nac(
     update : {"rprop", "gradient"}, default="rprop"
         (4.30-4.31) or (4.29) with ``learning_rate`` alpha_learn.
     exploration : {"action", "parameter"}, optional
-        "action": the problem's ``explore`` (default when it has one); "parameter": theta + N(0, sigma^2).
+        "action": the noisy profile of (4.12) through the problem's ``explore`` (the thesis's; default when
+        the problem has one); "parameter": theta + N(0, sigma^2) (ours on the arm).
     sigma : float or ndarray of shape (P,), optional
         Parameter-space exploration std, in the parameters' units; default 5 % of the bounds' range.
     ridge : float, default=1e-8
@@ -86,13 +123,19 @@ def run_nac(
     convergence_window, slope_tolerance : int, float, optional
         Stop ("converged") when the slope of the line through the last ``convergence_window`` noise-free
         rewards is below ``slope_tolerance`` in absolute value (4.34). None: off.
+    per_component : int, optional
+        K: one regression per mu_k (4.5.3) on its P / K columns of psi, which needs P / K + 1 episodes
+        instead of P + 1. None: one regression on all P parameters.
+    batch : int, default=1
+        Episodes rolled together between regressions; the first batch after an update holds at least the
+        episodes the regression needs (P + 1, or P / K + 1), so most of an update's episodes are one batch.
 
     Returns
     -------
     str
         "converged"; the other endings (success, reward threshold, budget, cancel) come from the recorder.
     """
-    problem, rng = recorder.problem, recorder.rng
+    problem = recorder.problem
     lower, upper = recorder.lower, recorder.upper
     span = upper - lower
     if update not in UPDATES:
@@ -109,9 +152,17 @@ def run_nac(
         raise InvalidInput(f"forgetting must be in [0, 1], got {forgetting!r}", field="forgetting")
     if window < 1:
         raise InvalidInput(f"window must be >= 1, got {window!r}", field="window")
+    if batch < 1:
+        raise InvalidInput(f"batch must be >= 1 (episodes), got {batch!r}", field="batch")
+    size = len(span)
+    blocks = 1 if per_component is None else int(per_component)
+    if blocks < 1 or size % blocks:
+        raise InvalidInput(
+            f"per_component must divide the {size} parameters (K), got {per_component!r}",
+            field="per_component",
+        )
     sigma = 0.05 * span if sigma is None else np.broadcast_to(np.asarray(sigma, dtype=float), span.shape)
     theta = np.clip(np.asarray(problem.initial_parameters(), dtype=float), lower, upper)
-    size = len(theta)
     rprop = Rprop(
         size,
         delta0=0.02 * span if delta0 is None else delta0,
@@ -121,27 +172,26 @@ def run_nac(
     tolerance = np.deg2rad(angle_tolerance)
     phi_outer = np.zeros((size + 1, size + 1))
     phi_reward = np.zeros(size + 1)
+    needed = size // blocks + 1  # episodes before the first regression
     episodes = since_update = 0
     gradients: list[np.ndarray] = []
     evaluated = [recorder.history[-1].reward]
 
-    def sample_parameters() -> tuple[Rollout, np.ndarray]:
-        perturbed = theta + sigma * rng.standard_normal(size)
-        return problem.rollout(perturbed, rng), (perturbed - theta) / sigma**2
-
     while True:
-        if exploration == "action":
-            psi = recorder.explore(theta, partial(problem.explore, theta, rng))
-        else:
-            psi = recorder.explore(theta, sample_parameters)
-        phi = np.append(psi, 1.0)
-        phi_outer += np.outer(phi, phi)  # (4.26)
-        phi_reward += phi * recorder.history[-1].reward  # (4.27)
-        episodes += 1
-        since_update += 1
-        if episodes < size + 1:
+        count = max(batch, needed - episodes)
+        if max_episodes is not None:
+            count = max(1, min(count, max_episodes - since_update))
+        count = min(count, recorder.remaining)
+        first = len(recorder.history)
+        for k, psi in enumerate(_episodes(recorder, theta, count, exploration, sigma)):
+            phi = np.append(psi, 1.0)
+            phi_outer += np.outer(phi, phi)  # (4.26)
+            phi_reward += phi * recorder.history[first + k].reward  # (4.27)
+        episodes += count
+        since_update += count
+        if episodes < needed:
             continue
-        w, _ = enac_regression(phi_outer, phi_reward, ridge)  # (4.28)
+        w = _regression(phi_outer, phi_reward, ridge, blocks)  # (4.28)
         gradients.append(w)
         steady = len(gradients) > window and all(
             angle(w, g) <= tolerance for g in gradients[-window - 1 : -1]

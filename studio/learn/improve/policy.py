@@ -129,7 +129,7 @@ class ProfileRollouts(abc.ABC):
     """The rollouts of a problem whose parameters are the output means of a :class:`GMRPolicy`.
 
     A subclass has ``policy`` and ``simulate(profiles (T, N, o)) -> list[Rollout]``; this gives it the
-    noise-free ``rollout`` / ``rollout_batch`` and the exploring ``explore`` of
+    noise-free ``rollout`` / ``rollout_batch`` and the exploring ``explore`` / ``explore_batch`` of
     :mod:`studio.learn.improve.base`.
     """
 
@@ -153,6 +153,15 @@ class ProfileRollouts(abc.ABC):
         """A rollout of the DS modulated by a noisy profile xi.^r (4.12) and its score psi (P,)."""
         noisy, psi = self.policy.sample(params, rng)
         return self.simulate(noisy[:, None, :])[0], psi
+
+    def explore_batch(
+        self, params: np.ndarray, count: int, rng: np.random.Generator
+    ) -> list[tuple[Rollout, np.ndarray]]:
+        """``count`` noisy profiles (4.12) integrated together, with their psi; the same draws as ``count``
+        calls of :meth:`explore`."""
+        samples = [self.policy.sample(params, rng) for _ in range(count)]
+        rollouts = self.simulate(np.stack([noisy for noisy, _ in samples], axis=1))
+        return list(zip(rollouts, [psi for _, psi in samples], strict=True))
 
 
 @dataclass(frozen=True)

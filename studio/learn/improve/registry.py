@@ -37,9 +37,11 @@ def run(
     on_trial: Callable[[Trial], None] | None = None,
     cancel: threading.Event | None = None,
     *,
-    stop_on_success: bool = True,
-    reward_threshold: float | None = None,
+    stop: str | None = None,
+    threshold: float | None = None,
     stop_if_first_succeeds: bool = False,
+    stop_on_success: bool | None = None,
+    reward_threshold: float | None = None,
     **settings: Any,
 ) -> RelearningResult:
     """Relearn ``problem``'s parameters with ``method`` in at most ``budget`` rollouts.
@@ -57,14 +59,21 @@ def run(
         Called with each :class:`Trial` right after its rollout.
     cancel : threading.Event, optional
         Checked before every trial; when set the run ends with reason "cancelled", keeping the best so far.
-    stop_on_success : bool, default=True
-        End at the first noise-free successful trial (the distance criterion of 4.5.5). The first trial uses
-        the unmodified parameters, so a plain DS that succeeds ends the run at once.
-    reward_threshold : float, optional
-        R_t of (4.35): end when a noise-free trial's reward exceeds it.
+    stop : {"reached", "threshold", "convergence"}, optional
+        The stopping rule (4.5.5): "reached" ends at the first noise-free trial that reaches the goal without
+        contact (the first trial uses the unmodified parameters, so a plain DS that succeeds ends the run at
+        once); "threshold" at the first noise-free reward above R_t (4.35); "convergence" when the method's
+        convergence test holds (4.34, 4.48, pycma's). Taguchi and CMA-ES end only after a whole iteration or
+        generation. Default "reached" (or the older spelling below).
+    threshold : float, optional
+        R_t of (4.35); default the problem's ``reward_threshold`` attribute when it has one (the task's R_t).
+        The trials to R_t are counted whatever the rule.
     stop_if_first_succeeds : bool, default=False
-        With ``stop_on_success`` off, still end at once when the first trial succeeds: the plain DS needs no
-        relearning (4.6), so the run improves only what failed.
+        With "threshold" or "convergence", still end at once when the first trial succeeds: the plain DS
+        needs no relearning (4.6), so the run improves only what failed.
+    stop_on_success, reward_threshold : optional
+        The older spelling: ``stop_on_success=False`` is "threshold" when ``reward_threshold`` (R_t) is
+        given, else "convergence"; True is "reached".
     **settings
         Method settings, see :func:`~studio.learn.improve.nac.run_nac`,
         :func:`~studio.learn.improve.taguchi.run_taguchi`, :func:`~studio.learn.improve.cmaes.run_cmaes`.
@@ -72,7 +81,8 @@ def run(
     Returns
     -------
     RelearningResult
-        ``reason`` is one of "success", "reward threshold", "converged", "budget", "cancelled".
+        ``reason`` is one of "success", "reward threshold", "converged", "budget", "cancelled"; the trials
+        to the first reached trial, to R_t and to convergence are counted separately.
     """
     methods = REGISTRY
     if method not in methods:
@@ -87,19 +97,28 @@ def run(
         raise InvalidInput(
             f"unknown settings {unknown} for {method!r}; accepted: {sorted(accepted)}", field="settings"
         )
+    if stop is None:
+        stop = "reached" if stop_on_success in (None, True) else "convergence"
+        stop = "threshold" if stop == "convergence" and reward_threshold is not None else stop
+    if threshold is None:
+        threshold = reward_threshold
+    if threshold is None:
+        threshold = getattr(problem, "reward_threshold", None)
     recorder = Recorder(
         problem,
         int(budget),
         np.random.default_rng(seed),
         on_trial=on_trial,
         cancel=cancel,
-        stop_on_success=stop_on_success,
-        reward_threshold=reward_threshold,
+        stop=stop,
+        threshold=None if threshold is None else float(threshold),
     )
     try:
         if recorder.evaluate(problem.initial_parameters()).success and stop_if_first_succeeds:
             raise StopRelearning("success")
         reason = methods[method](recorder, **settings)
-    except StopRelearning as stop:
-        reason = stop.reason
+        if reason == "converged":
+            recorder.converged()
+    except StopRelearning as ending:
+        reason = ending.reason
     return recorder.result(reason, int(seed), method)

@@ -4,7 +4,9 @@ Each iteration runs the rows of an orthogonal array on three levels per paramete
 ratio eta = -20 log10 f of the fitness f = |r| (4.40-4.42), picks per parameter the level with the best mean
 S/N in the response table (4.43), confirms that combination with one more rollout f_ref, re-centres on it,
 shrinks the level difference by alpha_red and clips the levels to the bounds (4.44-4.47). It stops when
-|f_ref(q) - f_ref(q-1)| < F (4.48, algorithms.md erratum). One iteration costs N + 1 rollouts.
+|f_ref(q) - f_ref(q-1)| < F (4.48, algorithms.md erratum) and the level difference has shrunk to
+R_q / R_1 < ``range_tolerance``, the thesis's "complete convergence" (with F alone it stops whenever the
+centre wins twice). One iteration costs N + 1 rollouts and is never cut by a stopping rule.
 """
 
 from __future__ import annotations
@@ -54,9 +56,10 @@ def run_taguchi(
     centre: str = "mid-range",
     reduction: float = 0.8,
     tolerance: float = 0.05,
+    range_tolerance: float = 1e-3,
     max_iterations: int | None = None,
 ) -> str:
-    """Extended Taguchi iterations until |f_ref(q) - f_ref(q-1)| < F.
+    """Extended Taguchi iterations until |f_ref(q) - f_ref(q-1)| < F and R_q / R_1 < ``range_tolerance``.
 
     Parameters
     ----------
@@ -69,6 +72,9 @@ def run_taguchi(
         alpha_red of (4.45).
     tolerance : float, default=0.05
         F of (4.48).
+    range_tolerance : float in [0, 1), default=1e-3
+        Convergence also needs R_q / R_1 = alpha_red^(q-1) below it (0.8^31 < 1e-3: about the thesis's 31
+        iterations of 1716 trials); 1 (any range) is (4.48) alone.
     max_iterations : int, optional
         Stop ("converged") after this many iterations.
 
@@ -81,6 +87,10 @@ def run_taguchi(
     size = len(lower)
     if not 0.0 < reduction < 1.0:
         raise InvalidInput(f"reduction must be in (0, 1), got {reduction!r}", field="reduction")
+    if not 0.0 <= range_tolerance <= 1.0:
+        raise InvalidInput(
+            f"range_tolerance must be in [0, 1], got {range_tolerance!r}", field="range_tolerance"
+        )
     oa = orthogonal_array(smallest_array(size) if array is None else array)
     columns = three_level_columns(oa)
     if len(columns) < size:
@@ -96,18 +106,23 @@ def run_taguchi(
         level2 = np.clip(np.asarray(recorder.problem.initial_parameters(), dtype=float), lower, upper)
     spread = 0.25 * (upper - lower)  # (4.37)
     previous_reference: float | None = None
-    iteration = 0
+    iteration, shrunk = 0, 1.0  # shrunk: R_q / R_1
     while max_iterations is None or iteration < max_iterations:
-        levels = np.stack([np.maximum(level2 - spread, lower), level2, np.minimum(level2 + spread, upper)])
-        experiments = levels[coded, np.arange(size)]  # (N, P), (4.38-4.39), (4.46-4.47)
-        rollouts = recorder.evaluate_batch(experiments)
-        eta = signal_to_noise(np.array([fitness(r.reward) for r in rollouts]))
-        best = np.argmax(response_table(coded, eta), axis=0)
-        level2 = levels[best, np.arange(size)]  # (4.44)
-        reference = fitness(recorder.evaluate(level2).reward)  # f_ref(q)
-        if previous_reference is not None and abs(reference - previous_reference) < tolerance:
-            return "converged"
+        with recorder.iteration():
+            levels = np.stack(
+                [np.maximum(level2 - spread, lower), level2, np.minimum(level2 + spread, upper)]
+            )
+            experiments = levels[coded, np.arange(size)]  # (N, P), (4.38-4.39), (4.46-4.47)
+            rollouts = recorder.evaluate_batch(experiments)
+            eta = signal_to_noise(np.array([fitness(r.reward) for r in rollouts]))
+            best = np.argmax(response_table(coded, eta), axis=0)
+            level2 = levels[best, np.arange(size)]  # (4.44)
+            reference = fitness(recorder.evaluate(level2).reward)  # f_ref(q)
+            steady = previous_reference is not None and abs(reference - previous_reference) < tolerance
+            if steady and shrunk < range_tolerance:  # (4.48) and the range has shrunk
+                return recorder.converged()
         previous_reference = reference
         spread = reduction * spread  # (4.45)
+        shrunk *= reduction
         iteration += 1
-    return "converged"
+    return recorder.converged()
