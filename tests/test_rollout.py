@@ -8,7 +8,8 @@ import pytest
 
 from studio.arm.ds_model import DSModel, fit_ds_model
 from studio.arm.path import goal_posture
-from studio.arm.rollout import N_STEPS, RUN_ON, relearning_problem, reproduce_ds
+from studio.arm.reaching import N_STEPS, RUN_ON
+from studio.arm.rollout import relearning_problem, reproduce_ds
 from studio.exceptions import InvalidInput
 from studio.learn.improve.base import BatchProblem, ExploringProblem, RelearningProblem
 from studio.learn.improve.registry import run

@@ -108,6 +108,11 @@ class JobPublic(Public):
     best_reward: float | None
     best_trial: int | None
     success: bool
+    stop: str | None = None
+    threshold: float | None = None
+    trials_to_reached: int | None = Field(None, description="trials to the first that reached the goal")
+    trials_to_threshold: int | None = Field(None, description="trials to the first reward above R_t")
+    trials_to_convergence: int | None = Field(None, description="trials to the method's convergence")
     created: float
     finished: float | None
 
@@ -256,6 +261,14 @@ class RelearningIn(Request):
     start: StartIn | None = None
     stop_on_success: bool = True
     reward_threshold: Annotated[float, Field(ge=-1e9, le=1e9)] | None = None
+    stop: Literal["reached", "threshold", "convergence"] | None = Field(
+        None,
+        description="stopping rule (4.5.5): the first trial that reaches the goal without contact, the first "
+        "reward above R_t (4.35), or the method's convergence; null: stop_on_success / reward_threshold",
+    )
+    threshold: Annotated[float, Field(ge=-1e9, le=1e9)] | None = Field(
+        None, description="R_t of (4.35); null: the task's (-35 for the box)"
+    )
 
 
 class HealthPublic(Public):

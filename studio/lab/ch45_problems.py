@@ -3,7 +3,7 @@
 :class:`FirstVersionProblem` is the first version of the system (4.6.1): gamma v1 (4.4), the motion stops at
 T, and the reward (4.13) scores the modulation trajectory xi^m alone. :class:`ForbiddenVolumeProblem` is the
 chess task (A.1): the hand-space DS scored by (A.1)-(A.2), success when the hand never entered V and ends on
-the grasp point. Both wrap :class:`studio.arm.rollout.ArmReachingProblem` and keep its parameters and bounds.
+the grasp point. Both wrap :class:`studio.arm.reaching.ArmReachingProblem` and keep its parameters and bounds.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from studio.arm.path import roll
-from studio.arm.rollout import ArmReachingProblem, score
+from studio.arm.reaching import ArmReachingProblem, score
 from studio.learn.dynamics import Context, ModulatedDS
 from studio.learn.improve.base import Rollout
 from studio.learn.rewards import reward_first_version, reward_forbidden_volume
@@ -109,7 +109,7 @@ class ForbiddenVolumeProblem:
         return self.inner.initial_parameters()
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """+-:data:`studio.arm.rollout.HAND_SPEED_LIMIT` on every mean."""
+        """+-:data:`studio.arm.reaching.HAND_SPEED_LIMIT` on every mean."""
         return self.inner.bounds()
 
     def rescore(self, rollout: Rollout) -> Rollout:

@@ -156,8 +156,10 @@ class RelearningJob:
     hand_path : callable
         Turns a trial's trajectory into a hand path (T, 3) for the recorder and the 3-D view.
     options : dict
-        ``stop_on_success``, ``reward_threshold`` and ``stop_if_first_succeeds`` of
-        :func:`~studio.learn.improve.registry.run`.
+        ``stop`` ("reached", "threshold", "convergence"), ``threshold`` (R_t), ``stop_if_first_succeeds``
+        (and the older ``stop_on_success``, ``reward_threshold``) of
+        :func:`~studio.learn.improve.registry.run`. The job reports the trials to the first reached trial, to
+        R_t and to convergence.
     """
 
     def __init__(
@@ -190,6 +192,11 @@ class RelearningJob:
             "success": False,
             "best_trial": None,
             "best_hand_path": None,
+            "stop": options.get("stop"),
+            "threshold": options.get("threshold"),
+            "trials_to_reached": None,
+            "trials_to_threshold": None,
+            "trials_to_convergence": None,
             "created": time.time(),
             "finished": None,
         }
@@ -266,12 +273,22 @@ class RelearningJob:
                 self.state["seed"],
                 on_trial=self._on_trial,
                 cancel=self.cancel_event,
+                stop=options.get("stop"),
+                threshold=options.get("threshold"),
                 stop_on_success=bool(options.get("stop_on_success", True)),
                 reward_threshold=options.get("reward_threshold"),
                 stop_if_first_succeeds=bool(options.get("stop_if_first_succeeds", False)),
                 **METHOD_SETTINGS.get(self.state["method"], {}),
             )
             reason = result.reason
+            with self._lock:
+                self.state.update(
+                    stop=result.stop,
+                    threshold=result.threshold,
+                    trials_to_reached=result.trials_to_reached,
+                    trials_to_threshold=result.trials_to_threshold,
+                    trials_to_convergence=result.trials_to_convergence,
+                )
             if reason == "cancelled":
                 status = "interrupted" if self._interrupting else "cancelled"
         except Exception as exc:  # A failed run is reported in the job, never lost in the thread.

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from studio.exceptions import InvalidInput, ModelError
+from studio.learn.improve.base import STOPS
 from studio.session.checks import check_choice, check_integer, start_angles
 from studio.session.jobs import trial_hand_path
 from studio.session.state import MAX_BUDGET, RELEARNING_METHODS, SessionState
@@ -31,11 +32,15 @@ class RelearningCommands(SessionState):
         stop_on_success: bool = True,
         reward_threshold: float | None = None,
         stop_if_first_succeeds: bool = False,
+        stop: str | None = None,
+        threshold: float | None = None,
     ) -> dict[str, Any]:
         """Start relearning in a worker thread (NAC 4.5, Taguchi 4.7, CMA-ES); :class:`Conflict` if one runs.
 
         The problem is ``rollout.relearning_problem`` for the scene (the box task with its obstacles); the
-        stopping options are those of :func:`studio.learn.improve.registry.run`.
+        stopping options are those of :func:`studio.learn.improve.registry.run`: ``stop`` "reached" |
+        "threshold" | "convergence" (None: the older ``stop_on_success`` / ``reward_threshold``) and
+        ``threshold`` R_t (None: the task's, -35 for the box).
         Returns the job ``{id, status, ...}`` at once; progress comes as ``trial`` events, then ``job_done``.
         """
         with self._lock:
@@ -45,6 +50,10 @@ class RelearningCommands(SessionState):
             check_integer(seed, "seed", 0)
             if reward_threshold is not None and not np.isfinite(reward_threshold):
                 raise InvalidInput("reward_threshold: a finite number or null", field="reward_threshold")
+            if stop is not None:
+                check_choice(stop, STOPS, "stop")
+            if threshold is not None and not np.isfinite(threshold):
+                raise InvalidInput("threshold: a finite reward R_t or null", field="threshold")
             self.jobs.check_no_running()
             if self.model is None:
                 raise ModelError("relearning: train a model first (Teach in the studio, POST .../model)")
@@ -62,6 +71,8 @@ class RelearningCommands(SessionState):
                     "stop_on_success": bool(stop_on_success),
                     "reward_threshold": reward_threshold,
                     "stop_if_first_succeeds": bool(stop_if_first_succeeds),
+                    "stop": stop,
+                    "threshold": threshold,
                 },
                 save_session=self._save,
             )

@@ -25,8 +25,9 @@ def start_relearning(body: RelearningIn, session: SessionDep) -> dict[str, Any]:
     """Start relearning in the background (NAC, Taguchi or CMA-ES); 409 while another job runs."""
     start = None if body.start is None else body.start.model_dump()
     return session.start_relearning(
-        body.method, body.budget, body.seed, start, body.stop_on_success, body.reward_threshold
-    )
+        body.method, body.budget, body.seed, start, body.stop_on_success, body.reward_threshold,
+        stop=body.stop, threshold=body.threshold,
+    )  # fmt: skip
 
 
 @router.get("", response_model=list[JobPublic])
