@@ -45,6 +45,7 @@ class LoopState(Protocol):
     gamma: float
     gamma_velocity: float
 
+
 FLOAT_LOOP_SIZE = 8
 """Up to this many coordinates (systems x dimensions), :func:`run_steps` steps Python floats."""
 

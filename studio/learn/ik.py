@@ -7,6 +7,8 @@ step. The Cartesian velocity asked at step k is the target at k minus where the 
 c_2 of 3.4.4 is); :func:`gamma_rollout` mixes that feedback with the open-loop x. of (3.30) (``feedback``).
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -15,6 +17,30 @@ from studio.learn.cost import precision
 from studio.learn.kinematics import Kinematics
 
 _RIDGE = 1e-9  # relative damping keeping every solve finite at singular postures
+
+
+@dataclass(frozen=True)
+class GammaIK:
+    """Settings of the gamma-balance IK (3.30)-(3.33) that the thesis leaves open or that we changed.
+
+    Attributes
+    ----------
+    feedback : float in [0, 1]
+        Share of the hand's error fed back into the hand velocity asked (0: the open-loop x. of 3.30).
+    null_gain : float
+        alpha of (3.30): the pull toward the rest posture in the null space of J, per step.
+    """
+
+    feedback: float
+    null_gain: float
+
+
+THESIS_IK = GammaIK(feedback=0.0, null_gain=0.0)
+"""(3.30) as written: the open-loop x. of the hand path; alpha, which the thesis does not give, 0."""
+OURS_IK = GammaIK(feedback=0.2, null_gain=0.1)
+"""Ours: 20 % of the hand's error fed back (the hand drifts less from the path) and a rest-posture pull of
+0.1 per step (keeps the elbow away from the joint limits); they make a hump in H(gamma) and push the
+stirring minima of fig. 3.9 to the ends."""
 
 
 def forward_many(kin: Kinematics, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

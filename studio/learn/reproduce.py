@@ -17,7 +17,15 @@ from numpy.typing import ArrayLike
 from studio.exceptions import InvalidInput
 from studio.learn.cost import frame_alphas, frame_cost, precision, total_cost
 from studio.learn.gamma import GammaSearch, search_gamma
-from studio.learn.ik import constraint_ik, constraint_step, forward_many, gamma_rollout, latent_frame
+from studio.learn.ik import (
+    OURS_IK,
+    GammaIK,
+    constraint_ik,
+    constraint_step,
+    forward_many,
+    gamma_rollout,
+    latent_frame,
+)
 from studio.learn.kinematics import HOAP_MIRROR_SIGN, Kinematics
 from studio.learn.task_model import DemoArrays, TaskModel, fit_task_model
 
@@ -175,7 +183,13 @@ def _start_posture(
 
 
 def _reproduce_arm(
-    model: TaskModel, kin: Kinematics, side: str, start: ArrayLike | None, tg: _Targets, method: str
+    model: TaskModel,
+    kin: Kinematics,
+    side: str,
+    start: ArrayLike | None,
+    tg: _Targets,
+    method: str,
+    ik: GammaIK,
 ) -> Reproduction:
     n, steps = np.asarray(kin.lower).size, model.t.size
     weights = _weighted(tg, n, steps)
@@ -187,7 +201,9 @@ def _reproduce_arm(
         hand = _hand_path(kin, tg)
 
         def rollout(gamma: np.ndarray | float) -> np.ndarray:
-            return gamma_rollout(kin, q0, hand, joint, gamma, max_step=bound)
+            return gamma_rollout(
+                kin, q0, hand, joint, gamma, max_step=bound, feedback=ik.feedback, null_gain=ik.null_gain
+            )
 
         search = search_gamma(lambda g: _costs(kin, tg, rollout(g))[0])
         q = rollout(search.gamma)
@@ -232,6 +248,7 @@ def reproduce(
     scale: float = 1.0,
     scale_origin: ArrayLike | None = None,
     shrinkage: float = 0.05,
+    ik: GammaIK = OURS_IK,
 ) -> Reproduction:
     """Best reproduction of the task over the arms given, by the lower H (3.29).
 
@@ -251,6 +268,9 @@ def reproduce(
     shrinkage : float
         W = (Sigma + shrinkage * mean variance * I)^-1 (3.42, regularised): with a few demonstrations the GMR
         covariance is nearly singular across them, and an unshrunk inverse makes every frame look rigid.
+    ik : GammaIK
+        The gamma-balance IK's settings: :data:`~studio.learn.ik.OURS_IK` (the studio's) or
+        :data:`~studio.learn.ik.THESIS_IK` ((3.30) open loop).
     """
     if method not in _METHODS:
         raise InvalidInput(f"method must be one of {_METHODS}, got {method!r}", field="method")
@@ -271,7 +291,7 @@ def reproduce(
     for side, kin in arms.items():
         mirror = model.arm in ("left", "right") and side in ("left", "right") and side != model.arm
         tg = _arm_targets(model, kin, mirror, objects, velocity, scale, origin, shrinkage)
-        results[side] = _reproduce_arm(model, kin, side, start.get(side), tg, method)
+        results[side] = _reproduce_arm(model, kin, side, start.get(side), tg, method, ik)
     per_arm = {side: r.H for side, r in results.items()}
     best = results[min(per_arm, key=per_arm.get)]
     return replace(best, per_arm_H=per_arm)
