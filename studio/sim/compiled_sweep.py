@@ -61,17 +61,15 @@ def ncon_view(data: mujoco.MjData) -> np.ndarray:
 
 
 def _sweep_kernel() -> Callable[..., int]:
-    """The compiled loop ``kernel(model address, data address, qpos, first, rows, test, site, ncon, hands,
-    start) -> index of the first row in contact, or -1``."""
+    """The compiled loop ``kernel(mj_kinematics, mj_collision, model address, data address, qpos, first,
+    rows, test, site, ncon, hands, start) -> index of the first row in contact, or -1`` (machine code
+    cached on disk)."""
     with _LOCK:
         if "sweep" not in _COMPILED:
             import numba  # 0.3 s to import: only when the first sweep runs
 
-            library = _library()
-            kinematics, collision = library.mj_kinematics, library.mj_collision
-
-            @numba.njit(cache=False, nogil=True)
-            def sweep(model, data, qpos, first, rows, test, site, ncon, hands, start):
+            @numba.njit(cache=True, nogil=True)
+            def sweep(kinematics, collision, model, data, qpos, first, rows, test, site, ncon, hands, start):
                 n = rows.shape[1]
                 for j in range(start, rows.shape[0]):
                     for k in range(n):
@@ -103,6 +101,8 @@ class CompiledSweep:
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int) -> None:
         self._kernel = _sweep_kernel()
+        library = _library()
+        self._functions = (library.mj_kinematics, library.mj_collision)
         self._model, self._data = model, data
         self._qpos, self._site, self._first = data.qpos, data.site_xpos[site], first
         self._ncon = ncon_view(data)
@@ -112,7 +112,7 @@ class CompiledSweep:
         with a collision pass where ``test`` (S,) holds; stop at the first pass that finds a contact and
         return its row (that row's hand is not written), or None."""
         found = self._kernel(
-            self._model._address, self._data._address, self._qpos, self._first, rows, test, self._site,
-            self._ncon, hands, start,
+            *self._functions, self._model._address, self._data._address, self._qpos, self._first, rows,
+            test, self._site, self._ncon, hands, start,
         )  # fmt: skip
         return None if found < 0 else int(found)
