@@ -147,12 +147,13 @@ def _roll_free(
         angles[1:] = position[1:]
     hands = np.empty((n_steps + 1, n_systems, 3))
     steps = np.arange(1, n_steps + 1)
-    test = (blocking & ((steps % check_every == 0) | (steps == n_steps))).tolist()
+    test = blocking & ((steps % check_every == 0) | (steps == n_steps))
+    by_system = None if cartesian else np.ascontiguousarray(position[1:].swapaxes(0, 1))  # (N, S, n)
     stopped = np.zeros(n_systems, bool)
     contact: list[str | None] = [None] * n_systems
     for i in range(n_systems):
         hands[0, i] = collision.place(angles[0, i])
-        rows = _follow(arm, angles[:, i], position[1:, i], ds.dt) if cartesian else angles[1:, i]
+        rows = _follow(arm, angles[:, i], position[1:, i], ds.dt) if by_system is None else by_system[i]
         swept, first, contact[i] = collision.sweep(rows, test)
         if first is None:
             hands[1:, i] = swept
