@@ -1,4 +1,5 @@
-"""LASA benchmark: metrics on hand-made curves, the loader on the real dataset, a reduced benchmark run."""
+"""LASA benchmark: metrics on hand-made curves, the loader on the real dataset, the methods on synthetic
+demos (rolled together as alone), a reduced benchmark run."""
 
 from argparse import Namespace
 from pathlib import Path
@@ -7,8 +8,9 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput, NotFound
-from studio.lab.lasa import SHAPES, SINGLE_PATTERN_SHAPES, check_data_dir, list_shapes, load_shape
+from studio.lab.lasa import SHAPES, SINGLE_PATTERN_SHAPES, LasaDemo, check_data_dir, list_shapes, load_shape
 from studio.lab.lasa_bench import METRICS, main_lasa, run_lasa_benchmark
+from studio.lab.lasa_methods import FITTERS, GMR_DS_COMPONENTS, held_outside, roll_together
 from studio.lab.metrics import direction_error, dtw_distance, resample, swept_error_area, velocity_rmse
 
 LASA = Path("/work/shared/datasets/lasa")
@@ -131,3 +133,55 @@ def test_cli_helper_writes_tables(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert "learned DS, GMM on [xi, xi., xi..] (5.4)" in capsys.readouterr().out
     with pytest.raises(InvalidInput, match="methods"):
         run_lasa_benchmark(LASA, None, shapes=["Spoon"], methods=["seds"])
+
+
+# ------------------------------------------------------------------------------------------------ methods
+def synthetic_demos(n: int = 7, T: int = 200) -> list[LasaDemo]:
+    """Spirals into the origin [mm] at slightly different speeds, as LasaDemo records."""
+    demos = []
+    for k in range(n):
+        dt = 0.01 * (1 + 0.05 * k)
+        t = np.arange(T) * dt
+        s = np.linspace(0.0, 1.0, T)
+        pos = 100 * (1 - s)[:, None] * np.column_stack([np.cos(4 * s + 0.1 * k), np.sin(4 * s + 0.1 * k)])
+        vel = np.vstack([np.diff(pos, axis=0) / dt, np.zeros((1, 2))])
+        demos.append(LasaDemo(t, pos, vel, np.vstack([np.diff(vel, axis=0) / dt, np.zeros((1, 2))]), dt))
+    return demos
+
+
+def test_gmr_ds_evaluates_the_packages_model_as_the_package_does() -> None:
+    gmr = pytest.importorskip("gmr")
+    demos = synthetic_demos()
+    fitted = FITTERS["gmr_ds"](demos[:4], 0)
+    X = np.concatenate([np.column_stack([d.pos, d.vel]) for d in demos[:4]])
+    model = gmr.GMM(n_components=GMR_DS_COMPONENTS, random_state=0).from_samples(X, init_params="kmeans++")
+    x = np.concatenate([d.pos for d in demos])
+    expected = model.predict(np.array([0, 1]), x)
+    np.testing.assert_allclose(fitted.field(x), expected, rtol=1e-9, atol=1e-9 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize("method", ["gmr_vite", "learned_ds", "gmr_ds"])
+def test_reproductions_rolled_together_equal_those_rolled_alone(method: str) -> None:
+    if method == "gmr_ds":
+        pytest.importorskip("gmr")
+    demos = synthetic_demos()
+    fitted = FITTERS[method](demos[:4], 0)
+    together = fitted.rollout(demos, 300, 1e3)
+    for n, demo in enumerate(demos):
+        alone = fitted.rollout([demo], 300, 1e3)
+        for a, b in zip(together, alone, strict=True):
+            np.testing.assert_allclose(a[n], b[0], rtol=0, atol=1e-9)
+
+
+def test_a_reproduction_leaving_the_bound_is_held() -> None:
+    def step(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return 2.0 * x, x  # doubles every step
+
+    positions, velocities, diverged = roll_together(step, np.array([[1.0, 0.0], [0.001, 0.0]]), 10, 100.0)
+    assert diverged.tolist() == [True, False]
+    np.testing.assert_array_equal(positions[0, 7:], [[64.0, 0.0]] * 4)  # 128 > 100: held at 64 from step 7
+    np.testing.assert_array_equal(velocities[0, 7:], 0.0)
+    np.testing.assert_allclose(positions[1, -1], [1.024, 0.0])
+    held, _, out = held_outside(positions[1], velocities[1], 0.5)
+    assert out and held[8, 0] == pytest.approx(0.256)  # 0.512 > 0.5 at step 9: held at step 8's 0.256
+    np.testing.assert_array_equal(held[9:], [held[8]] * 2)

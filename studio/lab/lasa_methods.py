@@ -8,8 +8,9 @@ Methods (:data:`METHODS`, fitted by :data:`FITTERS`):
   rest at each demo's start.
 - ``learned_ds``: the learned DS of 5.4: a GMM on [xi, xi., xi..] (no time column, K by BIC), the acceleration
   by GMR given [xi; xi.] (5.8), integrated step by step from rest (5.5).
-- ``gmr_ds``: the peer baseline, a first-order DS xi. = E[xi. | xi] by GMR, fitted and evaluated with the
-  maintained ``gmr`` package (A. Fabisch, PyPI ``gmr``); it is SEDS without SEDS's stability constraints.
+- ``gmr_ds``: the peer baseline, a first-order DS xi. = E[xi. | xi] by GMR, fitted with the maintained
+  ``gmr`` package (A. Fabisch, PyPI ``gmr``) and its conditional mean evaluated on the fitted parameters; it
+  is SEDS without SEDS's stability constraints.
 """
 
 from collections.abc import Callable, Sequence
@@ -123,21 +124,25 @@ def fit_learned_ds(train: Sequence[LasaDemo], seed: int) -> FittedMethod:
 
 
 def fit_gmr_ds(train: Sequence[LasaDemo], seed: int) -> FittedMethod:
-    """``gmr_ds``: the gmr package's GMM on [xi, xi.] (GMR_DS_COMPONENTS states), xi. = E[xi. | xi]."""
+    """``gmr_ds``: the gmr package's GMM on [xi, xi.] (GMR_DS_COMPONENTS states), xi. = E[xi. | xi].
+
+    The package fits the model; its conditional mean is evaluated by :func:`studio.learn.gmr.condition`
+    on the fitted priors, means and covariances, equal to the package's ``predict`` to rounding (1e-15)
+    and about 25x faster (the package recomputes each state's regression at every call)."""
     import gmr  # The peer's own package (PyPI gmr), only needed for this method.
 
     X = np.concatenate([np.column_stack([d.pos, d.vel]) for d in train])
     model = gmr.GMM(n_components=GMR_DS_COMPONENTS, random_state=seed).from_samples(X, init_params="kmeans++")
-    position = np.array([0, 1])
+    conditional = condition(GMM.from_parameters(model.priors, model.means, model.covariances), [0, 1], [2, 3])
 
     def field(x: np.ndarray) -> np.ndarray:
-        return model.predict(position, x)
+        return conditional.predict(x).mean
 
     def rollout(demos: Sequence[LasaDemo], n_steps: int, bound: float) -> tuple[np.ndarray, ...]:
         dt = np.array([[d.dt] for d in demos])
 
         def step(x: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            v = field(x)  # one call of the package for the B systems
+            v = field(x)  # one GMR of the B systems
             return x + dt * v, v
 
         return roll_together(step, np.array([d.pos[0] for d in demos]), n_steps, bound)
