@@ -3,6 +3,7 @@ arrays) against each system stepped alone on Python floats (4.1-4.11), equal to 
 collision sweep against the same MuJoCo calls made row by row from Python (4.6)."""
 
 import math
+import pickle
 
 import mujoco
 import numpy as np
@@ -83,3 +84,15 @@ def test_the_compiled_sweep_equals_the_python_sweep() -> None:
     ncon = ncon_view(collision.data)
     mujoco.mj_collision(collision.model, collision.data)
     assert ncon[0] == collision.data.ncon
+
+
+def test_a_collision_test_that_has_swept_can_be_pickled() -> None:
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    collision = ArmCollision(world)
+    rows = np.linspace(world.arm.lower, world.arm.upper, 40)
+    test = np.ones(40, dtype=bool)
+    swept = collision.sweep(rows, test)
+    copy = pickle.loads(pickle.dumps(collision))
+    again = copy.sweep(rows, test)
+    assert again[1:] == swept[1:]
+    np.testing.assert_array_equal(again[0][: swept[1]], swept[0][: swept[1]])

@@ -77,6 +77,10 @@ class ArmCollision:
         self._compiled: CompiledSweep | None = None
         self.reset(world.scene)
 
+    def __getstate__(self) -> dict:
+        """Pickled without the compiled sweep, which points into this MjData's memory (rebuilt on use)."""
+        return {**self.__dict__, "_compiled": None}
+
     def reset(self, scene: Scene) -> None:
         """The robot at home and the objects at their positions in ``scene`` (those it was built with)."""
         index, home = self._home
