@@ -9,7 +9,9 @@ MuJoCo collision test every step. Printed in CPU time (median of the repeats, ms
   ``mj_collision`` calls (the postures the sweep visits, up to each system's first contact) in a bare
   compiled loop, and in a plain Python loop;
 - the whole batch (``rollout_batch``: profiles, DS, sweep, scoring) beside those collision calls, with the
-  targets (<= 25 ms, within 1.5x of the floor).
+  targets (<= 25 ms, within 1.5x of the floor);
+- the same batch played on the physics (``physics=True``, one run) beside its ``mj_step`` calls in one
+  ``mujoco.rollout`` call.
 
 Run: ``.venv/bin/python benchmarks/bench_batch.py [--repeats 15]``. Prints figures; asserts nothing.
 """
@@ -19,8 +21,10 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import mujoco
+import mujoco.rollout
 import numba
 import numpy as np
 
@@ -29,6 +33,7 @@ from studio.arm.rollout import ArmReachingProblem, relearning_problem
 from studio.learn.ds_loop import _columns, _loop, _schedule
 from studio.learn.dynamics import ModulatedDS
 from studio.sim.compiled_sweep import _library
+from studio.sim.world import TIMESTEP
 from studio.tasks.box import default_scene, demonstrate
 
 ROBOT, ARM = "hoap3", "right"
@@ -164,6 +169,28 @@ def main() -> None:
           f"{floor_ms:6.1f} ms compiled, {python_ms:6.1f} ms from a Python loop")  # fmt: skip
     print(f"the whole batch:    {batch_ms:6.1f} ms | {batch_ms / floor_ms:.2f}x the collision calls' floor "
           f"(targets <= 25 ms, <= 1.5x)")  # fmt: skip
+    physics = replace(problem, physics=True)
+    played = cpu_ms(lambda: physics.rollout_batch(rows, rng), 1)
+    steps = physics_floor(physics, free.position)
+    print(f"physics batch:      {played / 1e3:6.2f} s  | floor, the same {steps[1]} mj_step in one "
+          f"mujoco.rollout call: {cpu_ms(steps[0], 1) / 1e3:.2f} s (target < 0.6 s)")  # fmt: skip
+
+
+def physics_floor(problem: ArmReachingProblem, joints: np.ndarray) -> tuple[Callable[[], None], int]:
+    """The physics steps of the played batch in one ``mujoco.rollout`` call: the controls each playback
+    makes (the joint paths (S+1, N, n) interpolated at 500 Hz, as :meth:`World.playback` does), without
+    reading anything back. Returns the call and its number of steps."""
+    world, dt = problem.setup.world, problem.setup.model.dt
+    m, d = world.model, world.data
+    times = np.arange(len(joints)) * dt
+    taus = np.arange(1, round(times[-1] / TIMESTEP) + 1) * TIMESTEP
+    controls = np.tile(d.ctrl, (joints.shape[1], len(taus), 1))
+    starts = np.empty((joints.shape[1], mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    for i in range(joints.shape[1]):
+        controls[i][:, world._actuator] = np.column_stack([np.interp(taus, times, c) for c in joints[:, i].T])
+        world.set_joint_positions(joints[0, i])
+        mujoco.mj_getState(m, d, starts[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    return lambda: mujoco.rollout.rollout(m, d, starts, controls), controls.shape[0] * controls.shape[1]
 
 
 if __name__ == "__main__":
