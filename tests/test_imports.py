@@ -23,7 +23,7 @@ LOWER = {
     "session": {"tasks", "arm", "sim", "demos", "learn", "store"},
 }
 """What each inner package may import besides itself, :mod:`studio.exceptions` and :mod:`studio.resources`."""
-FRONT_ENDS = {"api", "ui", "lab", "cli", "serve", "__main__", "studio_api"}
+FRONT_ENDS = {"api", "ui", "lab", "cli", "serve", "__main__", "client"}
 """They may import each other and every inner package but the store, which only the session reaches."""
 EXCEPTIONS = {("demos", "studio.store.files")}
 """A demonstration is saved with the store's atomic write (``studio teach --out`` saves without a session)."""
@@ -104,6 +104,7 @@ def test_front_ends_are_imported_by_front_ends_only() -> None:
         for module, targets in GRAPH.items()
         for target in targets
         if _package(target) in FRONT_ENDS and _package(module) not in FRONT_ENDS
+        and (module, target) != ("studio", "studio.client")  # the lazy re-export of the Python API
     )
     assert not wrong, wrong
 

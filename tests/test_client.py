@@ -1,0 +1,46 @@
+"""The Python API (``import studio``): cheap to import, the studio's own errors, sessions on disk."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import studio
+from studio.exceptions import InvalidInput, ModelError, NotFound
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_import_studio_loads_nothing_heavy() -> None:
+    code = "import sys, studio; print(sorted(m for m in ('numpy', 'fastapi', 'mujoco') if m in sys.modules))"
+    answer = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert answer.stdout.strip() == "[]", answer.stderr
+    assert {"open", "Studio", "Session", "Job", "Reproduction", "RelearningResult"} <= set(dir(studio))
+    with pytest.raises(AttributeError):
+        studio.nothing  # noqa: B018
+
+
+def test_a_session_round_trip(tmp_path: Path) -> None:
+    with studio.open(tmp_path, recording=False) as lab:
+        with pytest.raises(InvalidInput, match="robot"):
+            lab.create(robot="r2d2")
+        session = lab.create(task="box")
+        with pytest.raises(ModelError, match="train"):
+            session.reproduce()
+        (demo,) = session.demonstrate(1, seed=4)
+        assert demo.hand_path.shape == (demo.t.size, 3) and list(session.demonstrations) == [0]
+        session.train(components=2)
+        result = session.reproduce("gamma-ik")
+        assert isinstance(result.joint_angles, np.ndarray) and result.joint_angles.shape[0] == result.t.size
+        (kept,) = session.reproductions()
+        np.testing.assert_array_equal(kept.joint_angles, result.joint_angles)
+        assert [s["id"] for s in lab.sessions()] == [session.id]
+    with studio.open(tmp_path, recording=False) as again:  # everything was on disk
+        reopened = again.session(session.id)
+        assert list(reopened.demonstrations) == [0] and reopened.summary()["model"]["components"]
+        with pytest.raises(NotFound):
+            again.session("nope")
