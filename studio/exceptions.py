@@ -36,6 +36,10 @@ class ModelError(StudioError):
     """A learning model used before it is fitted, or that cannot be fitted on the data given."""
 
 
+class NotFittedError(ModelError, ValueError):
+    """A model used before :meth:`fit` (a ``ValueError`` too, as scikit-learn's own)."""
+
+
 class Conflict(StudioError):
     """A command that conflicts with one already running (HTTP 409)."""
 

@@ -185,7 +185,7 @@ def fit_ds_model(
     def fit(rows: list[np.ndarray], time_column: int | None = 0) -> GMM:
         gmm = GMM(n_components, time_column=time_column, random_state=seed, samples_per_demo=n_samples)
         with threadpool_limits(1):  # BLAS threads on small matrices cost 50x more than they save
-            return gmm.fit(np.vstack(rows), groups)
+            return gmm.fit(np.vstack(rows), groups=groups)
 
     return DSModel(
         dt=float(dt),

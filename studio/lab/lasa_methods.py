@@ -70,7 +70,7 @@ def fit_learned_ds(train: Sequence[LasaDemo], seed: int) -> FittedMethod:
     """``learned_ds``: GMM on [xi, xi., xi..] (K by BIC, EM seeded by ``seed``), the DS of (5.5)-(5.8)."""
     X = np.concatenate([np.column_stack([d.pos, d.vel, np.gradient(d.vel, d.dt, axis=0)]) for d in train])
     groups = np.concatenate([np.full(len(d.pos), n) for n, d in enumerate(train)])
-    gmm = GMM("auto", time_column=None, random_state=seed).fit(X, groups)
+    gmm = GMM("auto", time_column=None, random_state=seed).fit(X, groups=groups)
     goal = Context(np.zeros(2))
 
     def stepper(demo: LasaDemo) -> Step:

@@ -4,14 +4,18 @@ The first start slices the data into K equal time intervals (when a time column 
 states come out ordered in time; the others are k-means++ seeds.
 """
 
+from __future__ import annotations
+
 import warnings
+from typing import TYPE_CHECKING
 
 import numpy as np
-from sklearn.exceptions import ConvergenceWarning
-from sklearn.mixture import GaussianMixture
 from threadpoolctl import threadpool_limits
 
 from studio.exceptions import ModelError
+
+if TYPE_CHECKING:
+    from sklearn.mixture import GaussianMixture
 
 
 def best_of_em(
@@ -35,6 +39,9 @@ def best_of_em(
     ModelError
         When scikit-learn's EM meets an ill-defined covariance.
     """
+    from sklearn.exceptions import ConvergenceWarning  # imported here: `import studio.learn` stays light
+    from sklearn.mixture import GaussianMixture
+
     with threadpool_limits(limits=1, user_api="blas"):
         best, best_score = None, -np.inf
         for i in range(n_init):

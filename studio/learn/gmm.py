@@ -1,28 +1,38 @@
 """Gaussian Mixture Model of demonstrations, (3.18)-(3.21), fitted by EM (scikit-learn) on standardised data.
 
 Samples are rows ``[t, xi]`` (time in column 0 by convention). The number of states K is given, or chosen
-by :mod:`studio.learn.selection`; EM runs are :func:`studio.learn.em.best_of_em`.
+by :mod:`studio.learn.selection`; EM runs are :func:`studio.learn.em.best_of_em`. The estimator follows
+scikit-learn (``fit(X, y=None)``, ``score``, ``get_params``, ``n_features_in_``) without importing it until
+EM runs, and saves to JSON (:meth:`GMM.save`, :meth:`GMM.load`).
 """
+
+from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.special import logsumexp
-from sklearn.base import BaseEstimator
-from sklearn.exceptions import ConvergenceWarning
-from sklearn.mixture import GaussianMixture
 
-from studio.exceptions import DemonstrationError, InvalidInput, ModelError
+from studio.exceptions import InvalidInput, ModelError, NotFittedError
 from studio.learn.em import best_of_em
-from studio.learn.selection import SELECTIONS, bic_scores, heldout_scores, subsample_demonstrations
+from studio.learn.estimator import Estimator
+from studio.learn.gaussian import check_samples as _check_samples
+from studio.learn.gaussian import log_gaussian, precision_cholesky
+from studio.learn.gaussian import n_parameters as _n_parameters
+from studio.learn.gmm_input import check_mixture, check_params, stack_demonstrations
+from studio.learn.selection import bic_scores, heldout_scores, subsample_demonstrations
+
+if TYPE_CHECKING:
+    from sklearn.mixture import GaussianMixture
 
 SCHEMA_VERSION = 1
+__all__ = ["GMM", "SCHEMA_VERSION", "log_gaussian", "precision_cholesky"]
 
 
-class GMM(BaseEstimator):
+class GMM(Estimator):
     """Gaussian Mixture Model p(v) = sum_k pi_k N(v; mu_k, Sigma_k) of (3.18)-(3.19), full covariances.
 
     Parameters
@@ -96,13 +106,15 @@ class GMM(BaseEstimator):
         self.random_state = random_state
 
     # ------------------------------------------------------------------ fitting
-    def fit(self, X: ArrayLike, groups: ArrayLike | None = None) -> "GMM":
+    def fit(self, X: ArrayLike, y: None = None, *, groups: ArrayLike | None = None) -> GMM:
         """Fit the mixture by EM.
 
         Parameters
         ----------
         X : array-like of shape (n_samples, n_features)
             Samples, finite, at least 2.
+        y : ignored
+            Accepted for scikit-learn's API (the mixture is unsupervised).
         groups : array-like of shape (n_samples,), optional
             Demonstration index of each sample. Default: a new demonstration where time decreases (when
             `time_column` is set), else every sample is independent.
@@ -112,7 +124,7 @@ class GMM(BaseEstimator):
         self : GMM
         """
         X = _check_samples(X)
-        self._check_params(X.shape[1])
+        check_params(self, X.shape[1])
         if groups is None:
             groups = self._infer_groups(X)
         groups = np.asarray(groups)
@@ -141,6 +153,8 @@ class GMM(BaseEstimator):
             self.heldout_ = {}
         best = self._em(Z, K)
         if not best.converged_:
+            from sklearn.exceptions import ConvergenceWarning
+
             warnings.warn(
                 f"EM did not converge in max_iter={self.max_iter} iterations (K={K}); "
                 "increase max_iter or tol, see converged_",
@@ -155,6 +169,7 @@ class GMM(BaseEstimator):
         self.means_ = best.means_ * scale + center
         self.covariances_ = covariances * scale[:, None] * scale[None, :]
         self.n_components_ = K
+        self.n_features_in_ = X.shape[1]
         self.converged_ = bool(best.converged_)
         if self.n_components != "auto":
             self.bic_ = {
@@ -166,7 +181,7 @@ class GMM(BaseEstimator):
         self,
         t: ArrayLike | None,
         trajectories: Sequence[ArrayLike] | Sequence[tuple[ArrayLike, ArrayLike]],
-    ) -> "GMM":
+    ) -> GMM:
         """Fit on demonstrations stacked as samples ``[t, xi]``.
 
         Parameters
@@ -179,29 +194,8 @@ class GMM(BaseEstimator):
         -------
         self : GMM
         """
-        if len(trajectories) == 0:
-            raise DemonstrationError("trajectories must hold at least 1 demonstration", field="trajectories")
-        pairs = [(t, x) for x in trajectories] if t is not None else list(trajectories)
-        blocks = []
-        for i, pair in enumerate(pairs):
-            if len(pair) != 2:
-                raise DemonstrationError(
-                    f"trajectories[{i}] must be a (t_i, x_i) pair when t is None", field="trajectories"
-                )
-            ti, xi = np.asarray(pair[0], dtype=float), np.asarray(pair[1], dtype=float)
-            xi = xi[:, None] if xi.ndim == 1 else xi
-            if ti.ndim != 1 or xi.ndim != 2 or len(ti) != len(xi):
-                raise DemonstrationError(
-                    f"trajectories[{i}] must be (T, d) with T = len(t) = {len(ti)}, got shape {xi.shape}",
-                    field="trajectories",
-                )
-            blocks.append(np.column_stack([ti, xi]))
-        if len({b.shape[1] for b in blocks}) > 1:
-            raise DemonstrationError(
-                "all demonstrations must have the same number of columns d", field="trajectories"
-            )
-        groups = np.concatenate([np.full(len(b), i) for i, b in enumerate(blocks)])
-        return self.fit(np.vstack(blocks), groups)
+        X, groups = stack_demonstrations(t, trajectories)
+        return self.fit(X, groups=groups)
 
     # ---------------------------------------------------------------- inference
     def score_samples(self, X: ArrayLike) -> np.ndarray:
@@ -209,13 +203,16 @@ class GMM(BaseEstimator):
         self._check_fitted()
         X = _check_samples(X, minimum=1)
         if X.shape[1] != self.means_.shape[1]:
-            raise InvalidInput(f"X must have {self.means_.shape[1]} columns, got {X.shape[1]}", field="X")
+            raise InvalidInput(
+                f"X has {X.shape[1]} features, but GMM is expecting {self.means_.shape[1]} features as input",
+                field="X",
+            )
         chol, log_det = precision_cholesky(self.covariances_)
         log_p = log_gaussian(X, self.means_, chol, log_det) + np.log(self.priors_)
         return logsumexp(log_p, axis=1)
 
-    def score(self, X: ArrayLike) -> float:
-        """Mean log-likelihood per sample."""
+    def score(self, X: ArrayLike, y: None = None) -> float:
+        """Mean log-likelihood per sample (``y`` ignored, as in scikit-learn)."""
         return float(self.score_samples(X).mean())
 
     # ------------------------------------------------------------ serialisation
@@ -236,7 +233,7 @@ class GMM(BaseEstimator):
         }
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "GMM":
+    def from_dict(cls, data: dict[str, Any]) -> GMM:
         """Rebuild a fitted model written by :meth:`to_dict`."""
         if data.get("schema_version") != SCHEMA_VERSION or data.get("type") != "GMM":
             raise InvalidInput(
@@ -253,57 +250,21 @@ class GMM(BaseEstimator):
     @classmethod
     def from_parameters(
         cls, priors: ArrayLike, means: ArrayLike, covariances: ArrayLike, **params: Any
-    ) -> "GMM":
+    ) -> GMM:
         """A fitted model from given priors (K,), means (K, D) and covariances (K, D, D) (checked SPD)."""
-        priors = np.asarray(priors, dtype=float)
-        means = np.atleast_2d(np.asarray(means, dtype=float))
-        covariances = np.asarray(covariances, dtype=float)
+        priors, means, covariances = check_mixture(priors, means, covariances)
         K, D = means.shape
-        if priors.shape != (K,) or covariances.shape != (K, D, D):
-            raise InvalidInput(
-                f"priors (K,), means (K, D), covariances (K, D, D) must agree; got {priors.shape}, "
-                f"{means.shape}, {covariances.shape}",
-                field="covariances",
-            )
-        if not (
-            np.all(np.isfinite(priors)) and np.all(np.isfinite(means)) and np.all(np.isfinite(covariances))
-        ):
-            raise InvalidInput("priors, means and covariances must be finite", field="means")
-        if np.any(priors < 0) or not np.isclose(priors.sum(), 1.0):
-            raise InvalidInput("priors must be >= 0 and sum to 1", field="priors")
-        precision_cholesky(covariances)  # Raises when a covariance is not symmetric positive definite.
         model = cls(**{"n_components": K, **params})
         model.priors_, model.means_, model.covariances_ = priors, means, covariances
-        model.n_components_ = K
+        model.n_components_, model.n_features_in_ = K, D
         model.bic_, model.heldout_, model.converged_ = {}, {}, True
         return model
 
     # ------------------------------------------------------------------ private
     def _check_fitted(self) -> None:
         if not hasattr(self, "means_"):
-            raise ModelError("this GMM is not fitted yet: call fit(X) or fit_demonstrations(t, trajectories)")
-
-    def _check_params(self, n_features: int) -> None:
-        K = self.n_components
-        if not (K == "auto" or (isinstance(K, int | np.integer) and K >= 1)):
-            raise InvalidInput(f"n_components must be an int >= 1 or 'auto', got {K!r}", field="n_components")
-        for name in ("max_components", "n_init", "max_iter"):
-            if not (isinstance(getattr(self, name), int | np.integer) and getattr(self, name) >= 1):
-                raise InvalidInput(f"{name} must be an int >= 1, got {getattr(self, name)!r}", field=name)
-        if self.samples_per_demo < 2:
-            raise InvalidInput(
-                f"samples_per_demo must be >= 2, got {self.samples_per_demo}", field="samples_per_demo"
-            )
-        if self.selection not in SELECTIONS:
-            raise InvalidInput(
-                f"selection must be one of {SELECTIONS}, got {self.selection!r}", field="selection"
-            )
-        if not (self.reg_covar > 0 and self.tol > 0):
-            raise InvalidInput("reg_covar and tol must be > 0", field="reg_covar")
-        if self.time_column is not None and not 0 <= self.time_column < n_features:
-            raise InvalidInput(
-                f"time_column must be None or in 0..{n_features - 1}, got {self.time_column}",
-                field="time_column",
+            raise NotFittedError(
+                "this GMM is not fitted yet: call fit(X) or fit_demonstrations(t, trajectories)"
             )
 
     def _infer_groups(self, X: np.ndarray) -> np.ndarray:
@@ -334,44 +295,3 @@ class GMM(BaseEstimator):
         self.heldout_ = heldout_scores(self._em, Z[keep], groups[keep], self.max_components, log_scale)
         self.bic_ = {}
         return max(self.heldout_, key=self.heldout_.get)
-
-
-def _check_samples(X: ArrayLike, minimum: int = 2) -> np.ndarray:
-    X = np.asarray(X, dtype=float)
-    if X.ndim != 2:
-        raise InvalidInput(f"X must have shape (n_samples, n_features), got {X.shape}", field="X")
-    if len(X) < minimum:
-        raise InvalidInput(f"X must hold at least {minimum} samples, got {len(X)}", field="X")
-    if not np.all(np.isfinite(X)):
-        raise InvalidInput("X must be finite (no NaN or inf)", field="X")
-    return X
-
-
-def _n_parameters(K: int, D: int) -> int:
-    return K - 1 + K * D + K * D * (D + 1) // 2
-
-
-def precision_cholesky(covariances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Inverse Cholesky factors L^-1 (Sigma = L L^T) and log-determinants of (K, D, D) covariances.
-
-    Raises
-    ------
-    ModelError
-        When a covariance is not symmetric positive definite.
-    """
-    try:
-        chol = np.linalg.cholesky(covariances)
-    except np.linalg.LinAlgError as error:
-        raise ModelError(
-            "a covariance is not symmetric positive definite: increase reg_covar, or scale the input data"
-        ) from error
-    D = covariances.shape[-1]
-    chol_inv = np.linalg.solve(chol, np.broadcast_to(np.eye(D), chol.shape))
-    log_det = 2.0 * np.log(np.diagonal(chol, axis1=-2, axis2=-1)).sum(axis=-1)
-    return chol_inv, log_det
-
-
-def log_gaussian(X: np.ndarray, means: np.ndarray, chol_inv: np.ndarray, log_det: np.ndarray) -> np.ndarray:
-    """log N(x_n; mu_k, Sigma_k) of (3.19) for every sample and component, shape (N, K)."""
-    z = np.einsum("kij,nkj->nki", chol_inv, X[:, None, :] - means[None])  # (N, K, D)
-    return -0.5 * (np.einsum("nki,nki->nk", z, z) + log_det + means.shape[1] * np.log(2.0 * np.pi))

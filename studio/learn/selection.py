@@ -5,15 +5,20 @@ evenly spaced points per demonstration. Scores are computed on standardised data
 data's units through ``log_scale`` (the sum of the log standard deviations).
 """
 
+from __future__ import annotations
+
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
-from sklearn.mixture import GaussianMixture
+
+if TYPE_CHECKING:
+    from sklearn.mixture import GaussianMixture
 
 SELECTIONS = ("bic", "heldout")
 HELDOUT_FOLDS = 5
 
-FitEM = Callable[[np.ndarray, int], GaussianMixture]
+FitEM = Callable[[np.ndarray, int], "GaussianMixture"]
 
 
 def subsample_demonstrations(groups: np.ndarray, samples_per_demo: int) -> np.ndarray:
