@@ -1,0 +1,63 @@
+"""The documentation in the repository: every relative link resolves inside it, none leaves it, and
+docs/api.md names every route the server has."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from studio.api.app import create_app
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = sorted([ROOT / "README.md", ROOT / "CHANGELOG.md", *(ROOT / "docs").glob("*.md")])
+LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
+
+
+@pytest.mark.parametrize("page", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_relative_link_resolves_inside_the_repository(page: Path) -> None:
+    links = [target for target in LINK.findall(page.read_text()) if "://" not in target]
+    for target in links:
+        path = target.split("#")[0]
+        if not path:
+            continue
+        resolved = (page.parent / path).resolve()
+        assert resolved.is_relative_to(ROOT), f"{page.name}: {target} leaves the repository"
+        assert resolved.exists(), f"{page.name}: {target} does not exist"
+    assert "shared/" not in page.read_text(), f"{page.name} points at the workspace's shared folder"
+
+
+def _routes() -> set[str]:
+    """``METHOD path`` of every HTTP route and ``WS path`` of every websocket of the app."""
+    app = create_app()
+    found = {
+        f"{method.upper()} {path}"
+        for path, operations in app.openapi()["paths"].items()
+        for method in operations
+    }
+
+    def walk(routes: list, prefix: str) -> None:
+        for route in routes:
+            if hasattr(route, "original_router"):  # an included router (FastAPI >= 0.16x)
+                walk(route.original_router.routes, prefix + route.include_context.prefix)
+            elif hasattr(route, "methods") and route.methods:
+                found.update(f"{m} {prefix}{route.path}" for m in route.methods if m != "HEAD")
+            elif type(route).__name__.endswith("WebSocketRoute"):
+                found.add(f"WS {prefix}{route.path}")
+            elif hasattr(route, "path"):  # a mount (static files)
+                found.add(f"GET {prefix}{route.path}/...")
+
+    walk(app.routes, "")
+    return found
+
+
+def test_api_md_names_every_route() -> None:
+    text = (ROOT / "docs" / "api.md").read_text()
+    named = set()
+    for cell in re.findall(r"`((?:GET|POST|PUT|PATCH|DELETE|WS) [^`]+)`", text):
+        named.add(cell)
+    routes = _routes()
+    assert len(routes) > 40
+    missing = sorted(routes - named)
+    assert not missing, f"docs/api.md does not describe: {missing}"
