@@ -10,6 +10,7 @@ import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from studio import __version__
 from studio.exceptions import StudioError
@@ -46,17 +47,40 @@ def _teach(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     demos = task.demonstrate(args.robot, args.arm, args.demos, args.seed)
-    for i, demo in enumerate(_progress(demos, f"teach {task.name}", len(demos))):
+    for i, demo in enumerate(demos):
         save_demonstration(demo, out / f"{task.name}_{i:03d}")
     print(f"recorded {len(demos)} demonstrations of the {task.name} task into {out}")
     return 0
 
 
-def _progress(items: Sequence, label: str, total: int) -> Sequence:
-    """``items`` with a tqdm bar on stderr when it is a terminal."""
-    from tqdm import tqdm
+class _Overall:
+    """The overall k/N of a long command on stderr: a tqdm bar on a terminal, else one line per step (a log).
 
-    return tqdm(items, desc=label, total=total, unit="demo", disable=not sys.stderr.isatty())
+    ``show(done, total, info)`` after each step; also a context manager that closes the bar.
+    """
+
+    def __init__(self, label: str, unit: str) -> None:
+        from tqdm import tqdm
+
+        self._bar = tqdm(desc=label, total=None, unit=f" {unit}", dynamic_ncols=True, disable=None)
+
+    def show(self, done: int, total: int, info: str) -> None:
+        if self._bar.disable:
+            print(f"[{done}/{total}] {info}", file=sys.stderr, flush=True)
+            return
+        self._bar.total = total
+        self._bar.set_postfix_str(info, refresh=False)
+        self._bar.update(done - self._bar.n)
+
+    def write(self, line: str) -> None:
+        """Print ``line`` above the bar."""
+        self._bar.write(line, file=sys.stdout)
+
+    def __enter__(self) -> _Overall:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._bar.close()
 
 
 class _LazyHelp(argparse.Action):
@@ -87,10 +111,24 @@ def _experiments_help() -> str:
 
 
 def _experiment(args: argparse.Namespace) -> int:
-    """Rerun thesis experiments; write CSV, PNG and markdown (report.md for `all`)."""
-    from studio.lab.experiments import main_experiment
+    """Rerun thesis experiments; write CSV, PNG and markdown (report.md for `all`, with an overall bar)."""
+    from studio.lab.experiments import EXPERIMENTS, main_experiment, run_experiments
+    from studio.lab.report import write_report
 
-    return main_experiment(args)
+    if args.name != "all":
+        return main_experiment(args)
+    out, sections = Path(args.out), []
+    with _Overall("experiments", "experiment") as bar:
+        for k, name in enumerate(EXPERIMENTS):
+            bar.show(k, len(EXPERIMENTS), f"running {name}")
+            options = {"quick": args.quick, "workers": args.workers, "scheduler": args.scheduler}
+            (section,) = run_experiments([name], out, **options, seed=args.seed)
+            sections.append(section)
+            judged = [c.agrees for c in section.comparisons if c.agrees is not None]
+            bar.write(f"{name}: {sum(judged)}/{len(judged)} agree with the thesis, {section.wall_s:.1f} s")
+            bar.show(k + 1, len(EXPERIMENTS), f"{name} done")
+    print(f"wrote {write_report(out, sections)}", file=sys.stderr)
+    return 0
 
 
 def _add_experiment(sub: argparse._SubParsersAction) -> None:
@@ -111,10 +149,27 @@ def _add_experiment(sub: argparse._SubParsersAction) -> None:
 
 
 def _bench_lasa(args: argparse.Namespace) -> int:
-    """Run the LASA handwriting benchmark."""
-    from studio.lab.lasa_bench import main_lasa
+    """Run the LASA handwriting benchmark, with a bar of the shapes done."""
+    from studio.lab.lasa_bench import markdown_table, run_lasa_benchmark
 
-    return main_lasa(args)
+    with _Overall("LASA", "shape") as bar:
+
+        def progress(done: int, total: int, info: dict[str, Any]) -> None:
+            bar.show(done, total, info["shape"])
+
+        results = run_lasa_benchmark(
+            args.data,
+            args.out,
+            shapes=args.shapes.split(",") if args.shapes else None,
+            methods=args.methods.split(",") if args.methods else None,
+            workers=args.workers,
+            seed=args.seed,
+            on_progress=progress,
+        )
+    print(markdown_table(results.summary, "26 single"))
+    written = ", ".join(str(p) for p in results.files.values())
+    print(f"wall time {results.wall_time_s:.1f} s; seed {results.seed}; written: {written}")
+    return 0
 
 
 def _add_bench(sub: argparse._SubParsersAction) -> None:

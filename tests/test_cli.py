@@ -69,3 +69,12 @@ def test_a_port_in_use_is_a_clear_error() -> None:
         answer = studio("--log-level", "info", "serve", "--port", str(port), "--access-log")
     assert answer.returncode == EXIT_INPUT
     assert f"port {port} is in use" in answer.stderr and "Traceback" not in answer.stderr
+
+
+def test_the_overall_progress_is_a_line_per_step_in_a_log(capsys) -> None:
+    from studio.cli import _Overall
+
+    with _Overall("LASA", "shape") as bar:  # pytest's stderr is not a terminal: plain lines
+        for done, shape in enumerate(["Sshape", "Angle", "GShape"], 1):
+            bar.show(done, 3, shape)
+    assert capsys.readouterr().err.splitlines() == ["[1/3] Sshape", "[2/3] Angle", "[3/3] GShape"]

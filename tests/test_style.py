@@ -11,6 +11,6 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_ruff_check_is_clean() -> None:
     ruff = shutil.which("ruff") or str(Path(sys.executable).with_name("ruff"))
     result = subprocess.run(
-        [ruff, "check", "studio", "tests", "benchmarks"], cwd=ROOT, capture_output=True, text=True
+        [ruff, "check", "studio", "tests", "benchmarks", "examples"], cwd=ROOT, capture_output=True, text=True
     )
     assert result.returncode == 0, result.stdout + result.stderr
