@@ -65,7 +65,7 @@ def _package(module: str) -> str:
 
 def test_the_walk_sees_the_layout() -> None:
     assert "studio.session.session" in MODULES and "studio.sim.world" in MODULES
-    assert "studio.sim.world" in GRAPH["studio.session.session"]
+    assert "studio.sim.world" in GRAPH["studio.session.state"]
     assert "studio.learn.improve.base" in GRAPH["studio.learn.improve.registry"]
 
 
