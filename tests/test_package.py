@@ -47,17 +47,10 @@ def test_one_version_and_the_distribution_name() -> None:
     assert project["scripts"] == {"studio": "studio.cli:main"}
 
 
-def test_every_package_and_robot_is_listed_for_the_wheel() -> None:
-    listed = set(PYPROJECT["tool"]["setuptools"]["packages"])
-    packages = {
-        ".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "studio").rglob("__init__.py")
-    }
-    robots = {f"studio._robots.{p.name}" for p in (ROOT / "robots").iterdir() if p.is_dir()}
-    assert listed == packages | robots | {"studio._robots", "studio._assets"}
-
-
 def test_the_wheel_carries_the_robots_the_pages_and_the_licences(wheel: zipfile.ZipFile) -> None:
     names = set(wheel.namelist())
+    modules = {p.relative_to(ROOT).as_posix() for p in (ROOT / "studio").rglob("*.py")}
+    assert modules - names == set(), "modules of studio/ missing from the wheel"
     for path in (ROOT / "robots").rglob("*"):
         if path.is_file():
             assert f"studio/_robots/{path.relative_to(ROOT / 'robots').as_posix()}" in names, path
