@@ -3,7 +3,10 @@ docs/api.md names every route the server has."""
 
 from __future__ import annotations
 
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -61,3 +64,15 @@ def test_api_md_names_every_route() -> None:
     assert len(routes) > 40
     missing = sorted(routes - named)
     assert not missing, f"docs/api.md does not describe: {missing}"
+
+
+def test_the_readme_s_python_example_runs(tmp_path: Path) -> None:
+    (code,) = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "RERUN": "off"}
+    run = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600
+    )
+    assert run.returncode == 0, run.stderr[-3000:]
+    success, trials = run.stdout.splitlines()[-1].split()
+    assert success == "True" and int(trials) >= 1  # it got round the wall
+    assert (tmp_path / "box.zip").is_file() and any((tmp_path / "sessions").iterdir())
