@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -44,3 +45,27 @@ def test_a_session_round_trip(tmp_path: Path) -> None:
         assert list(reopened.demonstrations) == [0] and reopened.summary()["model"]["components"]
         with pytest.raises(NotFound):
             again.session("nope")
+
+
+def test_a_job_times_out_reports_progress_and_ends_with_its_session(tmp_path: Path) -> None:
+    with studio.open(tmp_path, recording=False) as lab:
+        with lab.create(task="box") as session:
+            session.demonstrate(2, seed=1)
+            session.train(components=2)
+            seen: list[tuple[int, int]] = []
+            three = threading.Event()
+
+            def progress(done: int, total: int, trial: dict) -> None:
+                seen.append((done, total))
+                if done >= 3:
+                    three.set()
+
+            job = session.relearn("cmaes", budget=2000, seed=1, stop_on_success=False, progress=progress)
+            with pytest.raises(TimeoutError, match="still running"):
+                job.wait(timeout=0.2)
+            assert three.wait(120) and not job.done
+            assert seen[:3] == [(1, 2000), (2, 2000), (3, 2000)]
+        # leaving the session's block cancelled the job and kept its trials
+        result = job.wait(timeout=120)
+        assert result.status == "cancelled" and 1 <= result.rewards.size < 2000
+        assert result.rewards.dtype == float and result.successes.shape == result.rewards.shape
