@@ -76,3 +76,12 @@ def test_the_readme_s_python_example_runs(tmp_path: Path) -> None:
     success, trials = run.stdout.splitlines()[-1].split()
     assert success == "True" and int(trials) >= 1  # it got round the wall
     assert (tmp_path / "box.zip").is_file() and any((tmp_path / "sessions").iterdir())
+
+
+def test_every_operation_has_a_short_unique_id() -> None:
+    """What a client generator names its methods after: the route function's name, not FastAPI's
+    ``create_session_api_sessions_post``."""
+    operations = [op for ops in create_app().openapi()["paths"].values() for op in ops.values()]
+    ids = [op["operationId"] for op in operations]
+    assert len(ids) == len(set(ids)) and {"create_session", "train", "start_relearning"} <= set(ids)
+    assert all(re.fullmatch(r"[a-z][a-z_]*", i) and "_api_" not in i for i in ids), ids

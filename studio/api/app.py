@@ -105,6 +105,7 @@ def create_app(settings: Settings | None = None, *, recording: bool = True, roll
         responses=ERROR_RESPONSES,
         docs_url=None,
         redoc_url=None,
+        generate_unique_id_function=lambda route: route.name,  # operationId: create_session, train, ...
     )
     mount_docs(app)
     app.state.settings = settings
