@@ -15,6 +15,7 @@ there before a call returns), the same events, so a session made here opens in t
 from __future__ import annotations
 
 import os
+import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -178,7 +179,7 @@ class Studio:
     """The sessions of a folder (``./sessions`` or ``$STUDIO_SESSIONS`` by default), opened at once.
 
     Close it (or use it as a context manager) to end running jobs and close the Rerun recordings: until
-    then a recording's last events may not be on disk.
+    then a recording's last events may not be on disk. Python closes it at exit if you do not.
 
     Parameters
     ----------
@@ -191,7 +192,9 @@ class Studio:
     def __init__(self, folder: str | os.PathLike[str] | None = None, *, recording: bool = True) -> None:
         self.folder = Path(default_root() if folder is None else folder)
         self._manager = SessionManager(self.folder, recording)
-        self._closed = False
+        # Closed at the latest when the studio is collected or Python exits (a notebook that never calls
+        # close() still gets its recordings written).
+        self._close = weakref.finalize(self, self._manager.close)
 
     def create(self, robot: str = "hoap3", arm: str = "right", task: str | None = "box") -> Session:
         """A new session with the task's table and objects (tasks: box, chess, sugar, bucket, stirring,
@@ -216,9 +219,7 @@ class Studio:
 
     def close(self) -> None:
         """Stop running jobs (they end ``interrupted``) and close every recording (idempotent)."""
-        if not self._closed:
-            self._closed = True
-            self._manager.close()
+        self._close()
 
     def __enter__(self) -> Studio:
         return self
