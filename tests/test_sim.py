@@ -195,7 +195,7 @@ def test_bad_inputs_name_their_field(world):
 def test_objects_overlapping_the_robot_or_off_the_table_are_rejected():
     # Standing on the table under the right arm, as tall as the arm's height at home.
     under_arm = SceneObject("tall", "obstacle", [0.2, -0.111, 0.0], [0.06, 0.06, 0.15])
-    with pytest.raises(SceneError, match=r"object 'tall' overlaps the robot \(r_"):
+    with pytest.raises(SceneError, match=r"object 'tall' overlaps the robot's right "):
         World("hoap3", "right", Scene((under_arm,)))
     off = SceneObject("far", "obstacle", [0.55, 0.0, 0.0], [0.06, 0.06, 0.06])
     with pytest.raises(SceneError, match=r"object 'far' footprint .* off the table top"):

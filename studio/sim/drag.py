@@ -4,10 +4,13 @@ The hand pulls the arm in one of two ways. By its hand: :class:`DragIK` moves th
 q_cmd (never the measured one, which would ratchet down under gravity) toward the drag target, rate-limited
 to the joint speed limits and kept inside the joint limits, and position actuators track it. By a link:
 :func:`apply_grab_spring` pulls the grabbed point with a spring. Both work on the ``MjData`` of a
-:class:`studio.sim.world.World`, from the thread that owns it.
+:class:`studio.sim.world.World`, from the thread that owns it. When the arm has come to rest short of the
+target, :func:`why_short` says why: a contact, the target out of reach, or a joint at its limit.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -102,3 +105,69 @@ def apply_grab_spring(
     k, mass = model.vis.map.stiffness, 1.0 / model.body_invweight0[body, 0]
     force = -k * mass * (point - target) - np.sqrt(k) * mass * (jacp @ data.qvel)
     mujoco.mj_applyFT(model, data, force, np.zeros(3), point, body, data.qfrc_applied)
+
+
+FOLLOW_TOLERANCE = 0.01
+"""The hand followed the drag when it rests this close to the target [m]."""
+REACH_FRACTION = 0.97
+"""A target farther from the shoulder than this share of the arm's length is out of reach."""
+
+
+@dataclass(frozen=True)
+class Follow:
+    """How well the hand followed a drag once the arm came to rest.
+
+    Attributes
+    ----------
+    gap : float
+        Distance from the hand to the drag target [m].
+    reason : {"contact", "reach", "joint limit"} or None
+        Why the hand stopped short, None when it got within :data:`FOLLOW_TOLERANCE`.
+    detail : tuple of str
+        What it touches (object names, "table", or robot body names), or the joints at a limit.
+    """
+
+    gap: float
+    reason: str | None
+    detail: tuple[str, ...] = ()
+
+
+def arm_length(model: mujoco.MjModel, data: mujoco.MjData, joints: np.ndarray, site: int) -> float:
+    """Length of the arm [m]: the sum of the distances between its successive joint axes' anchors and the
+    hand site, in ``data``'s posture (the links' lengths do not depend on it)."""
+    points = np.vstack([data.xanchor[joints], data.site_xpos[site][None]])
+    return float(np.sum(np.linalg.norm(np.diff(points, axis=0), axis=1)))
+
+
+def why_short(
+    gap: float, touching: tuple[str, ...], distance: float, length: float, at_limit: tuple[str, ...]
+) -> Follow:
+    """The reason the hand rests ``gap`` [m] from the target: touching something, the target
+    ``distance`` [m] from the shoulder beyond :data:`REACH_FRACTION` of the arm's ``length``, or joints
+    ``at_limit``; a gap with none of these is a posture the arm cannot take (reach)."""
+    if gap < FOLLOW_TOLERANCE:
+        return Follow(gap, None)
+    if touching:
+        return Follow(gap, "contact", touching)
+    if distance > REACH_FRACTION * length or not at_limit:
+        return Follow(gap, "reach")
+    return Follow(gap, "joint limit", at_limit)
+
+
+def at_limits(
+    q_cmd: np.ndarray, lower: np.ndarray, upper: np.ndarray, names: tuple[str, ...]
+) -> tuple[str, ...]:
+    """The joints whose commanded angle stands at a limit (within :data:`LIMIT_MARGIN` and 1 mrad)."""
+    near = (q_cmd <= lower + LIMIT_MARGIN + 1e-3) | (q_cmd >= upper - LIMIT_MARGIN - 1e-3)
+    return tuple(n for n, at in zip(names, near, strict=True) if at)
+
+
+def pull(
+    model: mujoco.MjModel, data: mujoco.MjData, grab: tuple, dof: np.ndarray, qpos_adr: np.ndarray,
+    actuator: np.ndarray,
+) -> None:  # fmt: skip
+    """Grab mode: the spring of :func:`apply_grab_spring` at the grabbed point ``grab`` (body, local
+    point, target), gravity compensated on the arm's ``dof``, its ``actuator`` only damping."""
+    apply_grab_spring(model, data, *grab)
+    data.qfrc_applied[dof] += data.qfrc_bias[dof]
+    data.ctrl[actuator] = data.qpos[qpos_adr]

@@ -7,8 +7,9 @@ In grab-a-link mode the grab spring of :mod:`studio.sim.drag` pulls the grabbed 
 gravity-compensated and its actuators only damp. Recording samples what the robot's encoders gave
 (table 3.1) at 100 Hz.
 
-Only this module (and :mod:`studio.sim.drag` and :mod:`studio.sim.playback`, which World calls) touches
-``MjData``. A :class:`World` is owned by one thread: call it from that thread only.
+Only this module and the helpers it calls (:mod:`~studio.sim.drag`, :mod:`~studio.sim.playback`,
+:mod:`~studio.sim.sampler`, :mod:`~studio.sim.contacts`) touch ``MjData``; :mod:`~studio.sim.assembly` builds
+the model. A :class:`World` is owned by one thread: call it from that thread only.
 """
 
 from __future__ import annotations
@@ -18,28 +19,19 @@ import numpy as np
 import numpy.typing as npt
 
 from studio.demos.demonstration import Demonstration
-from studio.exceptions import InvalidInput, RobotError, SceneError
-from studio.sim.drag import DragIK, apply_grab_spring
-from studio.sim.playback import Playback, Player, add_sensors
+from studio.exceptions import InvalidInput, SceneError
+from studio.sim.assembly import actuator_of, compile_world, gripper
+from studio.sim.contacts import Contacts
+from studio.sim.drag import DragIK, Follow, arm_length, at_limits, pull, why_short
+from studio.sim.inputs import finite as _finite
+from studio.sim.inputs import joint_trajectory as joint_trajectory_input
+from studio.sim.playback import Playback, Player
 from studio.sim.robot import load_robot
-from studio.sim.scene import Scene, add_to_spec, arm_bodies, body_name, place, robot_collision_geoms
+from studio.sim.sampler import RECORD_EVERY, TIMESTEP, Sampler
+from studio.sim.scene import Scene, arm_bodies, body_name, place
+from studio.sim.tracking import control_schedule, sampled_hand, sampled_steps
 
-TIMESTEP = 0.002
-"""Physics time step [s] (500 Hz)."""
-RECORD_EVERY = 5
-"""Physics steps per recorded sample (100 Hz)."""
-
-
-def _finite(value: npt.ArrayLike, name: str, shape: tuple[int, ...]) -> np.ndarray:
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInput(f"{name}: {value!r} is not numeric", field=name) from None
-    if array.shape != shape:
-        raise InvalidInput(f"{name}: shape {array.shape}, expected {shape}", field=name)
-    if not np.all(np.isfinite(array)):
-        raise InvalidInput(f"{name}: non-finite value in {array.tolist()}", field=name)
-    return array
+__all__ = ["RECORD_EVERY", "TIMESTEP", "World"]
 
 
 class World:
@@ -62,22 +54,7 @@ class World:
         self.robot = load_robot(robot_name)
         self.arm = self.robot.arm(arm)
         self.scene = place(scene if scene is not None else Scene(), self.robot)
-        spec = mujoco.MjSpec.from_file(str(self.robot.scene_file))
-        base = self.robot.mj_model
-        robot_geoms = robot_collision_geoms(base)
-        add_to_spec(
-            self.scene,
-            spec,
-            contype=int(np.bitwise_or.reduce(base.geom_conaffinity[robot_geoms])),
-            conaffinity=int(np.bitwise_or.reduce(base.geom_contype[robot_geoms])),
-        )
-        spec.option.timestep = TIMESTEP
-        add_sensors(spec, base, self.arm.joint_names[0], self.arm.hand_site)
-        try:
-            self.model = spec.compile()
-        except ValueError as error:
-            raise RobotError(f"file {self.robot.scene_file}: {error}", field="robot") from None
-        self.spec = spec
+        self.spec, self.model = compile_world(self.robot, self.arm, self.scene)
         """The MjSpec compiled into :attr:`model` (read it; :class:`studio.sim.arm_collision.ArmCollision`
         copies it)."""
         m = self.model
@@ -85,36 +62,25 @@ class World:
         joints = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n) for n in self.arm.joint_names]
         self._qpos = m.jnt_qposadr[joints]
         self._dof = m.jnt_dofadr[joints]
-        self._actuator = np.array([self._actuator_of(j) for j in joints])
+        self._actuator = np.array([actuator_of(m, j, self.robot.name) for j in joints])
         self._site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, self.arm.hand_site)
         self._limits = (np.asarray(self.arm.lower, float), np.asarray(self.arm.upper, float))
-        self._drag = DragIK(
-            m,
-            self._site,
-            self._qpos,
-            self._dof,
-            *self._limits,
-            rest=np.asarray(self.arm.rest, float),
-            velocity_limit=np.asarray(self.arm.velocity_limit, float),
-        )
-        self._gripper = None
-        if self.arm.gripper_joint is not None:
-            g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, self.arm.gripper_joint)
-            low, high = m.jnt_range[g]
-            # HOAP: right gripper -60 deg = open, left -60 deg = closed; Robota II opens at its lower limit.
-            opened, closed = (
-                (high, low) if (self.robot.name.startswith("hoap") and arm == "left") else (low, high)
-            )
-            self._gripper = (self._actuator_of(g), opened, closed)
+        rest, speed = np.asarray(self.arm.rest), np.asarray(self.arm.velocity_limit)
+        self._drag = DragIK(m, self._site, self._qpos, self._dof, *self._limits, rest, speed)
+        self._gripper = gripper(m, self.robot.name, self.arm)
         self._mocap = {o.name: m.body_mocapid[self._body(body_name(o.name))] for o in self.scene}
+        self._sampler = Sampler(m, self.data, self._qpos, self._dof, self._site, self._mocap)
+        self._joints = np.asarray(joints)
         bodies = arm_bodies(m, self.arm.joint_names[0])
         self.arm_bodies = tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in bodies)
         collides = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
         self._arm_geom = collides & np.isin(m.geom_bodyid, bodies)
         self._touchable = collides & ~np.isin(m.body_rootid[m.geom_bodyid], m.body_rootid[m.jnt_bodyid])
         self._player = Player(m, self._arm_geom, self._touchable)
+        self._contacts = Contacts(m, self._arm_geom, self._touchable, list(self._mocap))
         self.reset()
-        self._check_clear()
+        self._length = arm_length(m, self.data, self._joints, self._site)
+        self._contacts.check_clear(self.data)  # an object overlapping the robot at first
 
     def rearrange(self, scene: Scene) -> None:
         """Put the objects at ``scene``'s positions and reset, as a new ``World(robot, arm, scene)`` would,
@@ -131,36 +97,14 @@ class World:
         previous, self.scene = self.scene, placed
         self.reset()
         try:
-            self._check_clear()
+            self._contacts.check_clear(self.data)  # an object overlapping the robot at first
         except SceneError:
             self.scene = previous
             self.reset()
             raise
 
-    def _check_clear(self) -> None:
-        """Raise :class:`SceneError` if an object overlaps the robot at the initial pose."""
-        m, d = self.model, self.data
-        owner = {m.body_mocapid.tolist().index(i): n for n, i in self._mocap.items()}
-        for g1, g2 in d.contact.geom[: d.ncon]:
-            for mine, other in ((g1, g2), (g2, g1)):
-                if m.geom_bodyid[other] in owner and not self._touchable[mine]:
-                    body = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, m.geom_bodyid[mine])
-                    raise SceneError(
-                        f"position: object {owner[m.geom_bodyid[other]]!r} overlaps the robot ({body}) "
-                        "at its initial pose",
-                        field="position",
-                    )
-
     def _body(self, name: str) -> int:
         return mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
-
-    def _actuator_of(self, joint: int) -> int:
-        m = self.model
-        for a in range(m.nu):
-            if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT and m.actuator_trnid[a, 0] == joint:
-                return a
-        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, joint)
-        raise RobotError(f"robot {self.robot.name}: joint {name} has no position actuator", field="robot")
 
     # --- state -------------------------------------------------------------------------------------------
 
@@ -175,7 +119,7 @@ class World:
         for o in self.scene:
             d.mocap_pos[self._mocap[o.name]] = o.position
         self._grab: tuple[int, np.ndarray, np.ndarray] | None = None
-        self._recording: list[tuple] | None = None
+        self._recording = False
         self._closed = False
         self.set_gripper(False)
         self.set_joint_positions(d.qpos[self._qpos])
@@ -221,18 +165,19 @@ class World:
 
     def arm_contacts(self) -> list[tuple[str, str]]:
         """Current contacts of the dragged arm with anything but itself: (arm geom, other geom) names."""
-        m, d = self.model, self.data
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_collision(m, d)
-        pairs = []
-        for g1, g2 in d.contact.geom[: d.ncon]:
-            for mine, other in ((g1, g2), (g2, g1)):
-                if self._arm_geom[mine] and not self._arm_geom[other]:
-                    pairs.append((self._geom_name(mine), self._geom_name(other)))
-        return pairs
+        name = self._contacts.geom_name
+        return [(name(mine), name(other)) for mine, other in self._contacts.arm_pairs(self.data)]
 
-    def _geom_name(self, geom: int) -> str:
-        return mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, int(geom)) or f"geom{int(geom)}"
+    def follow_report(self) -> Follow:
+        """How far the hand rests from the drag target, and why (:func:`studio.sim.drag.why_short`): what
+        the arm touches, the target's distance from the shoulder against the arm's length, joints whose
+        q_cmd is at a limit."""
+        hand, shoulder = self.hand_position(), self.data.xanchor[self._joints[0]]
+        return why_short(
+            float(np.linalg.norm(self._target - hand)), self._contacts.touched(self.data),
+            float(np.linalg.norm(self._target - shoulder)), self._length,
+            at_limits(self._q_cmd, *self._limits, self.arm.joint_names),
+        )  # fmt: skip
 
     @property
     def time(self) -> float:
@@ -291,20 +236,13 @@ class World:
         self._q_cmd = self._drag.step(self.data.qpos, self._q_cmd, self._target, dt)
         self.data.ctrl[self._actuator] = self._q_cmd
 
-    def _pull(self) -> None:
-        """Grab mode: spring at the grabbed point, gravity compensation, actuators only damp."""
-        d = self.data
-        apply_grab_spring(self.model, d, *self._grab)
-        d.qfrc_applied[self._dof] += d.qfrc_bias[self._dof]
-        d.ctrl[self._actuator] = d.qpos[self._qpos]
-
     def step(self, duration: float) -> None:
         """Advance the physics by ``duration`` [s] (rounded to 2 ms steps), following the target."""
         if not np.isfinite(duration) or not 0 <= duration <= 600:
             raise InvalidInput(f"duration: {duration!r}, expected a number in [0, 600] s", field="duration")
         for _ in range(round(duration / TIMESTEP)):
             if self._grab is not None:
-                self._pull()
+                pull(self.model, self.data, self._grab, self._dof, self._qpos, self._actuator)
             else:
                 self.data.qfrc_applied[:] = 0.0
                 self.ik_step()
@@ -312,56 +250,22 @@ class World:
 
     def _physics_step(self) -> None:
         mujoco.mj_step(self.model, self.data)
-        if self._recording is not None:
-            self._steps += 1
-            if self._steps % RECORD_EVERY == 0:
-                self._sample()
+        if self._recording:
+            self._sampler.step(self._closed)
 
     # --- recording and playback ----------------------------------------------------------------------------
 
-    def _sample(self) -> None:
-        d = self.data
-        mujoco.mj_kinematics(self.model, d)
-        objects = tuple(d.mocap_pos[i].copy() for i in self._mocap.values())
-        self._recording.append(
-            (
-                self._steps * TIMESTEP,
-                d.qpos[self._qpos].copy(),
-                d.qvel[self._dof].copy(),
-                d.site_xpos[self._site].copy(),
-                float(self._closed),
-                objects,
-            )
-        )
-
     def start_recording(self) -> None:
         """Start sampling at 100 Hz (t = 0 now)."""
-        self._recording, self._steps = [], 0
-        self._sample()
+        self._recording = True
+        self._sampler.start(self._closed)
 
     def stop_recording(self, meta: dict | None = None) -> Demonstration:
         """Stop sampling and return the :class:`Demonstration` (``meta`` is added to its metadata)."""
-        if self._recording is None:
+        if not self._recording:
             raise InvalidInput("recording: not started; call start_recording() first", field="recording")
-        samples, self._recording = self._recording, None
-        t, q, dq, x, h, objects = (list(column) for column in zip(*samples, strict=True))
-        return Demonstration(
-            t=np.array(t),
-            joint_names=tuple(self.arm.joint_names),
-            joint_angles=np.array(q),
-            joint_velocities=np.array(dq),
-            hand_path=np.array(x),
-            gripper=np.array(h),
-            objects={name: np.array([o[i] for o in objects]) for i, name in enumerate(self._mocap)},
-            robot=self.robot.name,
-            arm=self.arm.side,
-            meta={
-                "source": "sim",
-                "rate_hz": 1.0 / (RECORD_EVERY * TIMESTEP),
-                "timestep": TIMESTEP,
-                **(meta or {}),
-            },
-        )
+        self._recording = False
+        return self._sampler.demonstration(self.arm.joint_names, self.robot.name, self.arm.side, meta)
 
     def playback(self, joint_trajectory: npt.ArrayLike, dt: float) -> Playback:
         """Track ``joint_trajectory`` (T, n) sampled every ``dt`` [s] with the actuators, from its first row.
@@ -370,46 +274,25 @@ class World:
         objects or the table are reported at their onset. The steps run in one call of MuJoCo's rollout
         (:class:`studio.sim.playback.Player`), equal to stepping ``mj_step`` one at a time.
         """
-        q = _finite(joint_trajectory, "joint_trajectory", np.shape(joint_trajectory))
-        if q.ndim != 2 or q.shape[1] != len(self._qpos) or q.shape[0] < 2:
-            raise InvalidInput(
-                f"joint_trajectory: shape {q.shape}, expected (T >= 2, {len(self._qpos)})",
-                field="joint_trajectory",
-            )
-        if not np.isfinite(dt) or dt < TIMESTEP:
-            raise InvalidInput(f"dt: {dt!r}, expected a number >= {TIMESTEP} s", field="dt")
         lower, upper = self._limits
-        if np.any(q < lower - 1e-6) or np.any(q > upper + 1e-6):
-            raise InvalidInput("joint_trajectory: outside the joint limits", field="joint_trajectory")
+        q = joint_trajectory_input(joint_trajectory, dt, lower, upper, TIMESTEP)
         self._grab = None
         self.data.qfrc_applied[:] = 0.0
         self.set_joint_positions(np.clip(q[0], lower, upper))
-        m, d = self.model, self.data
-        times = np.arange(len(q)) * dt
-        n_physics = round(times[-1] / TIMESTEP)
-        taus = np.arange(1, n_physics + 1) * TIMESTEP
-        ctrl = np.tile(d.ctrl, (n_physics, 1))
-        ctrl[:, self._actuator] = np.column_stack([np.interp(taus, times, column) for column in q.T])
+        d = self.data
+        ctrl = control_schedule(d.ctrl, self._actuator, q, dt)
         states, sensed = self._player.run(d, ctrl)
-        samples = np.unique(np.round(times / TIMESTEP).astype(int))
-        samples = samples[(samples >= 1) & (samples <= n_physics)]
-        hand = np.empty((len(samples) + 1, 3))
-        hand[0] = self._player.hand(sensed[:1])[0]
-        hand[1:][samples < n_physics] = self._player.hand(sensed[samples[samples < n_physics]])
-        if len(samples) and samples[-1] == n_physics:
-            hand[-1] = self.hand_position()
-        owners = {int(self._body(body_name(n))): n for n in self._mocap}
-        onsets = self._player.onsets(states, sensed, d)
-        contacts = [
-            (i * TIMESTEP, self._geom_name(mine), self._geom_name(other)) for i, mine, other in onsets
-        ]
+        samples = sampled_steps(len(q), dt, len(ctrl))
+        hand = sampled_hand(self._player, sensed, samples, len(ctrl), self.hand_position())
+        onsets, name = self._player.onsets(states, sensed, d), self._contacts.geom_name
+        contacts = [(i * TIMESTEP, name(mine), name(other)) for i, mine, other in onsets]
         self._q_cmd = q[-1].copy()
         self._target = self.hand_position()
         return Playback(
-            t=times[: len(hand)],
+            t=np.arange(len(hand)) * dt,
             joint_angles=states[np.concatenate([[0], samples])][:, 1:][:, self._qpos],
             hand_path=hand,
             contacts=contacts,
             collided=bool(contacts),
-            collided_with=tuple(sorted({owners.get(int(m.geom_bodyid[o]), "table") for _, _, o in onsets})),
+            collided_with=tuple(sorted({self._contacts.owner(o) for _, _, o in onsets})),
         )
