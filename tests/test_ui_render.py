@@ -12,7 +12,7 @@ import viser
 import viser.transforms as vtf
 from ui_client import FakeBrowser
 
-from studio.ui import render
+from studio.ui import overlays, render
 
 HOAP3 = Path(__file__).resolve().parent.parent / "robots" / "hoap3" / "scene.xml"
 
@@ -131,48 +131,56 @@ def test_ellipsoids_reproduce_the_covariances(server: viser.ViserServer) -> None
     factors = rng.normal(size=(4, 3, 3)) * 0.05
     covariances = factors @ factors.transpose(0, 2, 1) + 1e-4 * np.eye(3)
     means = rng.normal(size=(4, 3))
-    handles = render.draw_ellipsoids(server, means, covariances, n_std=2.0)
+    handles = overlays.draw_ellipsoids(server, means, covariances, n_std=2.0)
     for handle, mean, sigma in zip(handles, means, covariances, strict=True):
         rotation = vtf.SO3(np.asarray(handle.wxyz)).as_matrix()
         shape = rotation @ np.diag(np.asarray(handle.scale) ** 2) @ rotation.T
         np.testing.assert_allclose(shape, 4.0 * sigma, atol=1e-9)
         np.testing.assert_allclose(handle.position, mean)
     with pytest.raises(ValueError, match="means, covariances"):
-        render.draw_ellipsoids(server, means[:, :2], covariances)
+        overlays.draw_ellipsoids(server, means[:, :2], covariances)
 
 
 def test_overlays_replace_what_they_drew_before(server: viser.ViserServer) -> None:
     paths = [np.cumsum(np.random.default_rng(k).normal(size=(30, 3)) * 0.01, axis=0) for k in range(3)]
     with FakeBrowser.connect(f"ws://127.0.0.1:{server.get_port()}") as browser:
-        first = render.draw_paths(server, paths)
-        assert [h.colors.reshape(-1, 3)[0].tolist() for h in first] == [list(c) for c in render.PALETTE[:3]]
-        browser.wait_until(lambda: "/demonstrations/path2" in browser.nodes)
-        render.draw_paths(server, paths[:1])
+        first = overlays.draw_paths(server, paths)
+        assert [h.colors.reshape(-1, 3)[0].tolist() for h in first] == [list(c) for c in overlays.PALETTE[:3]]
+        browser.wait_until(lambda: "/demonstrations/paths/path2" in browser.nodes)
+        overlays.draw_paths(server, paths[:1])
         # The redraw removes every path and adds path0 again: wait for the whole exchange, not its first half.
         browser.wait_until(
             lambda: (
-                sorted(n for n in browser.nodes if n.startswith("/demonstrations/"))
-                == ["/demonstrations/path0"]
+                sorted(n for n in browser.nodes if n.startswith("/demonstrations/paths/"))
+                == ["/demonstrations/paths/path0"]
             )
         )
-        assert sorted(n for n in browser.nodes if n.startswith("/demonstrations/")) == [
-            "/demonstrations/path0"
+        assert sorted(n for n in browser.nodes if n.startswith("/demonstrations/paths/")) == [
+            "/demonstrations/paths/path0"
         ]
-        trials = render.draw_trials(server, paths, best=1)
+        trials = overlays.draw_trials(server, paths, best=1)
         assert trials[1].thickness > trials[0].thickness
-        assert tuple(trials[0].colors.reshape(-1, 3)[0]) == render.fade(render.TRIAL_COLOUR, 0.7)
-        tube = render.draw_tube(server, paths[0], radius=0.01)
+        assert tuple(trials[0].colors.reshape(-1, 3)[0]) == overlays.fade(overlays.TRIAL_COLOUR, 0.7)
+        tube = overlays.draw_tube(server, paths[0], radius=0.01)
         assert tube.vertices.shape == (30 * 12, 3)
 
     class Obj:
         def __init__(self, name: str, kind: str) -> None:
             self.name, self.kind, self.position, self.size = name, kind, (0.3, 0.0, 0.35), (0.1, 0.1, 0.05)
 
-    boxes = render.draw_objects(server, [Obj("box", "box"), Obj("keep_out", "forbidden")])
-    assert boxes["keep_out"].opacity == pytest.approx(0.25)
-    np.testing.assert_allclose(boxes["box"].dimensions, (0.1, 0.1, 0.05))
+    nodes = overlays.draw_objects(server, [Obj("box", "box"), Obj("keep_out", "forbidden")])
+    assert nodes["keep_out"][1][0].opacity == pytest.approx(0.25)
+    frame, parts = nodes["box"]  # an open box: a floor and four walls, no lid
+    np.testing.assert_allclose(frame.position, (0.3, 0.0, 0.35))
+    assert len(parts) == 5
+    lows = [np.asarray(p.position) - np.asarray(p.dimensions) / 2 for p in parts]
+    highs = [np.asarray(p.position) + np.asarray(p.dimensions) / 2 for p in parts]
+    np.testing.assert_allclose(np.min(lows, axis=0), (-0.05, -0.05, -0.025))  # the box's extents
+    np.testing.assert_allclose(np.max(highs, axis=0), (0.05, 0.05, 0.025))
+    inside = np.array([0.0, 0.0, 0.0])  # the centre is open: no part covers it
+    assert not any(np.all(np.abs(inside - p.position) <= np.asarray(p.dimensions) / 2) for p in parts[1:])
     with pytest.raises(ValueError, match="path"):
-        render.draw_paths(server, [np.zeros((1, 3))])
+        overlays.draw_paths(server, [np.zeros((1, 3))])
 
 
 def test_robot_view_in_one_browsers_own_scene() -> None:
@@ -192,9 +200,12 @@ def test_robot_view_in_one_browsers_own_scene() -> None:
 
 
 def test_demonstration_colours_keep_clear_of_the_plan_success_and_failure_colours() -> None:
-    meanings = (render.PLAN_COLOUR, render.SUCCESS_COLOUR, render.FAILURE_COLOUR, render.TRIAL_COLOUR)
+    meanings = (
+        overlays.PLAN_COLOUR, overlays.SUCCESS_COLOUR, overlays.FAILURE_COLOUR, overlays.TRIAL_COLOUR,
+        overlays.WARNING_COLOUR,
+    )  # fmt: skip
     assert len(set(meanings)) == len(meanings)
-    for colour in render.PALETTE:
+    for colour in overlays.PALETTE:
         assert (
             min(np.abs(np.subtract(colour, m)).sum() for m in meanings) > 90
         )  # a different hue, not a shade

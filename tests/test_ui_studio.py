@@ -23,8 +23,9 @@ from studio.session.session import Session
 from studio.store.folder import Store
 from studio.ui import app_shell, gate
 from studio.ui.panels import PRACTICE_BUDGET, joint_label, normalised, plural, relative_weights
+from studio.ui.pointer import ray_on_table
 from studio.ui.studio import StudioUI
-from studio.ui.teach import HANDLE, OBJECT_HANDLES, gizmo_offset, ray_on_table
+from studio.ui.teach import HANDLE
 from studio.ui.wording import OUT_OF_REACH, curve_data, plain_error, practice_words
 
 OWN_PAGE = {"host": "127.0.0.1:8000", "cookie": "studio_token=secret-token"}
@@ -36,6 +37,19 @@ def wait_for(condition, timeout: float = 20.0) -> None:  # noqa: ANN001
     while not condition():
         assert time.monotonic() < deadline, "condition not met in time"
         time.sleep(0.02)
+
+
+def wait_still(session: Session, timeout: float = 30.0) -> np.ndarray:
+    """The hand once it has not moved by 0.5 mm for 0.5 s (the live worker has let the arm settle)."""
+    deadline, still_since = time.monotonic() + timeout, time.monotonic()
+    last = np.asarray(session.recording_state()["hand"])
+    while time.monotonic() - still_since < 0.5:
+        assert time.monotonic() < deadline, "the hand did not come to rest"
+        time.sleep(0.05)
+        hand = np.asarray(session.recording_state()["hand"])
+        if np.linalg.norm(hand - last) > 5e-4:
+            last, still_since = hand, time.monotonic()
+    return last
 
 
 @pytest.fixture
@@ -87,7 +101,7 @@ def test_dragging_the_hand_records_the_dragged_path(studio: StudioUI) -> None:
         with session.lock:
             hand = session.world().hand_position()
         path = np.linspace(hand, hand + [0.0, -0.04, -0.05], 24)  # outwards and down: reachable
-        browser.drag(HANDLE, path, rate_hz=20.0)
+        browser.drag_node(HANDLE, path, rate_hz=20.0)
         wait_for(lambda: len(session.demonstrations) == 1)
         demo = session.demonstrations[0]
         assert demo.meta["source"] == "kinesthetic" and demo.t.size > 50  # 100 Hz for over a second
@@ -109,7 +123,8 @@ def test_record_stop_slider_dropdown_and_relearn(studio: StudioUI) -> None:
         wait_for(lambda: len(session.demonstrations) == 1)
         assert not session.recording_state()["recording"]
         assert np.ptp(session.demonstrations[0].joint_angles[:, 3]) > 0.1  # the elbow moved
-        browser.click_button("Delete demonstration")
+        browser.wait_for_gui("Delete #0")  # the list of demonstrations, one Delete button each
+        browser.click_button("Delete #0")
         wait_for(lambda: len(session.demonstrations) == 0)
 
         browser.click_button("Show me (auto-demonstrate)")
@@ -119,7 +134,7 @@ def test_record_stop_slider_dropdown_and_relearn(studio: StudioUI) -> None:
         browser.wait_until(
             lambda: all(browser.gui[u]["value"] == pytest.approx(0.2, abs=0.01) for u in uuids)
         )
-        browser.set_gui_value("Gaussians (K)", "3")
+        browser.set_gui_value("Model detail", "3")
         browser.click_button("Teach")
         wait_for(lambda: session.model is not None, timeout=60.0)
         assert set(session.model_info["components"].values()) == {3}
@@ -127,10 +142,9 @@ def test_record_stop_slider_dropdown_and_relearn(studio: StudioUI) -> None:
 
         box = session.scene["box"].position.copy()
         start = len(browser.messages)
-        gizmo, beside = f"{OBJECT_HANDLES}/box", gizmo_offset(session.scene["box"])
-        assert beside[1] < -0.06  # the box's gizmo sits at its side, not on the hand's
-        browser.drag(gizmo, np.linspace(box, box + [0.03, -0.03, 0.0], 6) + beside, rate_hz=20.0)
-        browser.wait_for(lambda m: m.get("name") == "/plan", start=start)  # the plan followed the box live
+        grabbed = box + [0.0, 0.0, 0.5 * session.scene["box"].size[2]]  # the box itself: no gizmo
+        browser.drag_node("/objects/box/wall_nx", np.linspace(grabbed, grabbed + [0.03, -0.03, 0.0], 6))
+        browser.wait_for(lambda m: m.get("name") == "/plan/live", start=start)  # the plan followed the box
         wait_for(lambda: len(session.reproductions) == 1)  # on release: stored and reproduced
         assert session.scene["box"].position[:2] == pytest.approx(box[:2] + [0.03, -0.03], abs=1e-6)
         assert session.reproductions[0]["method"] == "ds"  # the default: the system practice relearns
@@ -165,10 +179,10 @@ def test_two_browsers_get_two_sessions_and_a_watcher_mirrors_its_owner(studio: S
             assert HANDLE not in watcher.nodes
             start = len(watcher.messages)
             one.auto_demonstrate(2, seed=3)
-            watcher.wait_for(lambda m: m.get("name") == "/demonstrations/path1", start=start)
-            assert "/demonstrations/path1" not in second.nodes  # the other session saw nothing
+            watcher.wait_for(lambda m: m.get("name") == "/demonstrations/paths/path1", start=start)
+            assert "/demonstrations/paths/path1" not in second.nodes  # the other session saw nothing
             hand = np.asarray(one.recording_state()["hand"])
-            first.drag(HANDLE, np.linspace(hand, hand + [0.0, 0.03, 0.0], 6), rate_hz=20.0)
+            first.drag_node(HANDLE, np.linspace(hand, hand + [0.0, 0.03, 0.0], 6), rate_hz=20.0)
             watcher.wait_for(lambda m: m["type"] == "SetPositionMessage" and m["name"].startswith("/robot/"))
 
 
@@ -225,9 +239,7 @@ def test_the_robot_dropdown_reconfigures_the_session_and_redraws(studio: StudioU
         start = len(browser.messages)
         browser.set_gui_value("Robot", "HOAP-2")
         wait_for(lambda: session.robot == "hoap2")
-        browser.wait_for(
-            lambda m: m.get("name") == HANDLE and m["type"] == "TransformControlsMessage", start=start
-        )
+        browser.wait_for(lambda m: m.get("name") == HANDLE and "props" in m, start=start)
         browser.wait_for_gui("Record")
         assert session.arm == "right" and "box" in session.scene  # the box moved where HOAP-2's arm reaches
 
@@ -286,6 +298,13 @@ def test_a_connection_from_another_site_is_refused_without_token(studio: StudioU
         browser.wait_for_gui("Record", timeout=20.0)  # viser's own page is served
 
 
+def note_text(browser: FakeBrowser) -> str:
+    """The note under the status line (why the hand stopped short)."""
+    return " ".join(
+        str(e.get("_markdown")) for e in browser.gui.values() if "pulled it" in str(e.get("_markdown"))
+    )
+
+
 def status_text(browser: FakeBrowser) -> str:
     texts = [str(e.get("_markdown")) for e in browser.gui.values() if e.get("_markdown")]
     return next((t for t in texts if "Session `" not in t and "Thesis words" not in t), "")
@@ -298,12 +317,11 @@ def test_the_arm_stays_where_it_was_let_go_and_new_start_moves_it(studio: Studio
         browser.wait_until(lambda: HANDLE in browser.owners)
         with session.lock:
             hand = session.world().hand_position()
-        browser.drag(HANDLE, np.linspace(hand, hand + [0.0, -0.03, 0.08], 24), rate_hz=20.0)  # up
+        browser.drag_node(HANDLE, np.linspace(hand, hand + [0.0, -0.03, 0.08], 24), rate_hz=20.0)  # up
         wait_for(lambda: len(session.demonstrations) == 1)
-        with session.lock:
-            released = session.world().hand_position()
-        assert released[2] > hand[2] + 0.05
-        time.sleep(1.5)  # the live worker lets the arm settle after the release
+        released = wait_still(session)  # the live worker lets the arm settle after the release
+        if np.linalg.norm(released - (hand + [0.0, -0.03, 0.08])) > 0.01:  # not where it was let go: why
+            browser.wait_until(lambda: "short of where you pulled it" in note_text(browser), timeout=20.0)
         with session.lock:
             session.world().step(2.0)
             held = session.world().hand_position()

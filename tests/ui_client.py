@@ -14,7 +14,7 @@ The wire format, read from ``viser/infra/_infra.py`` and ``viser/client/src``:
 A reader thread decodes every frame (a client that stops reading stalls the server). Usage::
 
     browser = FakeBrowser.connect(f"ws://127.0.0.1:{server.get_port()}")
-    browser.send_drag("/hand", (0.2, 0.0, 0.1), "start")
+    browser.drag_node("/hand", [(0.2, 0.0, 0.1), (0.2, 0.0, 0.05)])
     browser.set_gui_value("K", 4)
     browser.click_button("Train")
     browser.close()
@@ -255,6 +255,14 @@ class FakeBrowser:
                 owner=self.owners.get(name, ""),
             )  # fmt: skip
         )
+
+    def drag_node(self, name: str, path: Sequence[Sequence[float]], rate_hz: float = 20.0) -> None:
+        """Drag the scene node ``name`` with the mouse: grab it at ``path[0]`` and move the cursor along
+        ``path`` (T, 3) at the browser's rate (about 20 Hz), then let go."""
+        for k, position in enumerate(path):
+            phase = "start" if k == 0 else "end" if k == len(path) - 1 else "update"
+            self.send_node_drag(name, path[0], position, phase)
+            time.sleep(1.0 / rate_hz)
 
     def click_scene(self, ray_origin: Sequence[float], ray_direction: Sequence[float]) -> None:
         """A click in the 3-D view (``server.scene.on_click()``), as a ray in the world frame."""

@@ -8,7 +8,7 @@ the simulation run on the live worker (in order with the drag); the others run o
 from __future__ import annotations
 
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -29,14 +29,11 @@ from studio.ui.panels import (
 )
 from studio.ui.wording import label_of, result_words
 
-if TYPE_CHECKING:
-    from studio.ui.view import ClientView
-
 
 class Actions:
     """Callbacks of one :class:`~studio.ui.view.ClientView`'s controls."""
 
-    def __init__(self, view: ClientView) -> None:
+    def __init__(self, view: Any) -> None:  # a studio.ui.view.ClientView (not imported: no circle)
         self.view, self.session, self.live = view, view.session, view.live
         self.c = view.controls
         self._normalising = False
@@ -57,9 +54,8 @@ class Actions:
         c["new_start"].on_click(lambda _: self.live.command(g(self.new_start)))
         c["auto_record"].value = self.session.record_each_drag
         c["auto_record"].on_update(g(lambda _: self.session.set_record_each_drag(c["auto_record"].value)))
-        c["auto"].on_click(g(lambda _: self.session.auto_demonstrate(4, seed=int(time.time()) % 1000)))
+        c["auto"].on_click(g(lambda _: self.show_me(4)))
         c["hand"].on_click(lambda _: self.live.command(g(self.toggle_hand)))
-        c["delete_demo"].on_click(g(lambda _: self.session.delete_demonstration(self._demo_index())))
         for slider in c["joints"]:
             slider.on_update(g(lambda event: event.client is not None and self.joints_moved()))
         c["robot"].value = label_of(ROBOT_LABELS, self.session.robot)
@@ -77,17 +73,6 @@ class Actions:
         c["export"].on_click(g(lambda _: self.export()))
         c["import"].on_upload(g(lambda _: self.import_session()))
         c["rerun"].on_click(g(lambda _: self.download_recording()))
-
-    def rebuild(self) -> None:
-        """The robot or arm changed: draw everything again for the new one."""
-        client, session, live, watch = self.view.client, self.session, self.live, self.view.watch
-        manager = self.view.manager
-        self.view.close()
-        client.scene.reset()
-        client.gui.reset()
-        from studio.ui.view import ClientView
-
-        live.attach(ClientView(client, session, live, watch, manager))
 
     # --- teaching -------------------------------------------------------------------------------------------
     def recording_changed(self) -> None:
@@ -122,27 +107,21 @@ class Actions:
         with self.session.lock:
             self.session.world().set_gripper(self._hand_closed)
 
-    def _demo_index(self) -> int:
-        value = self.c["demo"].value
-        if not value.startswith("#"):
-            raise InvalidInput("demonstration: record one first", field="demonstration")
-        return int(value[1:].split()[0])
-
-    def demonstrations_changed(self) -> None:
-        if self.view.watch:
-            return
-        with self.session.lock:
-            demos = sorted(self.session.demonstrations.items())
-        options = tuple(f"#{k} ({d.duration:.1f} s, {d.meta.get('source', '?')})" for k, d in demos) or (
-            "none",
+    def show_me(self, count: int) -> None:
+        """The scripted teacher records ``count`` demonstrations; the status says so."""
+        showing = plural(count, "demonstration")
+        self.view.panels.status.content = f"The robot's teacher is recording {showing}..."
+        added = self.session.auto_demonstrate(count, seed=int(time.time()) % 1000)
+        total = len(self.session.demonstrations)
+        self.view.panels.status.content = (
+            f"**Show me added {plural(len(added), 'demonstration')}** by the robot's teacher (now {total}): "
+            "see them in the list. Open **Learn** and press **Teach**."
         )
-        self.c["demo"].options = options
-        self.c["demo"].value = options[-1]
 
     def joints_moved(self) -> None:
         q = np.array([s.value for s in self.c["joints"]]) / DEG
         self.live.drag_to(self.view.arm.hand_position(q))
-        self.live.let_go()
+        self.live.let_go(report=False)
         self.start_chosen, self.tried = True, False
 
     def configure(self) -> None:
@@ -218,7 +197,7 @@ class Actions:
         if not self.view.watch:
             self.c["learned"].content = (
                 f"How much each view matters, from how alike the demonstrations are there (sums to 100%): "
-                f"{weights}. The weight sliders above are yours: how much Try it should care about each."
+                f"{weights}."
             )
 
     def imitator(self) -> str | None:

@@ -21,22 +21,26 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from studio.arm.ds_model import as_ds_model
 from studio.exceptions import StudioError
-from studio.learn.reproduce import reproduce
-from studio.session.job import Event, RolloutAdapter
-from studio.sim.robot import load_robot
+from studio.session.job import Event
+from studio.sim.drag import Follow
 from studio.sim.scene import Scene
+from studio.ui.plan import PLAN_METHOD, planning_model, preview_path
+
+__all__ = ["PLAN_METHOD", "SessionLive", "View"]
 
 _log = logging.getLogger(__name__)
 RATE_HZ = 60.0
 """Render-loop rate while the arm moves [Hz]."""
-SETTLE_TIME = 1.0
-"""The arm keeps being simulated this long after the hand is let go [s], so it comes to rest."""
+SETTLE_TIME = 0.5
+"""The arm keeps being simulated at least this long after the hand is let go [s], so it comes to rest..."""
+SETTLE_MAX = 5.0
+"""... and at most this long [s], when it has not come to rest before."""
+STILL_SPEED = 0.005
+"""The hand is at rest when it moves slower than this [m/s] for :data:`STILL_TICKS` ticks in a row."""
+STILL_TICKS = 10
 PLAYBACK_STEP = 0.02
 """Time between the points of a relearning trial's hand path when the best one is played [s]."""
-PLAN_METHOD = "ds"
-"""The method of the live plan: the one "Try it" uses by default."""
 MOVED = 1e-5
 """A body moved when its position changed by more than this [m]."""
 
@@ -48,39 +52,7 @@ class View(Protocol):
     def on_event(self, event: Event) -> None: ...
     def show_preview(self, hand_path: np.ndarray | None) -> None: ...
     def notify(self, title: str, body: str) -> None: ...
-
-
-def planning_model(session: Any) -> Any:
-    """The model the live plan uses: with :mod:`studio.arm.rollout` (the default adapter), the
-    dynamical-system
-    model it would fit from the session's task model on every call (chapter 5), fitted once here; with any
-    other rollout, the task model itself."""
-    model = session.model
-    if model is None or not isinstance(session.rollout, RolloutAdapter):
-        return model
-    try:
-        return as_ds_model(model, None, session.task or "box")
-    except StudioError:
-        return model
-
-
-def preview_path(session: Any, scene: Scene, plan_model: Any = None) -> np.ndarray:
-    """The hand path (T, 3) the trained model would take in ``scene`` from the demonstrations' start: the
-    dynamical system of chapter 4 (the studio's default, which practice relearns), else gamma-IK
-    (3.33-3.40) on arrays alone. ``plan_model``
-    (:func:`planning_model`) replaces the session's model for the rollout. Nothing is stored: this is the
-    live answer to a dragged object."""
-    with session.lock:
-        model, robot, side = session.model, session.robot, session.arm
-        demonstrations = [session.demonstrations[k] for k in sorted(session.demonstrations)]
-    inputs = {"robot": robot, "arm": side, "scene": scene, "demonstrations": demonstrations,
-              "model": model if plan_model is None else plan_model}  # fmt: skip
-    try:
-        result = session.rollout.reproduce_ds(**inputs, method=PLAN_METHOD, start=None, seed=0)
-    except StudioError:
-        objects = {o.name: o.position for o in scene}
-        result = reproduce(model, {side: load_robot(robot).arm(side)}, None, objects, "gamma-ik")
-    return np.asarray(result.hand_path, dtype=float)
+    def show_follow(self, follow: Follow) -> None: ...
 
 
 class SessionLive:
@@ -104,7 +76,10 @@ class SessionLive:
         self._commands: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
         self._playback: list[tuple[np.ndarray, float]] = []
         self._settle_until = 0.0
+        self._settle_from = 0.0
+        self._report, self._still = False, 0
         self._last_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._last_hand: np.ndarray | None = None
         self._preview: Scene | None = None
         self._planning: tuple[Any, Any] = (None, None)
         self._preview_wake = threading.Event()
@@ -171,11 +146,15 @@ class SessionLive:
             self._held = True
             self._playback = []
 
-    def let_go(self) -> None:
-        """The hand is released: the arm settles for :data:`SETTLE_TIME`."""
+    def let_go(self, report: bool = True) -> None:
+        """The hand is released: the arm settles until it is at rest (between :data:`SETTLE_TIME` and
+        :data:`SETTLE_MAX`); then, with ``report``, every view is told how well the hand followed
+        (``View.show_follow``)."""
         with self._target_lock:
             self._held = False
-            self._settle_until = time.monotonic() + SETTLE_TIME
+            now = time.monotonic()
+            self._settle_from, self._settle_until = now, now + SETTLE_MAX
+            self._report, self._still = report, 0
 
     def command(self, action: Callable[[], None]) -> None:
         """Run ``action`` on the worker thread, in order with the drag targets."""
@@ -208,23 +187,44 @@ class SessionLive:
                     break
                 self._guarded(action)
             with self._target_lock:
-                target, moving = self._target, self._held or start < self._settle_until
+                settling = not self._held and start < self._settle_until
+                target, moving = self._target, self._held or settling
                 if self._playback:
                     target, dt = self._playback.pop(0)
-                    self._target, moving = target, True
+                    self._target, moving, settling = target, True, False
                 else:
                     dt = min(max(start - last, 0.002), 0.1)
             last = start
             if moving and target is not None:
+                before = self._last_hand
                 self._guarded(functools.partial(self.session.set_target, target.tolist(), dt))
                 self.push_poses()
+                if settling:
+                    self._settled(before, dt, start)
             time.sleep(max(0.0, self.period - (time.monotonic() - start)))
+
+    def _settled(self, before: np.ndarray | None, dt: float, now: float) -> None:
+        """After a settling tick: end the settling once the hand is at rest (or after :data:`SETTLE_MAX`)
+        and report how well it followed."""
+        moved = np.inf if before is None else float(np.linalg.norm(self._last_hand - before))
+        with self._target_lock:
+            self._still = self._still + 1 if moved < STILL_SPEED * dt else 0
+            rest = self._still >= STILL_TICKS and now - self._settle_from >= SETTLE_TIME
+            if not (rest or now + self.period >= self._settle_until):
+                return
+            self._settle_until, report, self._report = 0.0, self._report, False
+        if report:
+            with self.session.lock:
+                follow = self.session.world().follow_report()
+            for view in self._each():
+                view.show_follow(follow)
 
     def push_poses(self, force: bool = False) -> None:
         """Send the arm's body poses to every view, if any body moved (or ``force``)."""
         with self.session.lock:
             world = self.session.world()
             poses, hand = world.body_poses(), world.hand_position()
+        self._last_hand = hand
         old = self._last_poses
         changed = force or old.keys() != poses.keys()
         changed = changed or any(np.max(np.abs(poses[n][0] - old[n][0])) > MOVED for n in poses)

@@ -8,25 +8,26 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from studio.ui.panels import RELEARNING_LABELS
-from studio.ui.wording import curve_data, curve_title, label_of, practice_words
-
-if TYPE_CHECKING:
-    from studio.ui.view import ClientView
+from studio.ui.wording import compare_sentence, curve_data, curve_title, label_of, practice_words
 
 
 class Practising:
     """Callbacks of one :class:`~studio.ui.view.ClientView`'s practice controls."""
 
-    def __init__(self, view: ClientView) -> None:
+    def __init__(self, view: Any) -> None:  # a studio.ui.view.ClientView (not imported: no circle)
         self.view, self.session, self.live = view, view.session, view.live
         self.c = view.controls
         self.job_id: str | None = None
+        self.shown_job: str | None = None
+        """The job whose trials are drawn."""
         self.compare: dict[str, list[float]] = {}
+        self.comparing = False
+        self.compared: list[str] = []
 
     def wire(self) -> None:
         if self.view.watch:
@@ -66,6 +67,7 @@ class Practising:
             self.c["cancel"].disabled = kind == "job_done"
             self.c["relearn"].disabled = kind != "job_done"
         job_id = data.get("job") or data.get("id") or ""
+        self.shown_job = job_id or self.shown_job
         rewards = [t[1] for t in self.live.trials.get(job_id, [])]
         if rewards:
             p.curve.data = curve_data(rewards)
@@ -78,6 +80,9 @@ class Practising:
             p.status.content = practice_words(data)
             self.compare[data["method"]] = [t["reward"] for t in data["trials"]]
             self._plot_compare()
+            if self.comparing:
+                self.compared.append(compare_sentence(label_of(RELEARNING_LABELS, data["method"]), data))
+                p.compare_words.content = "  \n".join(self.compared)
 
     def show_job(self, job: dict[str, Any], words: bool = True) -> None:
         """The latest relearning job as a browser that (re)connects sees it: its reward curve and state."""
@@ -92,18 +97,31 @@ class Practising:
             p.status.content = practice_words(job)
         p.progress.visible, p.progress.value = True, min(100.0, 100.0 * len(rewards) / job["budget"])
         self.job_id = job["id"] if running else None
+        self.shown_job = job["id"]
         if not self.view.watch:
             self.c["cancel"].disabled, self.c["relearn"].disabled = not running, running
 
     def start_compare(self) -> None:
-        self.compare = {}
+        self.compare, self.compared = {}, []
+        self.view.panels.compare_words.content = ""
         threading.Thread(target=self.view.guarded(self._compare), name="studio-compare", daemon=True).start()
 
     def _compare(self) -> None:
-        for method in RELEARNING_LABELS.values():
-            job = self.relearn(method)
-            while self.session.job(job)["status"] == "running":
-                time.sleep(0.05)
+        """Run the three methods one after the other, saying which runs; end with a sentence for each."""
+        methods = list(RELEARNING_LABELS.items())
+        self.comparing = True
+        try:
+            for k, (label, method) in enumerate(methods):
+                job = self.relearn(method)
+                while self.session.job(job)["status"] == "running":
+                    self.view.panels.status.content = (
+                        f"Comparing the practice methods: **{label}** ({k + 1} of {len(methods)}), "
+                        f"{len(self.session.job(job)['trials'])} trials so far..."
+                    )
+                    time.sleep(0.2)
+        finally:
+            self.comparing = False
+        self.view.panels.status.content = "**Compared the practice methods.** " + " ".join(self.compared)
 
     def _plot_compare(self) -> None:
         if not self.compare:

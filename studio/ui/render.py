@@ -1,45 +1,21 @@
-"""Draw a MuJoCo model and the learning overlays in viser.
+"""Draw a MuJoCo model in viser.
 
 :class:`RobotView` puts one frame per body and one scene node per visual geom under it, then moves the frames
-from ``data.xpos``/``data.xquat`` (MuJoCo and viser both write quaternions w, x, y, z). The ``draw_*`` helpers
-draw what the studio shows around the robot: table objects as translucent boxes, demonstrations as coloured
-hand paths, the GMM as ellipsoids (2.3), the GMR mean as a tube (2.4), relearning trials faded and the best
-one highlighted. Each helper owns one root node and replaces everything under it when called again.
+from ``data.xpos``/``data.xquat`` (MuJoCo and viser both write quaternions w, x, y, z). What the studio draws
+around the robot (objects, demonstrations, model, plan, trials) is :mod:`studio.ui.overlays`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping
 
 import mujoco
 import numpy as np
 import numpy.typing as npt
 import viser
-import viser.transforms as vtf
 
 Target = viser.ViserServer | viser.ClientHandle
 """Where to draw: the shared scene of a server, or one browser's own scene."""
-
-PALETTE: tuple[tuple[int, int, int], ...] = (
-    (31, 119, 180), (148, 103, 189), (23, 190, 207), (140, 86, 75), (227, 119, 194), (127, 127, 127),
-    (57, 59, 121),
-)  # fmt: skip
-"""Colours of successive demonstrations: matplotlib's tab10 without its orange, green, red and olive, which
-are near the plan, a success, a failure and the practice trials; a navy instead."""
-PLAN_COLOUR = (230, 120, 30)
-"""The live plan (orange)."""
-SUCCESS_COLOUR, FAILURE_COLOUR = (40, 170, 60), (210, 40, 40)
-"""A reproduction that reached the goal (green), and one that did not (red)."""
-TRIAL_COLOUR = (200, 160, 0)
-"""Practice trials (gold: faded, the best bright)."""
-
-OBJECT_COLOURS: Mapping[str, tuple[tuple[int, int, int], float]] = {
-    "box": ((184, 133, 77), 0.8),
-    "obstacle": ((115, 115, 128), 0.7),
-    "dot": ((217, 38, 38), 0.9),
-    "forbidden": ((230, 51, 51), 0.25),
-}
-"""RGB and opacity of each kind of table object (studio.sim.scene.KINDS)."""
 
 _DEFAULT_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)
 _FLOOR_EXTENT = 4.0  # [m] drawn size of an infinite plane
@@ -216,124 +192,3 @@ class RobotView:
     def remove(self) -> None:
         """Take the robot out of the scene."""
         self.target.scene.remove_by_name(self.root)
-
-
-def _fresh_root(target: Target, root: str) -> viser.FrameHandle:
-    target.scene.remove_by_name(root)
-    return target.scene.add_frame(root, show_axes=False)
-
-
-def _segments(path: npt.ArrayLike) -> np.ndarray:
-    path = np.asarray(path, dtype=np.float32)
-    if path.ndim != 2 or path.shape[1] != 3 or len(path) < 2:
-        raise ValueError(f"path: shape {path.shape}, expected (T, 3) with T >= 2")
-    return np.stack([path[:-1], path[1:]], axis=1)
-
-
-def fade(color: Sequence[int], amount: float, background: Sequence[int] = (255, 255, 255)) -> tuple[int, ...]:
-    """``color`` blended towards ``background`` by ``amount`` in [0, 1] (lines in viser have no opacity)."""
-    mixed = (1.0 - amount) * np.asarray(color, float) + amount * np.asarray(background, float)
-    return tuple(int(round(c)) for c in mixed)
-
-
-def draw_objects(target: Target, objects: Iterable, root: str = "/objects") -> dict[str, viser.BoxHandle]:
-    """Table objects (``studio.sim.scene.SceneObject``: name, kind, position, size) as translucent boxes."""
-    _fresh_root(target, root)
-    handles = {}
-    for obj in objects:
-        color, opacity = OBJECT_COLOURS[obj.kind]
-        handles[obj.name] = target.scene.add_box(
-            f"{root}/{obj.name}", color=color, dimensions=np.asarray(obj.size, float), opacity=opacity,
-            position=np.asarray(obj.position, float), cast_shadow=obj.kind != "forbidden",
-        )  # fmt: skip
-    return handles
-
-
-def draw_paths(
-    target: Target,
-    paths: Sequence[npt.ArrayLike],
-    root: str = "/demonstrations",
-    *,
-    colors: Sequence[Sequence[int]] | None = None,
-    thickness: float = 0.004,
-) -> list[viser.LineSegmentsHandle]:
-    """Hand paths (each (T, 3)) as polylines, coloured from :data:`PALETTE` unless ``colors`` is given."""
-    _fresh_root(target, root)
-    colors = colors if colors is not None else [PALETTE[k % len(PALETTE)] for k in range(len(paths))]
-    return [
-        target.scene.add_line_segments(f"{root}/path{k}", _segments(path), tuple(color), thickness=thickness)
-        for k, (path, color) in enumerate(zip(paths, colors, strict=True))
-    ]
-
-
-def draw_ellipsoids(
-    target: Target,
-    means: npt.ArrayLike,
-    covariances: npt.ArrayLike,
-    root: str = "/gmm",
-    *,
-    n_std: float = 1.0,
-    color: Sequence[int] = (90, 160, 230),
-    opacity: float = 0.35,
-) -> list[viser.IcosphereHandle]:
-    """Gaussians (K, 3) means and (K, 3, 3) covariances as ellipsoids ``n_std`` standard deviations wide
-    (2.3): a unit icosphere scaled by the square roots of the eigenvalues and turned by the eigenvectors.
-    For a GMM on [t, x, y, z] pass ``means_[:, 1:4]`` and ``covariances_[:, 1:4, 1:4]``."""
-    means, covariances = np.asarray(means, float), np.asarray(covariances, float)
-    if means.ndim != 2 or means.shape[1] != 3 or covariances.shape != (len(means), 3, 3):
-        raise ValueError(
-            f"means, covariances: shapes {means.shape}, {covariances.shape}; expected (K, 3), (K, 3, 3)"
-        )
-    _fresh_root(target, root)
-    handles = []
-    for k, (mean, sigma) in enumerate(zip(means, covariances, strict=True)):
-        eigenvalues, axes = np.linalg.eigh(0.5 * (sigma + sigma.T))
-        if np.linalg.det(axes) < 0:
-            axes[:, 0] = -axes[:, 0]
-        radii = n_std * np.sqrt(np.maximum(eigenvalues, 1e-12))
-        handles.append(
-            target.scene.add_icosphere(
-                f"{root}/gaussian{k}",
-                radius=1.0,
-                color=tuple(color),
-                scale=tuple(float(r) for r in radii),
-                opacity=opacity,
-                position=mean,
-                wxyz=vtf.SO3.from_matrix(axes).wxyz,
-                cast_shadow=False,
-            )  # fmt: skip
-        )
-    return handles
-
-
-def draw_tube(
-    target: Target,
-    path: npt.ArrayLike,
-    name: str = "/gmr",
-    *,
-    radius: float | npt.ArrayLike = 0.006,
-    color: Sequence[int] = (20, 60, 160),
-    opacity: float | None = None,
-) -> viser.MeshHandle:
-    """A path (T, 3) as a tube, e.g. the GMR mean (2.4) with its standard deviation as ``radius`` (T,)."""
-    _segments(path)
-    vertices, faces = tube_mesh(path, radius)
-    target.scene.remove_by_name(name)
-    return target.scene.add_mesh_simple(name, vertices, faces, color=tuple(color), opacity=opacity)
-
-
-def draw_trials(
-    target: Target,
-    paths: Sequence[npt.ArrayLike],
-    best: int | None,
-    root: str = "/trials",
-    *,
-    color: Sequence[int] = TRIAL_COLOUR,
-) -> list[viser.LineSegmentsHandle]:
-    """Relearning trials (each (T, 3)) faded and thin; the ``best`` one (index or None) bright and thick."""
-    handles = draw_paths(target, paths, root, colors=[fade(color, 0.7)] * len(paths), thickness=0.002)
-    if best is not None:
-        handles[best] = target.scene.add_line_segments(
-            f"{root}/path{best}", _segments(paths[best]), tuple(color), thickness=0.008
-        )
-    return handles

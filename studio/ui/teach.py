@@ -1,29 +1,38 @@
 """What the owner's hands do in the 3-D view: drag the robot's hand, place, move, resize and delete objects.
 
-Kinesthetic teaching (4.6): a position-only gizmo on the hand; grabbing it starts a demonstration, letting
-go stores it ("Record each drag"), and every update is only written as the drag target (the live worker
-steps the simulation). Objects: a click on the table places the chosen kind where the ray meets the table
-top; each object has its own gizmo; while one is dragged the plan is recomputed from its latest position,
-and on release the scene is stored and the task reproduced.
+Kinesthetic teaching (4.6): grab the robot's hand (its geoms, or the small ball on it) and move it; the hand
+follows the cursor on the plane facing the screen, and dropping it on a box puts it over the box's opening
+(:func:`studio.ui.pointer.hand_target`). Grabbing starts a demonstration, letting go stores it ("Record each
+drag"); every update only writes the drag target (the live worker steps the simulation). The ball always
+sits on the simulated hand, never where the cursor is: a faint dot shows where the cursor pulls, and when
+the arm cannot get there the live worker says why (:meth:`studio.ui.view.ClientView.show_follow`).
+
+Objects: a click on the table places the chosen kind where the ray meets the table top; an object is dragged
+by itself, sliding on the table; while it moves the plan is recomputed from its latest position, and on
+release the scene is stored and the task reproduced.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import mujoco
 import numpy as np
 import viser
 
 from studio.exceptions import SceneError
 from studio.sim.robot import load_robot
 from studio.sim.scene import SceneObject
-
-if TYPE_CHECKING:
-    from studio.ui.view import ClientView
+from studio.ui import overlays
+from studio.ui.pointer import hand_target, ray_on_table, slide_on_table
 
 HANDLE = "/teach/hand"
-OBJECT_HANDLES = "/teach/objects"
+"""The ball on the hand (the one handle of the view)."""
+PULL = "/teach/pull"
+"""Where the cursor pulls the hand, shown while it is held."""
+HANDLE_RADIUS = 0.018
+"""Radius of the ball on the hand [m] (a fixed size in the world: it does not grow when zooming in)."""
 DEFAULT_SIZES = {
     "box": (0.12, 0.12, 0.03),
     "obstacle": (0.05, 0.05, 0.16),
@@ -31,90 +40,111 @@ DEFAULT_SIZES = {
     "forbidden": (0.10, 0.10, 0.10),
 }
 """Size [m] of a newly placed object of each kind."""
-HAND_GIZMO = 0.12
-"""Size of the hand's gizmo [m]: the biggest handle in the view, the one to grab first."""
-OBJECT_GIZMO = 0.045
-"""Size of an object's gizmo [m], drawn at the object's side so it never hides the hand's."""
-GIZMO_GAP = 0.03
-"""Gap between an object's side and its gizmo [m]."""
 
 
-def gizmo_offset(obj: SceneObject) -> np.ndarray:
-    """Where an object's gizmo sits relative to its centre [m]: beside it, on the camera's side (-y)."""
-    return np.array([0.0, -(float(obj.size[1]) / 2 + GIZMO_GAP), 0.0])
-
-
-def ray_on_table(origin: np.ndarray, direction: np.ndarray, height: float) -> np.ndarray | None:
-    """Where the ray ``origin + s direction`` (s > 0) meets the plane z = ``height``, or None."""
-    if direction[2] >= -1e-9:
-        return None
-    s = (height - origin[2]) / direction[2]
-    return None if s <= 0 else origin + s * direction
+def hand_bodies(model: mujoco.MjModel, site: str) -> list[int]:
+    """Ids of the body carrying the hand site ``site`` and of all its descendants (the fingers)."""
+    root = int(model.site_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)])
+    bodies = [root]
+    for b in range(root + 1, model.nbody):
+        if int(model.body_parentid[b]) in bodies:
+            bodies.append(b)
+    return bodies
 
 
 class Teaching:
-    """The owner's gizmos and scene clicks for one :class:`~studio.ui.view.ClientView`."""
+    """The owner's hand handle, object drags and scene clicks for one :class:`~studio.ui.view.ClientView`."""
 
-    def __init__(self, view: ClientView) -> None:
+    def __init__(self, view: Any) -> None:  # a studio.ui.view.ClientView (not imported: no circle)
         self.view = view
         self.client: viser.ClientHandle = view.client
         self.session, self.live = view.session, view.live
+        self.robot = load_robot(self.session.robot)
         self.held = False
         self.auto_started = False
-        self.objects: dict[str, viser.TransformControlsHandle] = {}
+        self._grab: tuple[np.ndarray, np.ndarray] | None = None
+        self._pull: viser.IcosphereHandle | None = None
         with self.session.lock:
-            hand = self.session.world().hand_position()
-        self.handle = self.client.scene.add_transform_controls(
-            HANDLE, scale=HAND_GIZMO, position=hand, disable_rotations=True, depth_test=False, line_width=3.0
-        )
-        self.handle.on_update(self._on_hand)
+            self.hand = self.session.world().hand_position()
+        self.handle = self.client.scene.add_icosphere(
+            HANDLE, radius=HANDLE_RADIUS, color=overlays.HANDLE_COLOUR, opacity=0.6, position=self.hand,
+            cast_shadow=False, receive_shadow=False,
+        )  # fmt: skip
+        self.handle.on_drag("left")(self._on_hand)
+        model = view.robot_view.model
+        for body in hand_bodies(model, view.arm.hand_site):
+            for geom, node in view.robot_view.geoms.items():
+                if model.geom_bodyid[geom] == body:
+                    node.on_drag("left")(self._on_hand)  # type: ignore[attr-defined]
         self.client.scene.on_click()(view.guarded(self._on_click))
 
     # --- the hand --------------------------------------------------------------------------------------
-    async def _on_hand(self, event: viser.TransformControlsEvent) -> None:
-        position = np.array(event.target.position, dtype=float)  # a copy: follow() rewrites it in place
+    async def _on_hand(self, event: viser.SceneNodeDragEvent) -> None:
+        cursor = np.array(event.end_position, dtype=float)
         if event.phase == "start":
             self.held = True
+            self.view.panels.note.content = ""
+            self._grab = (np.array(event.start_position, dtype=float), self.hand.copy())
+            self._pull = self.client.scene.add_icosphere(
+                PULL, radius=0.006, color=overlays.HANDLE_COLOUR, opacity=0.5, position=self.hand,
+                cast_shadow=False, receive_shadow=False,
+            )  # fmt: skip
             auto = self.view.controls["auto_record"].value and not self.view.recording
             self.auto_started = bool(auto)
             if auto:
                 self.live.command(self.view.guarded(self.session.start_recording))
-        self.live.drag_to(position)
+        if self._grab is None:  # an update without its start (a reconnect): nothing to follow
+            return
+        grabbed, hand = self._grab
+        target = hand_target(
+            np.asarray(self.client.camera.position, float), grabbed, hand, cursor, self.session.scene,
+            self.robot.table_height,
+        )  # fmt: skip
+        self.live.drag_to(target)
+        if self._pull is not None:
+            self._pull.position = target
         if event.phase == "end":
-            self.held = False
+            self.held, self._grab, self._pull = False, None, None
+            self.client.scene.remove_by_name(PULL)
             self.live.let_go()
             if self.auto_started:
                 self.auto_started = False
                 self.live.command(self.view.guarded(self.session.stop_recording))
 
     def follow(self, hand: np.ndarray) -> None:
-        """Keep the handle on the hand while nobody holds it."""
-        if not self.held:
-            self.handle.position = hand
+        """Keep the ball on the hand (also while it is held: it shows where the hand is, not the cursor)."""
+        self.hand = np.array(hand, dtype=float)
+        self.handle.position = self.hand
 
     # --- objects -----------------------------------------------------------------------------------------
-    def objects_changed(self, objects: list[SceneObject]) -> None:
-        """One gizmo per object (rebuilt when the scene changes)."""
-        self.client.scene.remove_by_name(OBJECT_HANDLES)
-        self.objects = {}
+    def objects_changed(self, objects: list[SceneObject], nodes: dict[str, overlays.ObjectNodes]) -> None:
+        """Make every object's parts draggable (called when the objects are drawn again)."""
         for obj in objects:
-            handle = self.client.scene.add_transform_controls(
-                f"{OBJECT_HANDLES}/{obj.name}", scale=OBJECT_GIZMO, position=obj.position + gizmo_offset(obj),
-                disable_rotations=True, depth_test=False, line_width=2.0,
-            )  # fmt: skip
-            handle.on_update(self._on_object(obj.name, gizmo_offset(obj)))
-            self.objects[obj.name] = handle
+            frame, parts = nodes[obj.name]
+            callback = self._on_object(obj.name, frame)
+            for part in parts:
+                part.on_drag("left")(callback)
 
-    def _on_object(self, name: str, offset: np.ndarray) -> Callable[[viser.TransformControlsEvent], Any]:
-        async def moved(event: viser.TransformControlsEvent) -> None:
-            position = np.array(event.target.position, dtype=float) - offset
+    def _on_object(self, name: str, frame: viser.FrameHandle) -> Callable[[viser.SceneNodeDragEvent], Any]:
+        grab: dict[str, np.ndarray] = {}
+
+        async def moved(event: viser.SceneNodeDragEvent) -> None:
             scene = self.session.scene
             if name not in scene:
                 return
-            moved_scene = scene.moved(name, position)
+            if event.phase == "start":
+                grab["point"] = np.array(event.start_position, dtype=float)
+                grab["centre"] = scene[name].position.copy()
+            if "point" not in grab:
+                return
+            position = slide_on_table(
+                np.asarray(self.client.camera.position, float), grab["point"], grab["centre"],
+                np.array(event.end_position, dtype=float),
+            )  # fmt: skip
             self.view.move_object(name, position)
-            self.live.request_preview(moved_scene)
+            self.live.request_preview(scene.moved(name, position))
             if event.phase == "end":
+                grab.clear()
                 self.live.command(self.view.guarded(lambda: self.commit_move(name, position)))
 
         return moved
@@ -128,10 +158,7 @@ class Teaching:
         try:
             self.session.set_scene(objects)
         except SceneError as error:  # refused: the object goes back where the session keeps it
-            kept = self.session.scene[name]
-            self.view.move_object(name, kept.position)
-            if name in self.objects:
-                self.objects[name].position = tuple(kept.position + gizmo_offset(kept))
+            self.view.move_object(name, self.session.scene[name].position)
             self.live.request_preview(self.session.scene)
             raise SceneError(f"{error} The {name} went back where it was.", field=error.field) from None
         if self.session.model is not None:
@@ -141,11 +168,10 @@ class Teaching:
         kind = self.view.place_kind()
         if kind is None:
             return
-        robot = load_robot(self.session.robot)
         point = ray_on_table(
-            np.asarray(event.ray_origin), np.asarray(event.ray_direction), robot.table_height
+            np.asarray(event.ray_origin), np.asarray(event.ray_direction), self.robot.table_height
         )
-        (x0, x1), (y0, y1) = robot.table_bounds
+        (x0, x1), (y0, y1) = self.robot.table_bounds
         if point is None or not (x0 <= point[0] <= x1 and y0 <= point[1] <= y1):
             raise SceneError("place: click on the table top to place an object", field="position")
         size = np.asarray(DEFAULT_SIZES[kind])
@@ -165,4 +191,4 @@ class Teaching:
 
     def remove(self) -> None:
         self.client.scene.remove_by_name(HANDLE)
-        self.client.scene.remove_by_name(OBJECT_HANDLES)
+        self.client.scene.remove_by_name(PULL)

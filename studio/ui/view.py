@@ -1,16 +1,19 @@
 """One browser's view of a session: the robot, the table's objects and the learning overlays, kept current
 from the session's events (the view holds handles only; everything it draws is read from the session).
 
-Drawn: the arm (:class:`~studio.ui.render.RobotView`, moved by the live worker), objects, demonstrations as
-coloured hand paths, the hand frame's GMM as ellipsoids and its GMR mean as a tube (3.19-3.24), the current
-reproduction (green when it succeeded), the live plan while an object is dragged, and the relearning trials
-faded with the best so far highlighted (chapter 4).
+Drawn (:mod:`studio.ui.overlays`, in layers the panel can hide): the arm (``render.RobotView``, moved by
+the live worker), the objects, the demonstrations as hand paths in their own colours, the hand frame's GMM
+as ellipsoids and its GMR mean as a tube (3.19-3.24), the live plan while an object is dragged and the last
+reproduction (green when it succeeded), and the practice trials faded with the best highlighted (chapter
+4), only the best and the latest few. The camera frames the robot's upper body, the teaching arm and the
+objects (:mod:`studio.ui.camera`).
 """
 
 from __future__ import annotations
 
 import functools
 import logging
+import re
 from collections.abc import Callable
 from typing import Any
 
@@ -20,28 +23,22 @@ import viser
 from studio.exceptions import StudioError
 from studio.session.data import model_arrays
 from studio.session.job import Event
+from studio.sim.drag import Follow
 from studio.sim.robot import load_robot
-from studio.ui import render
+from studio.ui import overlays, render
 from studio.ui.actions import Actions
+from studio.ui.camera import Camera
+from studio.ui.demo_list import DemoList
 from studio.ui.live import SessionLive
-from studio.ui.panels import PLACE_LABELS, build_panels
+from studio.ui.panels import LAYER_LABELS, PLACE_LABELS, build_panels
 from studio.ui.practise import Practising
 from studio.ui.teach import Teaching
+from studio.ui.verdict import judge
+from studio.ui.wording import follow_words
 
 _log = logging.getLogger(__name__)
-MAX_TRIAL_PATHS = 40
-"""Trial paths drawn at once (the latest ones, and always the best)."""
-
-
-def distinct(path: np.ndarray) -> np.ndarray:
-    """``path`` (T, 3) without consecutive repeated points (a tube needs a direction at every point)."""
-    path = np.asarray(path, dtype=float)
-    return path[np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > 1e-6])]
-
-
-def tube_radius(covariance: np.ndarray) -> np.ndarray:
-    """A tube radius (T,) [m] from GMR covariances (T, 3, 3): the RMS standard deviation, clipped."""
-    return np.clip(np.sqrt(np.trace(covariance, axis1=1, axis2=2) / 3.0), 0.003, 0.03)
+_FIELD = re.compile(r"^[\w.\[\]/-]+: ")
+"""The field name a studio error starts with (``robot/arm: ...``), left out of the sentence shown."""
 
 
 class ClientView:
@@ -53,22 +50,31 @@ class ClientView:
         self.client, self.session, self.live, self.watch = client, session, live, watch
         self.manager = manager
         self.closed = False
-        self.object_handles: dict[str, viser.BoxHandle] = {}
+        self.object_nodes: dict[str, overlays.ObjectNodes] = {}
         with session.lock:
             summary = session.summary()
             q = session.world().joint_positions()
         self.recording = bool(summary["recording"])
-        self.arm = load_robot(session.robot).arm(session.arm)
-        self.robot_view = render.RobotView(client, load_robot(session.robot).mj_model)
+        robot = load_robot(session.robot)
+        self.arm = robot.arm(session.arm)
+        self.robot_view = render.RobotView(client, robot.mj_model)
+        self.layers = overlays.add_layers(client)
         self.panels = build_panels(client.gui, self.arm.joint_names, self.arm.lower, self.arm.upper, q, watch)
         self.controls = self.panels.controls
+        self.camera = Camera(client, self.framed_points, session.arm, robot.table_height)
+        self.demo_list = DemoList(
+            client.gui, self.panels.demo_folder,
+            None if watch else self.guarded(lambda k: self.session.delete_demonstration(k)),
+        )  # fmt: skip
         self.teaching = None if watch else Teaching(self)
         self.actions = Actions(self)
         self.actions.wire()
         self.practising = Practising(self)
         self.practising.wire()
+        self._wire_view()
         self._show_session_info()
         self.redraw_all()
+        self.camera.show("Reset")
 
     # --- helpers ------------------------------------------------------------------------------------------
     def notify(self, title: str, body: str) -> None:
@@ -84,8 +90,7 @@ class ClientView:
             try:
                 action(*args, **kwargs)
             except StudioError as error:  # also in the status line, which stays until the next step
-                field = getattr(error, "field", None)
-                words = str(error).removeprefix(f"{field}: ")  # the sentence, without the field's name
+                words = _FIELD.sub("", str(error))  # the sentence, without the field's name
                 self.notify("That did not work", words)
                 self.panels.status.content = f"**That did not work:** {words}"
             except Exception as error:  # A callback must never take the page down.
@@ -96,6 +101,28 @@ class ClientView:
 
     def place_kind(self) -> str | None:
         return None if self.watch else PLACE_LABELS[self.controls["place"].value]
+
+    def framed_points(self) -> np.ndarray:
+        """What the camera frames: the robot's bodies above the table (its upper body and arms) and every
+        object's corners."""
+        with self.session.lock:
+            world = self.session.world()
+            bodies = np.array([p for p, _ in world.body_poses().values()])
+            objects = list(self.session.scene)
+        table = load_robot(self.session.robot).table_height
+        points = [bodies[bodies[:, 2] > table - 0.02]]
+        for o in objects:
+            corners = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+            points.append(o.position + corners * o.half_size)
+        return np.vstack(points)
+
+    def _wire_view(self) -> None:
+        c = self.controls
+        c["camera"].on_click(self.guarded(lambda event: self.camera.show(event.target.value)))
+        for layer in LAYER_LABELS:
+            box = c[f"layer:{layer}"]
+            box.on_update(lambda _, layer=layer, box=box: setattr(self.layers[layer], "visible", box.value))
+        c["trials_drawn"].on_update(self.guarded(lambda _: self.draw_trials(self.practising.shown_job, None)))
 
     def _show_session_info(self) -> None:
         sid, key = self.session.id, self.manager.watch_key(self.session.id)
@@ -109,24 +136,35 @@ class ClientView:
             f"[link to watch it, read-only](/viser/w/{key}/)"
         )
 
+    def rebuild(self) -> None:
+        """The robot or arm changed: draw everything again for the new one."""
+        self.close()
+        self.client.scene.reset()
+        self.client.gui.reset()
+        self.live.attach(ClientView(self.client, self.session, self.live, self.watch, self.manager))
+
     # --- live ---------------------------------------------------------------------------------------------
     def show_poses(self, poses: dict[str, tuple[np.ndarray, np.ndarray]], hand: np.ndarray) -> None:
         self.robot_view.update_poses(poses)
         if self.teaching is not None:
             self.teaching.follow(hand)
 
+    def show_follow(self, follow: Follow) -> None:
+        """The hand came to rest after a drag: say why when it stopped short of where it was pulled."""
+        self.panels.note.content = follow_words(follow)
+
     def show_preview(self, hand_path: np.ndarray | None) -> None:
-        path = None if hand_path is None else distinct(hand_path)
+        path = None if hand_path is None else overlays.distinct(hand_path)
         if path is None or len(path) < 2:
-            self.client.scene.remove_by_name("/plan")
+            self.client.scene.remove_by_name("/plan/live")
             return
-        render.draw_tube(self.client, path, "/plan", radius=0.005, color=render.PLAN_COLOUR)
+        overlays.draw_tube(self.client, path, "/plan/live", radius=0.005, color=overlays.PLAN_COLOUR)
 
     def move_object(self, name: str, position: np.ndarray) -> None:
         for view in list(self.live.views):
-            handle = view.object_handles.get(name)
-            if handle is not None:
-                handle.position = position
+            nodes = getattr(view, "object_nodes", {}).get(name)
+            if nodes is not None:
+                nodes[0].position = position
 
     def select_object(self, name: str) -> None:
         self.actions.select_object(name)
@@ -143,18 +181,15 @@ class ClientView:
     def _on_event(self, event: Event) -> None:
         kind, data, arrays = event.kind, event.data, event.arrays
         if kind == "session_configured":
-            self.actions.rebuild()
+            self.rebuild()
         elif kind == "scene_changed":
             self.draw_objects()
             if self.session.model is not None:  # the last result and practice were for the table as it was
-                for name in ("/reproduction", "/trials"):
+                for name in ("/plan/reproduction", "/trials/paths"):
                     self.client.scene.remove_by_name(name)
                 if not self.watch:
                     self.controls["result"].content = ""
-                self.panels.status.content = (
-                    "The table changed: the orange line is the path the robot plans now. Press **Try it** "
-                    "to watch it."
-                )
+                self.panels.status.content = "The table changed. Press **Try it** to see what it does now."
         elif kind == "preferences_changed" and "auto_record" in self.controls:
             self.controls["auto_record"].value = data["record_each_drag"]
         elif kind in ("demonstration_recorded", "demonstration_deleted"):
@@ -172,14 +207,14 @@ class ClientView:
         elif kind == "reproduction":
             self.actions.start_chosen = False  # the arm stands where the reproduction ended
             self.draw_reproduction(arrays["simulated_hand_path"], bool(data["success"]))
-            self.client.scene.remove_by_name("/plan")
+            self.client.scene.remove_by_name("/plan/live")
             self.actions.show_result(data)
         elif kind in ("job_started", "trial", "job_done"):
             self.practising.job_event(kind, data)
             if kind != "job_started":
                 self.draw_trials(data.get("job") or data.get("id"), data.get("best_trial"))
             else:
-                self.client.scene.remove_by_name("/trials")
+                self.client.scene.remove_by_name("/trials/paths")
 
     # --- drawing ------------------------------------------------------------------------------------------
     def redraw_all(self) -> None:
@@ -209,53 +244,39 @@ class ClientView:
 
     def draw_objects(self) -> None:
         objects = list(self.session.scene)
-        self.object_handles = render.draw_objects(self.client, objects)
+        self.object_nodes = overlays.draw_objects(self.client, objects)
         if self.teaching is not None:
-            self.teaching.objects_changed(objects)
+            self.teaching.objects_changed(objects, self.object_nodes)
         self.actions.objects_changed(objects)
 
     def draw_demonstrations(self) -> None:
         with self.session.lock:
-            paths = [d.hand_path for _, d in sorted(self.session.demonstrations.items())]
-        paths = [p for p in paths if len(p) >= 2]
-        render.draw_paths(self.client, paths, "/demonstrations", thickness=0.004)
-        self.actions.demonstrations_changed()
+            demos = sorted(self.session.demonstrations.items())
+            task, scene = self.session.task, self.session.scene
+        judged = [(k, d, judge(d, task, scene)) for k, d in demos]
+        shown = [(k, d) for k, d, _ in judged if len(d.hand_path) >= 2]
+        overlays.draw_paths(
+            self.client, [d.hand_path for _, d in shown], "/demonstrations/paths",
+            colors=[overlays.demo_colour(k) for k, _ in shown], thickness=0.004,
+        )  # fmt: skip
+        self.demo_list.show(judged)
 
     def draw_model(self, arrays: dict[str, np.ndarray]) -> None:
-        if "hand/means" not in arrays:
-            return
-        render.draw_ellipsoids(self.client, arrays["hand/means"], arrays["hand/covariances"], "/gmm")
-        mean, cov = np.asarray(arrays["hand/gmr_mean"]), np.asarray(arrays["hand/gmr_cov"])
-        keep = np.concatenate([[True], np.linalg.norm(np.diff(mean, axis=0), axis=1) > 1e-6])
-        radius = tube_radius(cov[keep])
-        render.draw_tube(self.client, mean[keep], "/gmr", radius=radius, color=(20, 60, 160), opacity=0.5)
+        overlays.draw_model(self.client, arrays)
 
     def draw_reproduction(self, hand_path: np.ndarray, success: bool) -> None:
-        colour = render.SUCCESS_COLOUR if success else render.FAILURE_COLOUR
-        self.client.scene.remove_by_name("/reproduction")
-        path = distinct(hand_path)
-        if len(path) >= 2:  # a tube, to stand out from the demonstrations
-            render.draw_tube(self.client, path, "/reproduction", radius=0.008, color=colour)
-        if not success and len(path):  # where it stopped, for a failure that ends soon after the start
-            self.client.scene.add_icosphere(
-                "/reproduction/end", radius=0.018, color=colour, position=path[-1]
-            )
+        overlays.draw_reproduction(self.client, hand_path, success)
 
     def draw_trials(self, job: str | None, best: int | None) -> None:
         trials = self.live.trials.get(job or "", [])
-        if not trials:
+        shown = overlays.shown_trials(trials, best, int(self.controls["trials_drawn"].value))
+        if not shown or any(len(path) < 2 for _, _, path in shown):
             return
         if best is None:
             best = max(trials, key=lambda trial: trial[1])[0]
-        shown = trials[-MAX_TRIAL_PATHS:]
         indices = [index for index, _, _ in shown]
-        if best is not None and best not in indices:
-            shown = [next(t for t in trials if t[0] == best), *shown[1:]]
-            indices = [index for index, _, _ in shown]
-        paths = [path for _, _, path in shown if len(path) >= 2]
-        if len(paths) != len(shown):
-            return
-        render.draw_trials(self.client, paths, indices.index(best) if best in indices else None)
+        paths = [path for _, _, path in shown]
+        overlays.draw_trials(self.client, paths, indices.index(best) if best in indices else None)
 
     def close(self) -> None:
         self.closed = True

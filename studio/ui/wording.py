@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from studio.sim.contacts import part_words
 from studio.ui.panels import IMITATOR_LABELS, frame_words, plural
 
 OUT_OF_REACH = "The box is out of the arm's reach: move it closer to the robot."
@@ -42,16 +43,29 @@ def plain_error(error: str | None) -> str:
     return f"Practice stopped with an error: {text or 'unknown'}."
 
 
+def touched_words(touched: list[str] | tuple[str, ...]) -> str:
+    """What the arm touched during a reproduction, said as allowed (the box it reaches into) or not."""
+    if not touched:
+        return ""
+    allowed = [t for t in touched if t.startswith("box")]
+    bad = [t for t in touched if not t.startswith("box")]
+    text = f" It bumped into the {', the '.join(bad)}, which counts as a failure." if bad else ""
+    if allowed:
+        text += f" It brushed the {', the '.join(allowed)}'s wall (allowed)."
+    return text
+
+
 def result_words(data: dict[str, Any], teacher: str) -> str:
-    """A reproduction's result ``data`` in plain words; ``teacher`` is the demonstrator robot's name."""
+    """A reproduction's result ``data`` in plain words, numbered ("Try 3: ...") so that a repeated Try it
+    shows that it ran; ``teacher`` is the demonstrator robot's name."""
     if data.get("out_of_reach"):
         verdict = OUT_OF_REACH
     elif data["success"]:
         verdict = "It worked."
     else:
         verdict = f"It missed the box by {100 * data['reached_distance']:.1f} cm."
-    hit = f" It touched the {', the '.join(data['collided_with'])}." if data.get("collided_with") else ""
-    text = f"**{verdict}**{hit}"
+    number = f"Try {int(data['id']) + 1}: " if isinstance(data.get("id"), int) else ""
+    text = f"{number}**{verdict}**{touched_words(data.get('collided_with') or [])}"
     if data.get("imitator"):
         who = label_of(IMITATOR_LABELS, data["imitator"])
         costs = ", ".join(f"{frame_words(f)} {h:.2f}" for f, h in data["H_per_frame"].items())
@@ -94,3 +108,35 @@ def practice_words(job: dict[str, Any]) -> str:
     if job["best_trial"] is not None:
         return f"{head} It did not succeed yet; the robot plays its best try. Try more trials."
     return f"{head} It did not succeed yet."
+
+
+REASONS = {
+    "reach": "the arm cannot reach that far",
+    "joint limit": "the {detail} is at the end of its range",
+    "contact": "the hand or arm is touching the {detail}",
+}
+"""Why the hand stopped short of where it was pulled (studio.sim.drag.why_short), in plain words."""
+
+
+def follow_words(follow: Any) -> str:
+    """A sentence when the hand rests short of the drag target (a :class:`studio.sim.drag.Follow`), else
+    an empty string: the ball went back to the hand, and this says why."""
+    if follow.reason is None:
+        return ""
+    detail = ", the ".join(part_words(d) for d in follow.detail) or "table"
+    reason = REASONS[follow.reason].format(detail=detail)
+    return (
+        f"**The hand stopped {100 * follow.gap:.0f} cm short of where you pulled it: {reason}.** The white "
+        "ball shows where the hand is; drag it again from there."
+    )
+
+
+def compare_sentence(label: str, job: dict[str, Any]) -> str:
+    """One finished practice of a comparison in one sentence: when it first succeeded and its best reward."""
+    trials = job.get("trials") or []
+    if job.get("status") == "failed" or not trials:
+        return f"**{label}**: {plain_error(job.get('error'))}"
+    first = next((t["index"] for t in trials if t["success"]), None)
+    best = max(t["reward"] for t in trials)
+    when = f"succeeded first at trial {first + 1}" if first is not None else "did not succeed"
+    return f"**{label}**: {when} in {plural(len(trials), 'trial')}; best reward {best:.1f}."
