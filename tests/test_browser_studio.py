@@ -7,7 +7,7 @@ import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 from urllib.parse import urlsplit
 
 import numpy as np
@@ -19,13 +19,19 @@ from test_session import toy_rollout
 
 from studio.api.security import SecurityMiddleware, Settings
 from studio.session.manager import SessionManager
+from studio.session.session import Session
+from studio.sim.robot import load_robot
 from studio.store.folder import Store
+from studio.tasks import get_task
 from studio.ui import app_shell, gate
+from studio.ui.camera import VIEWS
+from studio.ui.panels import TRIALS_DRAWN
+from studio.ui.pointer import DROP_HEIGHT
 from studio.ui.studio import StudioUI
-from studio.ui.teach import HAND_GIZMO
+from studio.ui.view import ClientView
 
 if TYPE_CHECKING:
-    from playwright.sync_api import Browser
+    from playwright.sync_api import Browser, Page
 
 
 @pytest.fixture(scope="module")
@@ -69,47 +75,147 @@ def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, Stud
     manager.close()
 
 
-def test_start_then_drag_the_hand_records_a_demonstration(
+VISER_DRAG_WARNING = "Unable to preventDefault inside passive event listener invocation."
+"""What viser 1.1.1's web client logs on a pointer drag of a scene node (its listener, not the studio's)."""
+
+
+def console_errors(log: Any) -> list[str]:
+    """The page's console errors but viser's own drag warning."""
+    return [e for e in log.console_errors if e != VISER_DRAG_WARNING]
+
+
+def hand_at_rest(session: Session, timeout: float = 60.0) -> np.ndarray:
+    """The hand once it has not moved by 0.5 mm for 0.5 s (the live worker has let the arm settle)."""
+    deadline, still_since = time.monotonic() + timeout, time.monotonic()
+    last = np.asarray(session.recording_state()["hand"])
+    while time.monotonic() - still_since < 0.5:
+        assert time.monotonic() < deadline, "the hand did not come to rest"
+        time.sleep(0.05)
+        hand = np.asarray(session.recording_state()["hand"])
+        if np.linalg.norm(hand - last) > 5e-4:
+            last, still_since = hand, time.monotonic()
+    return last
+
+
+def open_studio(page: Page, address: str, ui: StudioUI, width: int = 1280) -> tuple[Session, Any, ClientView]:
+    """Landing page -> Start -> the studio; the session, the browser's viser client and its view."""
+    page.goto(address + "/")
+    page.get_by_role("link", name="Start").click()
+    page.wait_for_url(f"{address}/viser/s/*/", timeout=20_000)
+    page.get_by_text("Record", exact=True).wait_for(state="visible", timeout=60_000)
+    session = ui.manager.get(urlsplit(page.url).path.rstrip("/").split("/")[-1])
+    deadline = time.monotonic() + 60.0
+    while not ui.views(session.id) and time.monotonic() < deadline:
+        page.wait_for_timeout(100)
+    view = ui.views(session.id)[0]
+    client = view.client
+    while client.camera.image_width != width and time.monotonic() < deadline:
+        page.wait_for_timeout(100)
+    return session, client, view
+
+
+def in_view(client: Any, points: np.ndarray, canvas: dict[str, float]) -> bool:
+    """Whether every point projects inside the canvas with the browser's camera."""
+    try:
+        uv = np.array([screen_point(client.camera, p, canvas) for p in points])
+    except ValueError:  # behind the camera
+        return False
+    inside_x = (uv[:, 0] >= canvas["x"]) & (uv[:, 0] <= canvas["x"] + canvas["width"])
+    inside_y = (uv[:, 1] >= canvas["y"]) & (uv[:, 1] <= canvas["y"] + canvas["height"])
+    return bool(np.all(inside_x & inside_y))
+
+
+def test_after_load_the_arm_and_every_object_lie_inside_the_view(
+    chromium: Browser, studio: tuple[str, StudioUI]
+) -> None:
+    address, ui = studio
+    with open_page(chromium) as (page, log):
+        session, client, view = open_studio(page, address, ui)
+        canvas = page.locator("canvas").first.bounding_box()
+        assert canvas is not None
+        points = view.framed_points()
+        assert len(points) > 8 * len(session.scene)  # the robot's bodies and each object's corners
+        deadline = time.monotonic() + 30.0
+        while not in_view(client, points, canvas) and time.monotonic() < deadline:
+            page.wait_for_timeout(100)  # the camera the server set, as the browser reports it back
+        assert in_view(client, points, canvas)
+        assert client.camera.position[2] > load_robot(session.robot).table_height  # above the table
+        for name in ("Top", "Side", "Front", "Reset"):
+            page.get_by_role("button", name=name, exact=True).click()
+            deadline = time.monotonic() + 30.0
+            wanted = np.asarray(VIEWS[name], float) * [1, 1 if session.arm == "right" else -1, 1]
+            while time.monotonic() < deadline:
+                direction = client.camera.position - client.camera.look_at
+                if np.dot(direction, wanted) / np.linalg.norm(direction) / np.linalg.norm(wanted) > 0.99:
+                    break
+                page.wait_for_timeout(100)
+            assert in_view(client, points, canvas), name
+    assert console_errors(log) == [] and log.page_errors == []
+
+
+def test_dragging_the_hand_onto_the_box_with_the_mouse_records_a_demonstration_that_reaches_it(
     chromium: Browser, studio: tuple[str, StudioUI], tmp_path: Path
 ) -> None:
     address, ui = studio
     with open_page(chromium) as (page, log):
-        page.goto(address + "/")
         started = time.perf_counter()
-        page.get_by_role("link", name="Start").click()
-        page.wait_for_url(f"{address}/viser/s/*/", timeout=10_000)
-        page.get_by_text("Record", exact=True).wait_for(state="visible", timeout=20_000)
+        session, client, view = open_studio(page, address, ui)
         interactive = time.perf_counter() - started
-        session = ui.manager.get(urlsplit(page.url).path.rstrip("/").split("/")[-1])
-        page.wait_for_timeout(500)  # the camera message that follows the first render
-        client = next(c for c in ui.server.get_clients().values() if c.camera.image_width == 1280)
         canvas = page.locator("canvas").first.bounding_box()
         assert canvas is not None
-        t0 = time.perf_counter()
         hand = np.asarray(session.recording_state()["hand"])
-        grab = hand + (0.0, 0.0, 0.6 * HAND_GIZMO)  # on the gizmo's z arrow
+        box = session.scene["box"]
+        drop = box.position + [0.0, 0.0, box.half_size[2] + DROP_HEIGHT]  # where the task counts as reached
+        t0 = time.perf_counter()
         mouse_drag(
-            page,
-            screen_point(client.camera, grab, canvas),
-            screen_point(client.camera, grab - (0.0, 0.0, 0.06), canvas),
-            steps=20,
+            page, screen_point(client.camera, hand, canvas), screen_point(client.camera, drop, canvas), 30
         )
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + 60.0
         while not session.demonstrations and time.monotonic() < deadline:
             page.wait_for_timeout(100)
-        page.wait_for_timeout(300)
+        assert len(session.demonstrations) == 1, "the drag recorded no demonstration"
+        rest = hand_at_rest(session)
+        ball = np.asarray(view.teaching.handle.position)
+        note = view.panels.note.content
+        # The hand ended where the handle was dropped, or the ball is back on the hand and the page says why.
+        assert np.linalg.norm(rest - drop) < 0.01 or ("short of where you pulled it" in note), (rest, drop)
+        np.testing.assert_allclose(ball, rest, atol=2e-3)  # the ball never leaves the hand
+        page.get_by_text("reached the box").wait_for(state="visible", timeout=30_000)  # the list's verdict
         page.screenshot(path=str(tmp_path / "studio.png"))
         print(
-            f"\nStart click to interactive studio: {interactive:.2f} s; drag {time.perf_counter() - t0:.2f} s"
+            f"\nStart click to interactive studio: {interactive:.2f} s; drag {time.perf_counter() - t0:.2f} s;"
+            f" hand {100 * np.linalg.norm(rest - drop):.1f} cm from the drop point"
         )
-    assert len(session.demonstrations) == 1
     demo = session.demonstrations[0]
     assert demo.meta["source"] == "kinesthetic" and demo.t.size > 20
-    assert demo.hand_path[-1, 2] < hand[2] - 0.02  # the mouse pulled the hand down
+    assert get_task("box").success(demo.hand_path, session.scene, False)  # what the session got reaches it
     assert (tmp_path / "studio.png").stat().st_size > 10_000
     assert log.external_requests() == []
-    assert log.console_errors == [] and log.page_errors == []
+    assert console_errors(log) == [] and log.page_errors == []
     assert any(url.startswith(address.replace("http", "ws") + "/viser/s/") for url in log.requests)
+
+
+def test_after_a_practice_only_the_configured_number_of_trials_is_drawn(
+    chromium: Browser, studio: tuple[str, StudioUI]
+) -> None:
+    address, ui = studio
+    with open_page(chromium) as (page, log):
+        session, client, view = open_studio(page, address, ui)
+        session.auto_demonstrate(2, seed=2)
+        session.train(components=2)
+        job = session.start_relearning(method="taguchi", budget=40, seed=0, stop_on_success=False)
+        deadline = time.monotonic() + 120.0
+        while session.job(job["id"])["status"] == "running" and time.monotonic() < deadline:
+            page.wait_for_timeout(200)
+        trials = len(session.job(job["id"])["trials"])
+        assert trials > TRIALS_DRAWN
+        deadline = time.monotonic() + 30.0
+        while len(view.trial_lines) != TRIALS_DRAWN and time.monotonic() < deadline:
+            page.wait_for_timeout(100)
+        assert len(view.trial_lines) == TRIALS_DRAWN  # of the trials run, the best and the latest
+        page.get_by_role("tab", name="Practise").click()
+        page.get_by_text("Reward per trial", exact=False).first.wait_for(state="visible", timeout=30_000)
+    assert console_errors(log) == [] and log.page_errors == []
 
 
 def test_a_reload_returns_to_the_same_session_and_watch_is_read_only(
@@ -133,4 +239,4 @@ def test_a_reload_returns_to_the_same_session_and_watch_is_read_only(
         assert page.get_by_text(session_id).count() == 0  # the id, which commands the session, stays hidden
         assert page.request.get(f"{address}/viser/w/{'0' * 24}/").status == 404
     assert log.external_requests() == []
-    assert log.console_errors == [] and log.page_errors == []
+    assert console_errors(log) == [] and log.page_errors == []

@@ -60,10 +60,10 @@ PRACTICE_BUDGET = 200
 TRIALS_DRAWN = 5
 """Practice trials drawn at once by default: the best and the latest."""
 LAYER_LABELS = {
-    "demonstrations": "Show demonstrations",
-    "model": "Show what it learned",
-    "plan": "Show the plan and the last try",
-    "trials": "Show practice trials",
+    "demonstrations": "Demonstrations",
+    "model": "What it learned",
+    "plan": "Plan, last try",
+    "trials": "Practice trials",
 }
 EXPERT = """**Thesis words** (Guenter, EPFL 2009)
 

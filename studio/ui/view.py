@@ -51,6 +51,8 @@ class ClientView:
         self.manager = manager
         self.closed = False
         self.object_nodes: dict[str, overlays.ObjectNodes] = {}
+        self.trial_lines: list[viser.LineSegmentsHandle] = []
+        """The practice trials drawn now."""
         with session.lock:
             summary = session.summary()
             q = session.world().joint_positions()
@@ -276,7 +278,9 @@ class ClientView:
             best = max(trials, key=lambda trial: trial[1])[0]
         indices = [index for index, _, _ in shown]
         paths = [path for _, _, path in shown]
-        overlays.draw_trials(self.client, paths, indices.index(best) if best in indices else None)
+        self.trial_lines = overlays.draw_trials(
+            self.client, paths, indices.index(best) if best in indices else None
+        )
 
     def close(self) -> None:
         self.closed = True
