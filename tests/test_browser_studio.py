@@ -183,7 +183,8 @@ def test_dragging_the_hand_onto_the_box_with_the_mouse_records_a_demonstration_t
         page.get_by_text("reached the box").wait_for(state="visible", timeout=30_000)  # the list's verdict
         page.screenshot(path=str(tmp_path / "studio.png"))
         print(
-            f"\nStart click to interactive studio: {interactive:.2f} s; drag {time.perf_counter() - t0:.2f} s;"
+            f"\nStart click to interactive studio: {interactive:.2f} s;"
+            f" drag {time.perf_counter() - t0:.2f} s;"
             f" hand {100 * np.linalg.norm(rest - drop):.1f} cm from the drop point"
         )
     demo = session.demonstrations[0]
