@@ -36,7 +36,7 @@ from studio.store.folder import Store  # noqa: E402
 from studio.ui import app_shell, gate  # noqa: E402
 from studio.ui.live import PLAN_METHOD  # noqa: E402
 from studio.ui.studio import StudioUI  # noqa: E402
-from studio.ui.teach import HANDLE, OBJECT_HANDLES  # noqa: E402
+from studio.ui.teach import HANDLE  # noqa: E402
 
 OBSTACLE = {"name": "obstacle", "kind": "obstacle", "size": [0.04, 0.04, 0.2]}
 OBSTACLE_OFFSETS = [
@@ -83,7 +83,8 @@ def drag_figures(address: str, manager: SessionManager) -> None:
         sent = []
         for k, point in enumerate(path):
             sent.append(time.perf_counter())
-            browser.send_drag(HANDLE, point, "start" if k == 0 else "end" if k == len(path) - 1 else "update")
+            phase = "start" if k == 0 else "end" if k == len(path) - 1 else "update"
+            browser.send_node_drag(HANDLE, path[0], point, phase)  # the mouse on the hand's ball
             time.sleep(0.05)
         time.sleep(0.5)
     window = [t for t in poses if sent[0] <= t <= sent[-1]]
@@ -121,21 +122,21 @@ def prepared(manager: SessionManager) -> object:
 def preview_figures(address: str, session: object) -> None:
     with FakeBrowser.connect(f"ws://{address}/viser/s/{session.id}") as browser:  # type: ignore[attr-defined]
         browser.wait_for_gui("Record", timeout=30.0)
-        gizmo = f"{OBJECT_HANDLES}/obstacle"
-        browser.wait_until(lambda: gizmo in browser.owners)
+        node = "/objects/obstacle/solid"  # the obstacle itself, dragged on the table
+        browser.wait_until(lambda: node in browser.owners)
         plans = arrivals(browser, "/plan")
         start = np.asarray(session.scene["obstacle"].position)  # type: ignore[attr-defined]
         delays = []
         for k, dy in enumerate(np.linspace(0.0, 0.04, 12)):
             before = len(plans)
             sent = time.perf_counter()
-            browser.send_drag(gizmo, start + [0.0, dy, 0.0], "start" if k == 0 else "update")
+            browser.send_node_drag(node, start, start + [0.0, dy, 0.0], "start" if k == 0 else "update")
             deadline = sent + 5.0
             while len(plans) == before and time.perf_counter() < deadline:
                 time.sleep(0.002)
             if len(plans) > before:
                 delays.append(plans[before] - sent)
-        browser.send_drag(gizmo, start, "end")
+        browser.send_node_drag(node, start, start, "end")
         time.sleep(1.0)
     print(f"obstacle moved -> plan redrawn: median {1e3 * statistics.median(delays):.0f} ms, "
           f"max {1e3 * max(delays):.0f} ms over {len(delays)} moves")  # fmt: skip

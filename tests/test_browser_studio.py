@@ -6,6 +6,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 from urllib.parse import urlsplit
@@ -40,12 +41,9 @@ def chromium() -> Iterator[Browser]:
         yield browser
 
 
-@pytest.fixture(scope="module")
-def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, StudioUI]]:
+@contextmanager
+def serve(manager: SessionManager) -> Iterator[tuple[str, StudioUI]]:
     """The API app's two doors as ``studio serve`` mounts them: landing page and gate on one port."""
-    manager = SessionManager(
-        Store(tmp_path_factory.mktemp("sessions")), recording=False, rollout=toy_rollout()
-    )
     server = app_shell.start_viser("127.0.0.1", 0)
     ui = StudioUI(manager, server)
     ui.start()
@@ -62,16 +60,27 @@ def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, Stud
     http = uvicorn.Server(config)
     thread = threading.Thread(target=http.run, daemon=True)
     thread.start()
-    deadline = time.monotonic() + 10.0
+    deadline = time.monotonic() + 30.0
     while not http.started and time.monotonic() < deadline:
         time.sleep(0.02)
     assert http.started, "uvicorn did not start"
     port = http.servers[0].sockets[0].getsockname()[1]
-    yield f"http://127.0.0.1:{port}", ui
-    http.should_exit = True
-    thread.join(timeout=5.0)
-    ui.close()
-    server.stop()
+    try:
+        yield f"http://127.0.0.1:{port}", ui
+    finally:
+        http.should_exit = True
+        thread.join(timeout=5.0)
+        ui.close()
+        server.stop()
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[str, StudioUI]]:
+    manager = SessionManager(
+        Store(tmp_path_factory.mktemp("sessions")), recording=False, rollout=toy_rollout()
+    )
+    with serve(manager) as served:
+        yield served
     manager.close()
 
 
@@ -237,6 +246,7 @@ def test_a_reload_returns_to_the_same_session_and_watch_is_read_only(
         key = ui.manager.watch_key(session_id)
         assert urlsplit(page.url).path == f"/viser/w/{key}/" and session_id not in page.url
         assert page.get_by_text("Record", exact=True).count() == 0
+        assert page.get_by_text("Drop a panel here").count() == 0  # no empty tab row on the watch page
         assert page.get_by_text(session_id).count() == 0  # the id, which commands the session, stays hidden
         assert page.request.get(f"{address}/viser/w/{'0' * 24}/").status == 404
     assert log.external_requests() == []

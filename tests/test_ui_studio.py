@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -20,8 +21,10 @@ from ui_client import FakeBrowser
 from studio.api.security import SecurityMiddleware, Settings
 from studio.session.manager import SessionManager
 from studio.session.session import Session
+from studio.sim.robot import load_robot
 from studio.store.folder import Store
-from studio.ui import app_shell, gate
+from studio.ui import app_shell, gate, overlays
+from studio.ui.camera import ABOVE_TABLE
 from studio.ui.panels import PRACTICE_BUDGET, joint_label, normalised, plural, relative_weights
 from studio.ui.pointer import ray_on_table
 from studio.ui.studio import StudioUI
@@ -389,3 +392,48 @@ def test_practice_words_are_plain_and_the_defaults_show_learning(studio: StudioU
                              "method": "ds", "collided_with": []})  # fmt: skip
         browser.wait_until(lambda: OUT_OF_REACH in status_text(browser))
         assert "Cost H" not in status_text(browser) and "Missed" not in status_text(browser)
+
+
+def test_layers_hide_colours_stay_and_the_camera_stays_above_the_table(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        session.auto_demonstrate(3, seed=4)
+        browser.wait_until(lambda: "/demonstrations/paths/path2" in browser.nodes, timeout=30.0)
+        session.delete_demonstration(0)
+        start = len(browser.messages)
+
+        def colour_of(node: str) -> list[int]:
+            message = browser.wait_for(
+                lambda m: m.get("name") == node and m["type"] == "LineSegmentsMessage", start=start
+            )
+            return np.asarray(message["props"]["colors"]).reshape(-1, 3)[0].tolist()
+
+        # #1 and #2 are drawn first and second now, in their own colours (not in #0's and #1's)
+        assert colour_of("/demonstrations/paths/path0") == list(overlays.demo_colour(1))
+        assert colour_of("/demonstrations/paths/path1") == list(overlays.demo_colour(2))
+        browser.wait_until(lambda: "Delete #0" not in [e.get("label") for e in browser.gui.values()])
+        assert {"Delete #1", "Delete #2"} <= {e.get("label") for e in browser.gui.values()}
+        start = len(browser.messages)
+        browser.set_gui_value("Demonstrations", False)  # the layer's checkbox
+        browser.wait_for(
+            lambda m: m["type"] == "SetSceneNodeVisibilityMessage" and m["name"] == "/demonstrations"
+            and m["visible"] is False, start=start,
+        )  # fmt: skip
+        view = studio.lives[session.id].views[0]
+        table = load_robot(session.robot).table_height
+        below = ui_client._CAMERA.position[:2] + (table - 0.2,)
+        browser.send(dataclasses.replace(ui_client._CAMERA, position=below))  # the user orbits under it
+        wait_for(lambda: view.client.camera.position[2] >= table + ABOVE_TABLE - 1e-6)
+
+
+def test_compare_says_a_sentence_for_every_method(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        session.auto_demonstrate(2, seed=2)
+        session.train(components=2)
+        browser.set_gui_value("Trials", 4)
+        browser.click_button("Compare methods")
+        browser.wait_until(lambda: "Comparing the practice methods" in status_text(browser), timeout=60.0)
+        browser.wait_until(lambda: "Compared the practice methods" in status_text(browser), timeout=120.0)
+        words = status_text(browser)
+        assert all(f"**{label}**:" in words for label in ("Taguchi", "NAC", "CMA-ES")), words

@@ -23,11 +23,11 @@ from studio.ui.render import tube_mesh
 Target = viser.ViserServer | viser.ClientHandle
 
 PALETTE: tuple[tuple[int, int, int], ...] = (
-    (31, 119, 180), (23, 190, 207), (140, 86, 75), (227, 119, 194), (127, 127, 127), (57, 59, 121),
-    (148, 103, 189),
+    (31, 119, 180), (23, 190, 207), (140, 86, 75), (148, 103, 189), (127, 127, 127), (57, 59, 121),
+    (0, 110, 110),
 )  # fmt: skip
 """Colours of demonstrations #0, #1, ...: matplotlib's tab10 without the hues of the plan, a success, a
-failure, the trials and the obstacle."""
+failure, the trials and the obstacle (orange, green, red, olive, pink), a navy and a dark teal instead."""
 PLAN_COLOUR = (230, 120, 30)
 """The live plan (orange)."""
 SUCCESS_COLOUR, FAILURE_COLOUR = (40, 170, 60), (210, 40, 40)
