@@ -75,7 +75,10 @@ def test_the_lesson_step_by_step(chromium: Browser, studio: tuple[str, StudioUI]
     with open_page(chromium, WIDTH, HEIGHT) as (page, log):
         session, client, view = open_studio(page, address, ui, width=WIDTH)
 
+        page.add_style_tag(content=".mantine-Notifications-root { display: none; }")  # headless: no GPU note
+
         def shot(name: str) -> None:
+            page.mouse.move(5, HEIGHT - 5)  # no tooltip in the picture
             page.wait_for_timeout(1500)  # the last poses and overlays drawn
             page.screenshot(path=str(folder / f"{name}.png"))
             small_png(folder / f"{name}.png")
