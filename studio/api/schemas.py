@@ -139,6 +139,9 @@ class SessionPublic(Public):
     reproductions: int
     jobs: list[JobPublic]
     record_each_drag: bool
+    damaged: str | None = Field(
+        None, description="why the session cannot be read (it can only be deleted); null when it is whole"
+    )
 
 
 # --- demonstrations ------------------------------------------------------------------------------------

@@ -82,7 +82,9 @@ class EventBus:
 
 
 def record_event(recorder: Recorder, event: Event) -> None:
-    """Log ``event`` in the session's Rerun recording (a subscriber of every session)."""
+    """Log ``event`` in the session's Rerun recording (a subscriber of every session). A command's event is
+    written to the file before this returns, so what a command acknowledges is in the recording even if the
+    process dies next (a trial is not waited for: its job's files hold it)."""
     data, arrays = event.data, event.arrays
     if event.kind != "trial":
         recorder.log_command(f"{event.kind}: {_brief(data)}")
@@ -108,6 +110,8 @@ def record_event(recorder: Recorder, event: Event) -> None:
         )
     elif event.kind == "trial":
         recorder.log_trial(data["job"], data["index"], data["reward"], data["success"], arrays["hand_path"])
+    if event.kind != "trial":
+        recorder.flush()
 
 
 def _brief(data: Mapping[str, Any]) -> str:

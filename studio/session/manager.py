@@ -1,5 +1,13 @@
-"""The sessions of a studio: created, opened at start-up from the :class:`~studio.store.folder.Store`, listed,
-deleted, exported and imported; each one a :class:`~studio.session.session.Session`."""
+"""The sessions of a studio: listed from the :class:`~studio.store.folder.Store`, opened when first used,
+closed when idle, created, deleted, exported and imported; each open one a
+:class:`~studio.session.session.Session`.
+
+Start-up reads only what the listing needs (each ``session.json`` and its jobs), so a folder of 1,000
+sessions opens in a second without a thread per session. A session's demonstrations, model, recorder and
+simulation are loaded when a command or a read first needs them, and let go after ``idle_seconds`` without
+use (never while it records, runs a job or a browser follows it) and on delete. A session that cannot be
+read is listed as damaged, with the reason, and can still be deleted.
+"""
 
 from __future__ import annotations
 
@@ -8,12 +16,17 @@ import hmac
 import logging
 import os
 import threading
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from studio.exceptions import InvalidInput, NotFound, StudioError
+from studio.exceptions import Conflict, InvalidInput, NotFound, StudioError
 from studio.session.checks import check_choice
 from studio.session.data import task_scene
+from studio.session.importing import check_archive_session, rebuild_recording
+from studio.session.listing import disk_summary
+from studio.session.records import damaged_summary
 from studio.session.session import TASKS, Session
 from studio.sim.robot import ROBOTS
 from studio.store.folder import Store
@@ -22,6 +35,8 @@ from studio.store.folder import default_root as _default_root
 _log = logging.getLogger(__name__)
 WATCH_KEY_LENGTH = 24
 """Hex digits of a watch link's key (96 bits)."""
+IDLE_SECONDS = 600.0
+"""How long an open session may go unused before its recorder, simulation and files are let go [s]."""
 
 
 def default_root() -> Path:
@@ -34,8 +49,19 @@ def recording_file(session_id: str, root: str | os.PathLike[str] | None = None) 
     return Store(root).path_of(session_id, "recording.rrd")
 
 
+@dataclass
+class _Entry:
+    """One session of the folder: its listing snapshot, and the open session while it is in use."""
+
+    summary: dict[str, Any]
+    damaged: str | None = None
+    session: Session | None = None
+    used: float = 0.0
+    opening: threading.Lock = field(default_factory=threading.Lock)
+
+
 class SessionManager:
-    """Every session of a store, loaded at start-up; jobs that were running are reported ``interrupted``.
+    """Every session of a store; jobs that were running are reported ``interrupted``.
 
     Parameters
     ----------
@@ -46,25 +72,119 @@ class SessionManager:
     rollout : object, optional
         Provides ``reproduce_ds`` and ``relearning_problem`` (default
         :class:`~studio.session.job.RolloutAdapter`).
+    idle_seconds : float, default :data:`IDLE_SECONDS`
+        An open session unused this long is closed (opened again on its next use).
     """
 
     def __init__(
-        self, store: Store | str | os.PathLike[str], recording: bool = True, *, rollout: Any = None
+        self,
+        store: Store | str | os.PathLike[str],
+        recording: bool = True,
+        *,
+        rollout: Any = None,
+        idle_seconds: float = IDLE_SECONDS,
     ) -> None:
         store = store if isinstance(store, Store) else Store(store)
         self.store, self.recording, self.rollout = store, recording, rollout
+        self.idle_seconds = float(idle_seconds)
         self._lock = threading.Lock()
         self._key = store.key()
-        self._sessions: dict[str, Session] = {}
-        for session_id in store.ids():
-            try:
-                self._sessions[session_id] = self._open(session_id)
-            except StudioError as error:
-                _log.warning("session %s not loaded: %s", session_id, error)
+        self._entries: dict[str, _Entry] = {sid: self._read_entry(sid) for sid in store.ids()}
+        self._closing = threading.Event()
+        self._reaper = threading.Thread(target=self._reap, name="sessions-idle", daemon=True)
+        self._reaper.start()
 
+    # --- the listing -----------------------------------------------------------------------------------
+    def _read_entry(self, session_id: str) -> _Entry:
+        try:
+            return _Entry(disk_summary(self.store, session_id))
+        except (StudioError, KeyError, TypeError, ValueError, OSError) as error:
+            _log.warning("session %s is damaged: %s", session_id, error)
+            return self._damaged(session_id, str(error))
+
+    def _damaged(self, session_id: str, reason: str) -> _Entry:
+        try:
+            created = (self.store.root / session_id).stat().st_mtime
+        except OSError:
+            created = 0.0
+        return _Entry(damaged_summary(session_id, reason, created), damaged=reason)
+
+    def list(self) -> list[dict[str, Any]]:
+        """Summaries of every session, oldest first; none waits for a command (a snapshot is answered)."""
+        with self._lock:
+            entries = list(self._entries.values())
+        summaries = [e.summary if e.session is None else e.session.summary() for e in entries]
+        return sorted(summaries, key=lambda s: (s["created"], s["id"]))
+
+    def ids(self) -> list[str]:
+        """Ids of every session, damaged ones included."""
+        with self._lock:
+            return list(self._entries)
+
+    # --- opening and closing ------------------------------------------------------------------------------
     def _open(self, session_id: str) -> Session:
         return Session(self.store, session_id, recording=self.recording, rollout=self.rollout)
 
+    def get(self, session_id: str) -> Session:
+        """The session ``session_id``, opened if it was not (:class:`NotFound` for an unknown or malformed
+        id, :class:`Conflict` for a damaged session, which can only be deleted)."""
+        with self._lock:
+            entry = self._entries.get(session_id) if isinstance(session_id, str) else None
+        if entry is None:
+            raise NotFound(f"session {str(session_id)[:40]!r} not found")
+        with entry.opening:
+            if entry.session is None and entry.damaged is None:
+                try:
+                    entry.session = self._open(session_id)
+                except (StudioError, KeyError, TypeError, ValueError, OSError) as error:
+                    _log.warning("session %s cannot be opened: %s", session_id, error)
+                    damaged = self._damaged(session_id, str(error))
+                    entry.summary, entry.damaged = damaged.summary, damaged.damaged
+            entry.used = time.monotonic()
+            if entry.damaged is not None:
+                raise Conflict(
+                    f"session {session_id} is damaged ({entry.damaged}); it can only be deleted "
+                    f"(DELETE /api/sessions/{session_id})"
+                )
+            assert entry.session is not None
+            return entry.session
+
+    def open_count(self) -> int:
+        """How many sessions are open now."""
+        with self._lock:
+            return sum(e.session is not None for e in self._entries.values())
+
+    def close_idle(self, idle_seconds: float | None = None) -> int:
+        """Close the sessions unused for ``idle_seconds`` (default :attr:`idle_seconds`) that are not busy
+        (:meth:`~studio.session.state.SessionState.busy`); return how many were closed."""
+        limit = self.idle_seconds if idle_seconds is None else idle_seconds
+        now, closed = time.monotonic(), 0
+        with self._lock:
+            entries = [e for e in self._entries.values() if e.session is not None]
+        for entry in entries:
+            with entry.opening:
+                session = entry.session
+                if session is None or now - entry.used < limit or session.busy():
+                    continue
+                if not session.lock.acquire(blocking=False):  # a command runs: it is in use
+                    continue
+                try:
+                    entry.summary = session.summary()
+                    session.close()
+                    entry.session = None
+                    closed += 1
+                finally:
+                    session.lock.release()
+        return closed
+
+    def _reap(self) -> None:
+        while not self._closing.wait(max(1.0, min(self.idle_seconds / 4, 60.0))):
+            try:
+                self.close_idle()
+            except Exception:  # the reaper must outlive any one session's failure
+                _log.exception("closing idle sessions")
+
+    # --- commands ---------------------------------------------------------------------------------------
     def create(self, robot: str = "hoap3", arm: str = "right", task: str | None = "box") -> Session:
         """A new session (id generated by the store), with the task's default scene."""
         check_choice(robot, ROBOTS, "robot")
@@ -74,16 +194,8 @@ class SessionManager:
         session_id = self.store.create({"robot": robot, "arm": arm, "task": task, "scene": scene.to_dict()})
         session = self._open(session_id)
         with self._lock:
-            self._sessions[session_id] = session
+            self._entries[session_id] = _Entry(session.summary(), session=session, used=time.monotonic())
         session.announce()
-        return session
-
-    def get(self, session_id: str) -> Session:
-        """The session ``session_id`` (:class:`NotFound` for an unknown or malformed id)."""
-        with self._lock:
-            session = self._sessions.get(session_id) if isinstance(session_id, str) else None
-        if session is None:
-            raise NotFound(f"session {str(session_id)[:40]!r} not found")
         return session
 
     def watch_key(self, session_id: str) -> str:
@@ -92,27 +204,28 @@ class SessionManager:
         session."""
         return hmac.new(self._key, session_id.encode(), hashlib.sha256).hexdigest()[:WATCH_KEY_LENGTH]
 
-    def watched(self, key: str) -> Session:
-        """The session whose :meth:`watch_key` is ``key`` (:class:`NotFound` if none)."""
-        with self._lock:
-            sessions = list(self._sessions.values())
-        for session in sessions:
-            if isinstance(key, str) and hmac.compare_digest(self.watch_key(session.id), key):
-                return session
+    def watched_id(self, key: str) -> str:
+        """The id of the session whose :meth:`watch_key` is ``key`` (:class:`NotFound` if none)."""
+        for session_id in self.ids():
+            if isinstance(key, str) and hmac.compare_digest(self.watch_key(session_id), key):
+                return session_id
         raise NotFound("watch link: no session has this key (the session was deleted, or the link is wrong)")
 
-    def list(self) -> list[dict[str, Any]]:
-        """Summaries of every session, oldest first."""
-        with self._lock:
-            sessions = list(self._sessions.values())
-        return sorted((s.summary() for s in sessions), key=lambda s: (s["created"], s["id"]))
+    def watched(self, key: str) -> Session:
+        """The session whose :meth:`watch_key` is ``key`` (:class:`NotFound` if none)."""
+        return self.get(self.watched_id(key))
 
     def delete(self, session_id: str) -> None:
-        """Stop the session's jobs, close its recording and remove it from disk."""
-        session = self.get(session_id)
+        """Stop the session's jobs, close its recording and remove it from disk (damaged ones too)."""
         with self._lock:
-            self._sessions.pop(session_id, None)
-        session.close()
+            entry = self._entries.get(session_id) if isinstance(session_id, str) else None
+            if entry is None:
+                raise NotFound(f"session {str(session_id)[:40]!r} not found")
+            del self._entries[session_id]
+        with entry.opening:
+            if entry.session is not None:
+                entry.session.close()
+                entry.session = None
         self.store.delete(session_id)
 
     def export(self, session_id: str) -> bytes:
@@ -121,20 +234,28 @@ class SessionManager:
             return self.store.export(session_id)
 
     def import_archive(self, data: bytes) -> Session:
-        """Store an archive as a new session and load it; on any failure nothing stays on disk."""
-        session_id = self.store.import_archive(data)
+        """Store an archive as a new session (checked by
+        :func:`~studio.session.importing.check_archive_session`) and open it; its recording is rebuilt from
+        its files. On any failure nothing stays on disk."""
+        session_id = self.store.import_archive(data, check_archive_session)
         try:
             session = self._open(session_id)
-        except (StudioError, KeyError, TypeError, ValueError) as error:
+            rebuild_recording(session)
+        except Exception as error:  # whatever a bad archive raises, it leaves nothing behind
             self.store.delete(session_id)
             raise InvalidInput(f"archive: not a valid session ({error})", field="archive") from None
         with self._lock:
-            self._sessions[session_id] = session
+            self._entries[session_id] = _Entry(session.summary(), session=session, used=time.monotonic())
         return session
 
     def close(self) -> None:
-        """Stop every running job (``interrupted``) and close every recording."""
+        """Stop every running job (``interrupted``) and close every open session."""
+        self._closing.set()
         with self._lock:
-            sessions = list(self._sessions.values())
-        for session in sessions:
-            session.close()
+            entries = list(self._entries.values())
+        for entry in entries:
+            with entry.opening:
+                if entry.session is not None:
+                    entry.summary = entry.session.summary()
+                    entry.session.close()
+                    entry.session = None

@@ -266,13 +266,13 @@ class Store:
         )
 
     def import_archive(
-        self, data: bytes, check: Callable[[dict[str, Any], builtins.list[str]], None] | None = None
+        self, data: bytes, check: Callable[[dict[str, Any], dict[str, bytes]], None] | None = None
     ) -> str:
         """Validate an archive made by :meth:`export` and store it as a new session; return the new id.
 
         Checked: the archive itself as :func:`studio.store.archive.read_archive` says, every JSON parses,
         every .npz loads without pickle with finite arrays, session.json has a known schema version, and
-        ``check(meta, member names)`` (the session's own checks) passes. On any failure nothing is written.
+        ``check(meta, members)`` (the session's own checks) passes. On any failure nothing is written.
         """
         members = read_archive(
             data, SESSION_FILE, max_file_bytes=self.max_file_bytes, max_archive_bytes=self.max_archive_bytes
@@ -286,7 +286,7 @@ class Store:
             else:
                 self.parse_array_bundle(content, f"archive member {name}", require_meta=False)
         if check is not None:
-            check(meta, sorted(members))
+            check(meta, members)
         session_id = secrets.token_hex(6)
         meta = {**meta, "imported_from": meta.get("id"), "id": session_id, "updated": time.time()}
         install_directory(self.root / session_id, {**members, SESSION_FILE: dumps_json(meta, SESSION_FILE)})

@@ -42,7 +42,7 @@ def update_session(body: SessionUpdate, session: SessionDep) -> dict[str, Any]:
 
 
 @router.delete("/{session_id}", status_code=204, response_class=Response)
-def delete_session(session_id: str, session: SessionDep, manager: ManagerDep) -> Response:
-    """Delete the session and its files (running jobs are stopped)."""
-    manager.delete(session.id)
+def delete_session(session_id: str, manager: ManagerDep) -> Response:
+    """Delete the session and its files (running jobs are stopped); a damaged session too."""
+    manager.delete(session_id)
     return Response(status_code=204)
