@@ -150,8 +150,12 @@ def _poison(members: dict[str, bytes], case: str) -> dict[str, bytes]:
         del changed["demonstrations/1.npz"]
     elif case == "bad model file":
         changed["model.json"] = b'{"frames": 3}'
-    if "session.json" not in changed or case in ("model {}", "bad reproductions", "negative counter",
-                                                 "count is a bool"):
+    if "session.json" not in changed or case in (
+        "model {}",
+        "bad reproductions",
+        "negative counter",
+        "count is a bool",
+    ):
         changed["session.json"] = json.dumps(meta).encode()
     return changed
 

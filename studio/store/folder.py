@@ -56,8 +56,6 @@ def check_id(session_id: object) -> str:
     return session_id
 
 
-
-
 class Store:
     """Sessions on disk under ``root`` (default :func:`default_root`).
 
