@@ -1,4 +1,6 @@
-"""Dependencies of the routes, as ``Annotated`` aliases: the settings, the session manager and a session.
+"""Dependencies of the routes, as ``Annotated`` aliases: the settings, the session manager and a session
+the caller may have (:func:`studio.api.owners.check_access`: with a token, its owner's key or, to read, its
+watch key).
 
 They are ``async def``: each only reads the app state or takes the manager's lock for a dictionary look-up, so
 they run on the event loop. A plain ``def`` dependency is sent to the thread pool, one hand-off per dependency
@@ -11,6 +13,7 @@ from typing import Annotated
 
 from fastapi import Depends, Request
 
+from studio.api.owners import check_access
 from studio.api.security import Settings
 from studio.session.manager import SessionManager
 from studio.session.session import Session
@@ -30,8 +33,19 @@ ManagerDep = Annotated[SessionManager, Depends(get_manager)]
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 
 
-async def get_session(session_id: str, manager: ManagerDep) -> Session:
-    """The session named in the path (404 for an unknown or malformed id)."""
+async def get_session_id(
+    session_id: str, request: Request, manager: ManagerDep, settings: SettingsDep
+) -> str:
+    """The id in the path, of a session the caller may have (404 unknown, 403 another client's)."""
+    check_access(settings, manager, session_id, request.method, request.headers, request.cookies)
+    return session_id
+
+
+SessionIdDep = Annotated[str, Depends(get_session_id)]
+
+
+async def get_session(session_id: SessionIdDep, manager: ManagerDep) -> Session:
+    """The session named in the path, opened (404 unknown, 403 another client's, 409 damaged)."""
     return manager.get(session_id)
 
 

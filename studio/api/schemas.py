@@ -142,6 +142,11 @@ class SessionPublic(Public):
     damaged: str | None = Field(
         None, description="why the session cannot be read (it can only be deleted); null when it is whole"
     )
+    owner_key: str | None = Field(
+        None,
+        description="only in the answer that created the session: the key that commands it (X-Owner-Key) "
+        "when the studio has a token; keep it",
+    )
 
 
 # --- demonstrations ------------------------------------------------------------------------------------

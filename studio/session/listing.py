@@ -37,4 +37,5 @@ def disk_summary(store: Store, session_id: str) -> dict[str, Any]:
         "reproductions": len(meta.get("reproductions", [])),
         "jobs": sorted(jobs, key=lambda j: j["created"]),
         "record_each_drag": meta.get("record_each_drag", True),
+        "owner": meta.get("owner"),
     }

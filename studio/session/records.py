@@ -117,6 +117,7 @@ class SessionRecord(Record):
     model: ModelRecord | None = None
     jobs: list[Annotated[str, Field(pattern=JOB_ID)]] = Field(default_factory=list)
     record_each_drag: StrictBool = True
+    owner: Annotated[str, Field(pattern=r"^[0-9a-f]{32}$")] | None = None
 
 
 def _problem(error: ValidationError) -> str:

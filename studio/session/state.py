@@ -56,6 +56,7 @@ JOB_WORKER_EVENTS = ("trial", "job_done")
 DRAG_STEP = 0.05
 """Simulated time a drag target advances the arm by default [s] (the browser sends targets at 20 Hz)."""
 
+
 class SessionState:
     """One learner's world. Build it with :class:`SessionManager`; every public method is a command.
 
@@ -81,6 +82,7 @@ class SessionState:
             self._next_reproduction = int(meta.get("next_reproduction", 0))
             self.reproductions: list[dict[str, Any]] = list(meta.get("reproductions", []))
             self.model_info: dict[str, Any] | None = meta.get("model")
+            self.owner: str | None = meta.get("owner")
             self.record_each_drag = meta.get("record_each_drag", True)
             if not isinstance(self.record_each_drag, bool):
                 raise TypeError(f"record_each_drag: {self.record_each_drag!r}, expected true or false")
@@ -114,6 +116,7 @@ class SessionState:
             "model": self.model_info,
             "jobs": self.jobs.ids(),
             "record_each_drag": self.record_each_drag,
+            "owner": self.owner,
         }
 
     def _save(self) -> None:
@@ -168,6 +171,7 @@ class SessionState:
                 "model": self.model_info,
                 "reproductions": len(self.reproductions),
                 "record_each_drag": self.record_each_drag,
+                "owner": self.owner,
             }
 
     def scene_view(self) -> dict[str, Any]:

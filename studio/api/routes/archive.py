@@ -1,11 +1,13 @@
 """Downloads and uploads of whole sessions: the session archive and the Rerun recording."""
 
+from functools import partial
 from typing import Any
 
 from fastapi import APIRouter, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from studio.api.deps import ManagerDep, SessionDep
+from studio.api.owners import new_owner_key, owner_of_key, presented_key
 from studio.api.schemas import SessionPublic
 
 router = APIRouter(prefix="/sessions", tags=["archive"])
@@ -25,10 +27,12 @@ _RRD = {200: {"content": {"application/octet-stream": {}}, "description": "a Rer
     },
 )
 async def import_session(request: Request, manager: ManagerDep) -> dict[str, Any]:
-    """Import an archive made by ``GET .../export`` as a new session (validated; nothing kept on failure)."""
+    """Import an archive made by ``GET .../export`` as a new session (validated; nothing kept on failure);
+    it belongs to the caller, as a created session does (``owner_key``)."""
     data = await request.body()
-    session = await run_in_threadpool(manager.import_archive, data)
-    return await run_in_threadpool(session.summary)
+    key = presented_key(request.headers, request.cookies) or new_owner_key()
+    session = await run_in_threadpool(partial(manager.import_archive, data, owner=owner_of_key(key)))
+    return {**session.summary(), "owner_key": key}
 
 
 @router.get("/{session_id}/export", response_class=Response, responses=_ZIP)

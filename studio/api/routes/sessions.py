@@ -2,24 +2,33 @@
 
 from typing import Any
 
-from fastapi import APIRouter, Response
+from fastapi import APIRouter, Request, Response
 
-from studio.api.deps import ManagerDep, SessionDep
+from studio.api.deps import ManagerDep, SessionDep, SessionIdDep, SettingsDep
+from studio.api.owners import caller_owner, new_owner_key, owner_of_key, presented_key
 from studio.api.schemas import SessionCreate, SessionPublic, SessionUpdate
 
 router = APIRouter(prefix="/sessions", tags=["sessions"])
 
 
 @router.post("", response_model=SessionPublic, status_code=201)
-def create_session(body: SessionCreate, manager: ManagerDep) -> dict[str, Any]:
-    """A new session for a robot, an arm and a task (the box task puts a box on the table)."""
-    return manager.create(body.robot, body.arm, body.task).summary()
+def create_session(body: SessionCreate, request: Request, manager: ManagerDep) -> dict[str, Any]:
+    """A new session for a robot, an arm and a task (the box task puts a box on the table). The answer's
+    ``owner_key`` (the caller's ``X-Owner-Key`` if it sent one) is what commands it when the studio has a
+    token."""
+    key = presented_key(request.headers, request.cookies) or new_owner_key()
+    session = manager.create(body.robot, body.arm, body.task, owner=owner_of_key(key))
+    return {**session.summary(), "owner_key": key}
 
 
 @router.get("", response_model=list[SessionPublic])
-def list_sessions(manager: ManagerDep) -> list[dict[str, Any]]:
-    """Every session, oldest first."""
-    return manager.list()
+def list_sessions(request: Request, manager: ManagerDep, settings: SettingsDep) -> list[dict[str, Any]]:
+    """Every session, oldest first; with a token, the caller's own (those of its ``X-Owner-Key``)."""
+    sessions = manager.list()
+    if settings.token is None:
+        return sessions
+    owner = caller_owner(request.headers, request.cookies)
+    return [s for s in sessions if owner is not None and s.get("owner") == owner]
 
 
 @router.get("/{session_id}", response_model=SessionPublic)
@@ -42,7 +51,7 @@ def update_session(body: SessionUpdate, session: SessionDep) -> dict[str, Any]:
 
 
 @router.delete("/{session_id}", status_code=204, response_class=Response)
-def delete_session(session_id: str, manager: ManagerDep) -> Response:
+def delete_session(session_id: SessionIdDep, manager: ManagerDep) -> Response:
     """Delete the session and its files (running jobs are stopped); a damaged session too."""
     manager.delete(session_id)
     return Response(status_code=204)
