@@ -1,12 +1,16 @@
 """``studio serve`` (the HTTP API on uvicorn) and ``studio replay`` (open a session's Rerun recording).
 
-The studio listens on 127.0.0.1 by default; another ``--host`` prints a warning and requires ``--token``
-(:class:`~studio.api.security.Settings` refuses it otherwise).
+The studio listens on 127.0.0.1 by default; another ``--host`` prints a warning and requires a token,
+given as ``--token`` or, kept out of the process list, in ``$STUDIO_TOKEN``
+(:class:`~studio.api.security.Settings` refuses it otherwise). One server per sessions folder: a second
+``studio serve`` on the same folder says which process holds it and exits with status 2. A request whose
+headers do not all arrive within ``header_timeout`` seconds is dropped (uvicorn has no such limit).
 """
 
 from __future__ import annotations
 
 import argparse
+import asyncio
 import os
 import shutil
 import socket
@@ -17,7 +21,7 @@ from pathlib import Path
 
 from studio.api.security import Settings
 from studio.exceptions import StudioError
-from studio.session.manager import default_root, recording_file
+from studio.session.manager import default_root, folder_lock, recording_file
 
 
 def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -37,7 +41,11 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
         help="sessions directory (default $STUDIO_SESSIONS or ./sessions)",
     )
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
-    parser.add_argument("--token", default=None, help="bearer token every request must carry")
+    parser.add_argument(
+        "--token",
+        default=None,
+        help="bearer token every request must carry (default $STUDIO_TOKEN, which keeps it out of ps)",
+    )
     parser.set_defaults(handler=serve_command)
     return parser
 
@@ -57,7 +65,7 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         port=args.port,
         viser_port=args.viser_port,
         sessions=args.sessions if args.sessions is not None else default_root(),
-        token=args.token,
+        token=args.token if args.token is not None else os.environ.get("STUDIO_TOKEN") or None,
     )
 
 
@@ -80,12 +88,51 @@ def listening_socket(settings: Settings) -> socket.socket:
     return sock
 
 
+def header_timeout_protocol(timeout: float) -> type:
+    """uvicorn's h11 protocol, closing a connection whose request headers take over ``timeout`` seconds
+    (counted from the request's first byte; an idle keep-alive connection is uvicorn's to close)."""
+    import uvicorn.protocols.http.h11_impl as h11_impl
+
+    class HeaderTimeoutProtocol(h11_impl.H11Protocol):
+        _header_timer: asyncio.TimerHandle | None = None
+
+        def data_received(self, data: bytes) -> None:
+            between = self.cycle is None or self.cycle.response_complete
+            if between and self._header_timer is None:
+                self._header_timer = self.loop.call_later(timeout, self._headers_late)
+            super().data_received(data)
+
+        def handle_events(self) -> None:
+            cycle = self.cycle
+            super().handle_events()
+            if self.cycle is not cycle and self._header_timer is not None:  # the headers are in
+                self._header_timer.cancel()
+                self._header_timer = None
+
+        def _headers_late(self) -> None:
+            self._header_timer = None
+            if (self.cycle is None or self.cycle.response_complete) and not self.transport.is_closing():
+                self.transport.close()
+
+        def connection_lost(self, exc: Exception | None) -> None:
+            if self._header_timer is not None:
+                self._header_timer.cancel()
+                self._header_timer = None
+            super().connection_lost(exc)
+
+    return HeaderTimeoutProtocol
+
+
 def serve(settings: Settings) -> None:
-    """Run the API on uvicorn until interrupted; print the address to open (and a warning off loopback)."""
+    """Run the API on uvicorn until interrupted; print the address to open (and a warning off loopback).
+
+    Raises :class:`~studio.exceptions.Conflict` (naming the process) if another server holds the folder.
+    """
     import uvicorn
 
     from studio.api.app import create_app
 
+    lock = folder_lock(settings.sessions)
     warning = settings.exposure_warning()
     if warning is not None:
         print(warning, file=sys.stderr)
@@ -98,8 +145,18 @@ def serve(settings: Settings) -> None:
         "?session=ID&watch=1 to follow one read-only)",
         flush=True,
     )
-    config = uvicorn.Config(create_app(settings), host=settings.host, port=port, log_level="warning")
-    uvicorn.Server(config).run(sockets=[sock])
+    config = uvicorn.Config(
+        create_app(settings, lock_folder=False),
+        host=settings.host,
+        port=port,
+        log_level="warning",
+        http=header_timeout_protocol(settings.header_timeout),
+        timeout_keep_alive=5,
+    )
+    try:
+        uvicorn.Server(config).run(sockets=[sock])
+    finally:
+        lock.release()
 
 
 def serve_command(args: argparse.Namespace) -> int:

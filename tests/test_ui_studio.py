@@ -252,15 +252,18 @@ def test_the_gate_serves_the_studio_behind_the_token_and_origin(manager: Session
     try:
         client = TestClient(guarded, base_url="http://127.0.0.1:8000")
         assert client.get("/viser/", follow_redirects=False).status_code == 401
-        start = client.get("/viser/?token=secret-token", follow_redirects=False)
+        first = client.get("/viser/?token=secret-token", follow_redirects=False)
+        assert first.status_code == 303 and first.headers["location"] == "/viser/"  # the token leaves the URL
+        start = client.get("/viser/", follow_redirects=False)  # the cookie set by ?token= carries on
         assert start.status_code == 303 and start.headers["location"].startswith("/viser/s/")
         session_id = start.headers["location"].split("/")[3]
-        page = client.get(start.headers["location"])  # the cookie set by ?token= carries on
+        page = client.get(start.headers["location"])
         assert page.status_code == 200 and "<html" in page.text[:500].lower()
+        owned = {"cookie": f"{OWN_PAGE['cookie']}; studio_owner={client.cookies['studio_owner']}"}
         with client.websocket_connect(
             f"/viser/s/{session_id}",
             subprotocols=[gate.SUBPROTOCOL],
-            headers={**OWN_PAGE, "origin": "http://127.0.0.1:8000"},
+            headers={**OWN_PAGE, **owned, "origin": "http://127.0.0.1:8000"},
         ) as ws:
             ws.send_bytes(msgspec.msgpack.encode(ui_client._CAMERA.as_serializable_dict()))
             assert len(ws.receive_bytes()) > 16  # viser's first batch, relayed
@@ -268,7 +271,7 @@ def test_the_gate_serves_the_studio_behind_the_token_and_origin(manager: Session
             with client.websocket_connect(
                 f"/viser/s/{session_id}",
                 subprotocols=[gate.SUBPROTOCOL],
-                headers={**OWN_PAGE, "origin": "http://evil.test"},
+                headers={**OWN_PAGE, **owned, "origin": "http://evil.test"},
             ) as ws:
                 ws.receive_bytes()
         # viser's own port refuses a page that did not come through the gate (token set)

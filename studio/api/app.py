@@ -1,8 +1,10 @@
 """The FastAPI application of the studio: routers per resource, error handlers, the security guard.
 
-``create_app(settings)`` builds the app; its lifespan opens the
-:class:`~studio.session.manager.SessionManager` on ``settings.sessions`` (loading every session) and, on
-shutdown, stops running jobs (reported ``interrupted``) and closes the Rerun recordings. While the app
+``create_app(settings)`` builds the app; its lifespan takes the sessions folder's lock (one server per
+folder), opens the :class:`~studio.session.manager.SessionManager` on ``settings.sessions`` (reading what
+the listing needs) and, on shutdown, stops running jobs (reported ``interrupted``) and closes the Rerun
+recordings. A 405 (and an ``OPTIONS``, answered 204) lists in ``Allow`` every method of the address, from
+all the routes that share it. While the app
 runs, BLAS uses one thread: sessions already run in parallel threads, and BLAS's own threads on top
 oversubscribe the cores (measured on 2 cores: one GMM training took 0.5-1.5 s instead of 0.06 s).
 """
@@ -15,7 +17,9 @@ from typing import Any
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import Match
 from threadpoolctl import threadpool_limits
 
 from studio import __version__
@@ -24,7 +28,7 @@ from studio.api.errors import describe
 from studio.api.routes import ROUTERS
 from studio.api.security import SecurityMiddleware, Settings
 from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, StudioError
-from studio.session.manager import SessionManager
+from studio.session.manager import SessionManager, folder_lock
 from studio.ui import app_shell, gate
 from studio.ui.studio import StudioUI
 
@@ -65,7 +69,38 @@ def _studio_error(status: int) -> Callable[[Request, Exception], Awaitable[JSONR
     return handler
 
 
-def create_app(settings: Settings | None = None, *, recording: bool = True, rollout: Any = None) -> FastAPI:
+def allowed_methods(request: Request) -> list[str]:
+    """Every method some route serves at the request's address (OPTIONS included)."""
+    scope = {**request.scope, "method": "GET"}
+    methods = {"OPTIONS"}
+    for route in request.app.router.routes:
+        match, _ = route.matches(scope)
+        if match != Match.NONE:
+            methods |= set(getattr(route, "methods", None) or ())
+    return sorted(methods)
+
+
+async def _http_error(request: Request, exc: Exception) -> Response:
+    assert isinstance(exc, StarletteHTTPException)
+    if exc.status_code != 405:
+        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=exc.headers)
+    allow = {"allow": ", ".join(allowed_methods(request))}
+    if request.method == "OPTIONS":
+        return Response(status_code=204, headers=allow)
+    return JSONResponse(
+        {"detail": f"{request.method} is not allowed here; allowed: {allow['allow']}"},
+        status_code=405,
+        headers=allow,
+    )
+
+
+def create_app(
+    settings: Settings | None = None,
+    *,
+    recording: bool = True,
+    rollout: Any = None,
+    lock_folder: bool = True,
+) -> FastAPI:
     """The studio's ASGI app, wrapped in :class:`~studio.api.security.SecurityMiddleware`.
 
     Parameters
@@ -76,24 +111,31 @@ def create_app(settings: Settings | None = None, *, recording: bool = True, roll
         Keep a Rerun recording per session.
     rollout : object, optional
         Provider of ``reproduce_ds`` / ``relearning_problem`` (default :mod:`studio.arm.rollout`, lazily).
+    lock_folder : bool, default True
+        Take the sessions folder's lock for the app's lifetime (``studio serve`` takes it itself, first).
     """
     settings = settings if settings is not None else Settings()
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        with threadpool_limits(limits=1, user_api="blas"):
-            app.state.manager = SessionManager(settings.sessions, recording, rollout=rollout)
-            # The 3-D studio: viser on an internal loopback port, reached only through the gate's relay,
-            # which sits behind the same security middleware as the API (studio/ui/gate.py).
-            viser_server = app_shell.start_viser("127.0.0.1", settings.viser_port)
-            app.state.studio_ui = StudioUI(app.state.manager, viser_server, token=settings.token)
-            app.state.studio_ui.start()
-            try:
-                yield
-            finally:
-                app.state.studio_ui.close()
-                viser_server.stop()
-                app.state.manager.close()
+        lock = folder_lock(settings.sessions) if lock_folder else None
+        try:
+            with threadpool_limits(limits=1, user_api="blas"):
+                app.state.manager = SessionManager(settings.sessions, recording, rollout=rollout)
+                # The 3-D studio: viser on an internal loopback port, reached only through the gate's
+                # relay, which sits behind the same security middleware as the API (studio/ui/gate.py).
+                viser_server = app_shell.start_viser("127.0.0.1", settings.viser_port)
+                app.state.studio_ui = StudioUI(app.state.manager, viser_server, token=settings.token)
+                app.state.studio_ui.start()
+                try:
+                    yield
+                finally:
+                    app.state.studio_ui.close()
+                    viser_server.stop()
+                    app.state.manager.close()
+        finally:
+            if lock is not None:
+                lock.release()
 
     app = FastAPI(
         title="RbD Studio",
@@ -112,6 +154,7 @@ def create_app(settings: Settings | None = None, *, recording: bool = True, roll
     app.include_router(app_shell.landing_router(gate.studio_url))  # / -> Start -> /studio -> /viser/
     app.include_router(gate.router(lambda: app.state.studio_ui))
     app.add_exception_handler(RequestValidationError, _validation_error)
+    app.add_exception_handler(StarletteHTTPException, _http_error)
     for kind, status in _STATUS:
         app.add_exception_handler(kind, _studio_error(status))
     app.add_middleware(SecurityMiddleware, settings=settings)

@@ -32,6 +32,7 @@ from studio.session.session import TASKS, Session
 from studio.sim.robot import ROBOTS
 from studio.store.folder import Store
 from studio.store.folder import default_root as _default_root
+from studio.store.upkeep import FolderLock
 
 _log = logging.getLogger(__name__)
 WATCH_KEY_LENGTH = 24
@@ -43,6 +44,12 @@ IDLE_SECONDS = 600.0
 def default_root() -> Path:
     """The sessions folder: ``$STUDIO_SESSIONS`` if set, else ``./sessions``."""
     return _default_root()
+
+
+def folder_lock(root: str | os.PathLike[str]) -> FolderLock:
+    """The sessions folder's lock, taken: one server per folder (:class:`~studio.exceptions.Conflict`
+    naming the process that holds it)."""
+    return FolderLock(Path(root)).acquire()
 
 
 def recording_file(session_id: str, root: str | os.PathLike[str] | None = None) -> Path:

@@ -3,8 +3,11 @@
 Viser 1.1.1 has no authentication, does not check ``Origin`` and offers no hook before a websocket is
 accepted. So viser listens on an internal loopback port, and the studio's public address serves it:
 
-- ``GET /viser/`` creates a session and redirects to ``/viser/s/<id>/`` (the id in the URL: a reload
-  returns to the same session, and the id commands it); ``/viser/?session=<id>[&watch=1]`` redirects to
+- ``GET /viser/`` from the studio's own pages (the Start button, ``Sec-Fetch-Site: same-origin``) or typed in
+  the address bar (``none``) creates a session and redirects to ``/viser/s/<id>/`` (the id in the URL: a
+  reload returns to the same session), keeping the owner key in the ``studio_owner`` cookie
+  (:mod:`studio.api.owners`); from another site's page (an ``<img>``, a link: ``cross-site``, ``same-site``)
+  it creates nothing and redirects to the landing page. ``/viser/?session=<id>[&watch=1]`` redirects to
   ``/viser/s/<id>/`` or to the read-only ``/viser/w/<key>/``, whose key does not reveal the id
   (:meth:`studio.session.manager.SessionManager.watch_key`); these pages are viser's own ``index.html``;
 - the page's websocket (``ws://<host>/viser/s/<id>``, ``.../w/<key>``: viser's client derives it from the
@@ -14,7 +17,8 @@ Both are routes of the FastAPI app, so :class:`studio.api.security.SecurityMiddl
 API call: ``Host``, ``Origin`` (a page of another site is refused) and the token (the cookie set by
 ``/?token=...``). :func:`guard` closes, right after the handshake and before a single message, every
 connection to viser's own port that does not carry the secret (when a token is set) or that comes from a
-page of another origin.
+page of another origin. With a token, ``/viser/s/<id>/`` and its websocket need the session's owner key
+(the cookie), and a websocket that names no session is refused.
 """
 
 from __future__ import annotations
@@ -35,8 +39,9 @@ import websockets.asyncio.client
 from fastapi import APIRouter, HTTPException, Request, WebSocket, WebSocketDisconnect
 from fastapi.responses import RedirectResponse, Response
 
+from studio.api.owners import is_owner, new_owner_key, owner_cookie, owner_of_key, presented_key
 from studio.api.security import is_loopback
-from studio.exceptions import NotFound
+from studio.exceptions import Conflict, NotFound
 
 PREFIX = "/viser"
 """Where the 3-D studio is served on the API's address."""
@@ -100,10 +105,25 @@ def binding(path: str, secret: str) -> tuple[str | None, str]:
     return None, "own"
 
 
+CREATING_SITES = (None, "same-origin", "none")
+"""``Sec-Fetch-Site`` values of a ``GET /viser/`` that may create a session: the studio's own page, the
+address bar, or a client that sends no fetch metadata (not a browser)."""
+
+
 def studio_url(request: Request) -> str:
-    """The 3-D studio's address for the landing page's Start button (same origin as the API)."""
-    token = request.query_params.get("token")
-    return f"{PREFIX}/" + (f"?token={token}" if token else "")
+    """The 3-D studio's address for the landing page's Start button (same origin as the API; the token
+    travels in its cookie, never in the address)."""
+    return f"{PREFIX}/"
+
+
+def _may_have(ui: Any, request: Request | WebSocket, session: str) -> bool:
+    """Whether this browser may open session ``session``: anyone without a token, else its owner."""
+    if ui.token is None:
+        return True
+    try:
+        return is_owner(ui.manager, session, presented_key(request.headers, request.cookies))
+    except NotFound:
+        return False
 
 
 def router(get_ui: Callable[[], Any]) -> APIRouter:
@@ -127,21 +147,35 @@ def router(get_ui: Callable[[], Any]) -> APIRouter:
     def start(request: Request, session: str | None = None, watch: bool = False) -> RedirectResponse:
         ui = get_ui()
         if session is None:  # a new learner: a new session (watching needs a session to watch)
-            session, watch = ui.manager.create().id, False
+            if request.headers.get("sec-fetch-site") not in CREATING_SITES:
+                return RedirectResponse("/", status_code=303)  # another site's page: nothing is made
+            key = presented_key(request.headers, request.cookies)
+            fresh = key is None
+            key = key or new_owner_key()
+            session = ui.manager.create(owner=owner_of_key(key)).id
+            response = RedirectResponse(f"{PREFIX}/s/{session}/", status_code=303)
+            if fresh:
+                response.headers.append("set-cookie", owner_cookie(key))
+            return response
         try:
-            ui.manager.get(session)
+            ui.manager.owner(session)
         except NotFound as error:
             raise HTTPException(404, detail=str(error)) from None
+        if not _may_have(ui, request, session):
+            raise HTTPException(403, detail=f"session {session} belongs to another browser")
         target = f"w/{ui.manager.watch_key(session)}/" if watch else f"s/{session}/"
         return RedirectResponse(f"{PREFIX}/{target}", status_code=303)
 
     @routes.get(PREFIX + "/s/{session}/")
     @routes.get(PREFIX + "/s/{session}/watch/")
     def studio_page(request: Request, session: str) -> Response:
+        ui = get_ui()
         try:
-            get_ui().manager.get(session)
-        except NotFound as error:
-            raise HTTPException(404, detail=str(error)) from None
+            ui.manager.get(session)
+        except (NotFound, Conflict) as error:
+            raise HTTPException(404 if isinstance(error, NotFound) else 409, detail=str(error)) from None
+        if not _may_have(ui, request, session):
+            raise HTTPException(403, detail=f"session {session} belongs to another browser")
         return page(request)
 
     @routes.get(PREFIX + "/w/{key}/")
@@ -162,6 +196,11 @@ def router(get_ui: Callable[[], Any]) -> APIRouter:
             await websocket.close(1002, f"expected subprotocol {SUBPROTOCOL}")
             return
         tail = websocket.url.path.removeprefix(PREFIX)
+        session = websocket.path_params.get("session")
+        if ui.token is not None and "key" not in websocket.path_params:
+            if session is None or not _may_have(ui, websocket, session):
+                await websocket.close(1008, "open your own session (the studio's Start button)")
+                return
         upstream_url = f"ws://127.0.0.1:{ui.server.get_port()}/{ui.secret}{tail or '/'}"
         async with websockets.asyncio.client.connect(
             upstream_url,
