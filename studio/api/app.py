@@ -69,15 +69,19 @@ def _studio_error(status: int) -> Callable[[Request, Exception], Awaitable[JSONR
     return handler
 
 
+METHODS = ("DELETE", "GET", "HEAD", "PATCH", "POST", "PUT")
+
+
 def allowed_methods(request: Request) -> list[str]:
-    """Every method some route serves at the request's address (OPTIONS included)."""
-    scope = {**request.scope, "method": "GET"}
-    methods = {"OPTIONS"}
-    for route in request.app.router.routes:
-        match, _ = route.matches(scope)
-        if match != Match.NONE:
-            methods |= set(getattr(route, "methods", None) or ())
-    return sorted(methods)
+    """Every method some route serves at the request's address, OPTIONS included (each method is tried
+    on every route: a full match serves it)."""
+    routes = request.app.router.routes
+    served = {
+        method
+        for method in METHODS
+        if any(route.matches({**request.scope, "method": method})[0] == Match.FULL for route in routes)
+    }
+    return sorted(served | {"OPTIONS"})
 
 
 async def _http_error(request: Request, exc: Exception) -> Response:

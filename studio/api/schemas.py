@@ -25,9 +25,10 @@ Seed = Annotated[int, Field(ge=0, le=2**31 - 1)]
 
 
 class Request(BaseModel):
-    """Base of every request body: unknown fields and NaN/infinity are refused."""
+    """Base of every request body: unknown fields, NaN/infinity and values of another JSON type (`true` for
+    1, `"200"` for 200; an integer is still a number) are refused."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
 class Public(BaseModel):

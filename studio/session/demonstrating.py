@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from studio.demos.demonstration import Demonstration
+from studio.demos.demonstration import MIN_SAMPLES, Demonstration
 from studio.exceptions import Conflict, InvalidInput, NotFound
 from studio.session.checks import check_integer
 from studio.session.data import (
@@ -23,7 +23,11 @@ from studio.session.files import (
 )
 from studio.session.state import DRAG_STEP, TASKS, SessionState
 from studio.sim.robot import load_robot
+from studio.sim.world import RECORD_EVERY, TIMESTEP
 from studio.tasks import get_task
+
+SAMPLE_PERIOD = RECORD_EVERY * TIMESTEP
+"""Time between two samples of a kinesthetic recording [s] (100 Hz)."""
 
 
 class DemonstrationCommands(SessionState):
@@ -110,6 +114,13 @@ class DemonstrationCommands(SessionState):
         with self._lock:
             if not self._recording:
                 raise Conflict("recording: no demonstration is being recorded; start one first")
+            elapsed, shortest = self.world().time - self._recording_since, (MIN_SAMPLES - 0.5) * SAMPLE_PERIOD
+            if elapsed < shortest:  # refused before the world stops sampling: the recording goes on
+                raise InvalidInput(
+                    f"recording: {elapsed:.3f} s recorded, at least {shortest:.3f} s ({MIN_SAMPLES} samples) "
+                    "needed; move the hand on and stop again",
+                    field="recording",
+                )
             self._recording = False
             demo = self.world().stop_recording(meta={"source": "kinesthetic"})
             return self._add_demonstration(demo)
