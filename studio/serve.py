@@ -46,6 +46,9 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
         default=None,
         help="bearer token every request must carry (default $STUDIO_TOKEN, which keeps it out of ps)",
     )
+    parser.add_argument(
+        "--access-log", action="store_true", help="print one line per HTTP request (uvicorn's access log)"
+    )
     parser.set_defaults(handler=serve_command)
     return parser
 
@@ -123,10 +126,11 @@ def header_timeout_protocol(timeout: float) -> type:
     return HeaderTimeoutProtocol
 
 
-def serve(settings: Settings) -> None:
+def serve(settings: Settings, *, log_level: str = "warning", access_log: bool = False) -> None:
     """Run the API on uvicorn until interrupted; print the address to open (and a warning off loopback).
 
-    Raises :class:`~studio.exceptions.Conflict` (naming the process) if another server holds the folder.
+    ``log_level`` is uvicorn's ("debug" ... "critical"); ``access_log`` prints a line per request. Raises
+    :class:`~studio.exceptions.Conflict` (naming the process) if another server holds the folder.
     """
     import uvicorn
 
@@ -149,7 +153,8 @@ def serve(settings: Settings) -> None:
         create_app(settings, lock_folder=False),
         host=settings.host,
         port=port,
-        log_level="warning",
+        log_level=log_level,
+        access_log=access_log,
         http=header_timeout_protocol(settings.header_timeout),
         timeout_keep_alive=5,
     )
@@ -161,7 +166,8 @@ def serve(settings: Settings) -> None:
 
 def serve_command(args: argparse.Namespace) -> int:
     """``studio serve``."""
-    serve(settings_from_args(args))
+    level = getattr(args, "log_level", "warning")
+    serve(settings_from_args(args), log_level=level, access_log=bool(getattr(args, "access_log", False)))
     return 0
 
 
