@@ -66,3 +66,19 @@ def test_every_file_keeps_the_default_blueprint(tmp_path: Path) -> None:
         [RERUN, "rrd", "print", str(tmp_path / "2.rrd")], capture_output=True, text=True, timeout=60
     ).stdout
     assert "Blueprint" in out
+
+
+def test_neither_snapshots_nor_reopening_make_the_file_grow(tmp_path: Path) -> None:
+    """A download copies the file apart, and a reopened file keeps one blueprint: the recording on disk
+    is as large after 20 downloads and 3 reopenings as without them."""
+    sizes = []
+    for name, snapshots, reopenings in (("plain", 0, 0), ("used", 20, 3)):
+        path = tmp_path / f"{name}.rrd"
+        for _ in range(reopenings + 1):
+            with Recorder(path, "0123456789e0") as recorder:
+                for _ in range(snapshots):
+                    assert recorder.snapshot() is not None
+        with Recorder(path, "0123456789e0") as recorder:
+            recorder.log_command("last")
+        sizes.append(path.stat().st_size)
+    assert sizes[1] < 1.2 * sizes[0], sizes

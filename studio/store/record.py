@@ -7,8 +7,10 @@ effort: a bad call or a Rerun error is logged (``logging``), never raised to the
 What is drawn, and where (the entity paths), is :mod:`studio.store.record_entities`.
 
 The file gets its footer (and passes ``rerun rrd verify``) when the recorder closes; :meth:`Recorder.snapshot`
-gives a complete copy while recording goes on. A recorder opened on an existing file (a session loaded again,
-even after a crash left the file without footer) carries its content into the new file.
+gives a complete copy while recording goes on, made apart so that the file itself is not rewritten. A
+recorder opened on an existing file (a session loaded again, even after a crash left the file without
+footer) carries its content into the new file. No Rerun stream outlives its use
+(:mod:`studio.store.record_streams`).
 """
 
 from __future__ import annotations
@@ -28,7 +30,6 @@ import rerun as rr
 import rerun_bindings
 
 from studio.store.record_entities import (
-    default_blueprint,
     draw_command,
     draw_demonstration,
     draw_gmm,
@@ -37,6 +38,7 @@ from studio.store.record_entities import (
     draw_scene,
     draw_trial,
 )
+from studio.store.record_streams import BLUEPRINTS, release
 
 _log = logging.getLogger(__name__)
 _STOP = object()
@@ -54,50 +56,6 @@ class _Request:
 def rerun_disabled_by_env() -> bool:
     """True when the environment variable ``RERUN`` is ``off`` (or ``0``, ``false``, ``no``)."""
     return os.environ.get("RERUN", "").strip().lower() in ("off", "0", "false", "no")
-
-
-def _release() -> None:
-    """Free the native threads and buffers of every :class:`rerun.RecordingStream` no longer referenced.
-
-    A disconnected stream keeps its two native threads (``RecordingStream``, ``ChunkBatcher``) and its
-    buffers until this sweep, which ``rr.init`` also runs; without it every recorder closed (or every
-    snapshot, which reopens the stream) left its threads and ~4 MB behind. Drop the reference first.
-    """
-    rerun_bindings.flush_and_cleanup_orphaned_recordings()
-
-
-class _Blueprints:
-    """The default blueprint of every file, logged by one blueprint stream for the whole process.
-
-    ``rec.save(path, default_blueprint=...)`` builds the blueprint in a new stream every time, and Rerun
-    0.41 (pinned to 0.41.x) never frees that stream's two native threads. One stream, given a fresh memory
-    sink per file, costs them once.
-    """
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._streams: dict[str, rr.RecordingStream] = {}
-
-    def storage(self, application_id: str) -> Any:
-        """A memory sink holding the default blueprint, for one ``rerun_bindings.save``."""
-        with self._lock:
-            stream = self._streams.get(application_id)
-            if stream is None:
-                native = rerun_bindings.new_blueprint(
-                    application_id=application_id,
-                    make_default=False,
-                    make_thread_default=False,
-                    default_enabled=True,
-                )
-                stream = self._streams[application_id] = rr.RecordingStream._from_native(native)  # noqa: SLF001
-            memory = stream.memory_recording()
-            stream.set_time("blueprint", sequence=0)
-            default_blueprint().to_blueprint()._log_to_stream(stream)  # noqa: SLF001
-            stream.flush(timeout_sec=5.0)
-            return memory.storage
-
-
-_BLUEPRINTS = _Blueprints()
 
 
 class Recorder:
@@ -225,11 +183,8 @@ class Recorder:
         rec = self._open(recording_id, application_id)
         while (item := self._queue.get()) is not _STOP:
             if isinstance(item, _Request):
-                if item.kind == "snapshot" and rec is not None and self._finish(rec):
-                    rec = None
-                    _release()
-                    item.result = self.path.read_bytes()
-                    rec = self._open(recording_id, application_id)
+                if item.kind == "snapshot" and rec is not None and self._flush(rec):
+                    item.result = self._copy(recording_id, application_id)
                 elif rec is not None:
                     self._flush(rec)
                 item.done.set()
@@ -246,7 +201,7 @@ class Recorder:
         if rec is not None:
             self._finish(rec)
             rec = None
-            _release()
+            release()
 
     def _open(self, recording_id: str, application_id: str) -> rr.RecordingStream | None:
         """Start the file; the content of an earlier file of this session is moved aside and carried in."""
@@ -255,9 +210,9 @@ class Recorder:
             if self.path.is_file() and self.path.stat().st_size > 0:
                 os.replace(self.path, previous)
             rec = rr.RecordingStream(application_id, recording_id=recording_id)
-            rerun_bindings.save(
+            rerun_bindings.save(  # the earlier file brings its blueprint: one blueprint per file
                 path=str(self.path),
-                default_blueprint=_BLUEPRINTS.storage(application_id),
+                default_blueprint=None if previous.is_file() else BLUEPRINTS.storage(application_id),
                 recording=rec.to_native(),
                 write_footer=True,
             )
@@ -269,6 +224,26 @@ class Recorder:
             _log.exception("Rerun: cannot open %s; this session is not recorded", self.path)
             self._carried = False  # Keep the earlier file: its content is not in the new one.
             return None
+
+    def _copy(self, recording_id: str, application_id: str) -> bytes | None:
+        """A complete .rrd (footer included) of the flushed file, made by a stream of its own that is freed
+        after: the file being written is left as it is."""
+        copy = self.path.with_name(f"{self.path.stem}.download.rrd")
+        stream: rr.RecordingStream | None = None
+        try:
+            stream = rr.RecordingStream(application_id, recording_id=recording_id)
+            rerun_bindings.save(path=str(copy), default_blueprint=None, recording=stream.to_native())
+            stream.log_file_from_path(self.path)
+            stream.flush(timeout_sec=30.0)
+            stream.disconnect()
+            return copy.read_bytes()
+        except Exception:
+            _log.exception("Rerun: cannot copy %s", self.path)
+            return None
+        finally:
+            stream = None
+            release()
+            copy.unlink(missing_ok=True)
 
     def _finish(self, rec: rr.RecordingStream) -> bool:
         """Flush and close the file (writing its footer); drop the earlier file once carried."""
