@@ -156,7 +156,16 @@ def start_server(folder: Path) -> tuple[subprocess.Popen, str]:
     if "open " not in line:
         server.kill()
         raise RuntimeError(f"studio serve did not start: {line!r}")
-    return server, line.split("open ")[1].strip().rstrip("/")
+    base = line.split("open ")[1].strip().rstrip("/")
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:  # the socket is bound before uvicorn listens on it
+        try:
+            if httpx.get(f"{base}/api/health", timeout=5).status_code == 200:
+                return server, base
+        except httpx.TransportError:
+            time.sleep(0.1)
+    server.kill()
+    raise RuntimeError("studio serve did not answer /api/health within 60 s")
 
 
 def part_reads(clients: int, seconds: float) -> None:

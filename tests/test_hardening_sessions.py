@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import subprocess
 import sys
 import threading
@@ -60,12 +61,13 @@ def test_start_up_opens_no_session(tmp_path: Path) -> None:
 def test_deleting_sessions_frees_their_threads(tmp_path: Path) -> None:
     m = SessionManager(Store(tmp_path), recording=True)
     m.delete(m.create().id)  # what is built once per process (the blueprint stream)
-    threads = os_threads()
+    threads, fds = os_threads(), len(os.listdir("/proc/self/fd"))
     ids = [m.create().id for _ in range(20)]
     assert os_threads() > threads + 20
     for session_id in ids:
         m.delete(session_id)
     assert abs(os_threads() - threads) <= 2 and m.list() == []
+    assert len(os.listdir("/proc/self/fd")) <= fds + 2
     m.close()
 
 
@@ -245,3 +247,53 @@ def test_an_imported_session_has_its_recording_rebuilt(tmp_path: Path) -> None:
     assert rrd.is_file()
     m.close()
     other.close()
+
+
+ACK_THEN_CRASH = """
+import os, sys
+sys.path.insert(0, {tests!r})
+from test_session import synthetic_demo
+from studio.session.manager import SessionManager
+m = SessionManager({root!r}, recording=True)
+s = m.create()
+s.upload_demonstration(synthetic_demo(0.1))
+print(s.id, flush=True)
+os._exit(0)  # a crash right after the acknowledgement
+"""
+
+
+def test_an_acknowledged_demonstration_is_in_the_recording_through_a_crash(tmp_path: Path) -> None:
+    from test_record import rows_per_entity, verify
+
+    script = ACK_THEN_CRASH.format(tests=str(Path(__file__).parent), root=str(tmp_path))
+    out = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True,
+        cwd=Path(__file__).resolve().parents[1],
+    )  # fmt: skip
+    session_id = out.stdout.strip().splitlines()[-1]
+    again = SessionManager(Store(tmp_path), recording=True)
+    copy = tmp_path / "download.rrd"
+    copy.write_bytes(again.get(session_id).recording_snapshot())
+    verify(copy)
+    assert any("demonstrations/0" in entity for entity in rows_per_entity(copy)), rows_per_entity(copy)
+    again.close()
+
+
+def test_a_trial_costs_the_same_late_in_a_run(tmp_path: Path) -> None:
+    """Trials are appended: the job's state file does not grow with the run, its trials file by one line."""
+    m = SessionManager(Store(tmp_path), recording=False, rollout=toy_rollout())
+    s = m.create()
+    s.upload_demonstration(synthetic_demo(0.1))
+    s.train(components=1)
+    sizes = {}
+    for budget in (3, 40):
+        job = s.start_relearning("cmaes", budget=budget, seed=0, stop_on_success=False)
+        wait_for(lambda job=job: s.job(job["id"])["status"] != "running")
+        trials = len(s.job(job["id"])["trials"])
+        state = (tmp_path / s.id / "runs" / f"{job['id']}.json").stat().st_size
+        lines = (tmp_path / s.id / "runs" / f"{job['id']}-trials.jsonl").read_text().count("\n")
+        assert lines == trials
+        sizes[trials] = state
+    (few, small), (many, large) = sorted(sizes.items())
+    assert many > 3 * few and large < small + 200, sizes
+    m.close()
