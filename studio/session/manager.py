@@ -129,6 +129,15 @@ class SessionManager:
         summaries = [e.summary if e.session is None else e.session.summary() for e in entries]
         return sorted(summaries, key=lambda s: (s["created"], s["id"]))
 
+    def summary(self, session_id: str) -> dict[str, Any]:
+        """The listing's summary of one session, without opening it (:class:`NotFound` if unknown)."""
+        with self._lock:
+            entry = self._entries.get(session_id) if isinstance(session_id, str) else None
+        if entry is None:
+            raise NotFound(f"session {str(session_id)[:40]!r} not found")
+        session = entry.session
+        return entry.summary if session is None else session.summary()
+
     def ids(self) -> list[str]:
         """Ids of every session, damaged ones included."""
         with self._lock:

@@ -22,8 +22,9 @@ def create_session(body: SessionCreate, request: Request, manager: ManagerDep) -
 
 
 @router.get("", response_model=list[SessionPublic])
-def list_sessions(request: Request, manager: ManagerDep, settings: SettingsDep) -> list[dict[str, Any]]:
-    """Every session, oldest first; with a token, the caller's own (those of its ``X-Owner-Key``)."""
+async def list_sessions(request: Request, manager: ManagerDep, settings: SettingsDep) -> list[dict[str, Any]]:
+    """Every session, oldest first; with a token, the caller's own (those of its ``X-Owner-Key``).
+    Answered from snapshots on the event loop: it waits for no command and no worker."""
     sessions = manager.list()
     if settings.token is None:
         return sessions
@@ -32,9 +33,10 @@ def list_sessions(request: Request, manager: ManagerDep, settings: SettingsDep) 
 
 
 @router.get("/{session_id}", response_model=SessionPublic)
-def read_session(session: SessionDep) -> dict[str, Any]:
-    """The session's robot, scene, demonstrations, model and jobs."""
-    return session.summary()
+async def read_session(session_id: SessionIdDep, manager: ManagerDep) -> dict[str, Any]:
+    """The session's robot, scene, demonstrations, model and jobs (a damaged one: why it is damaged).
+    Answered from the session's snapshot on the event loop: it waits for no command and no worker."""
+    return manager.summary(session_id)
 
 
 @router.patch("/{session_id}", response_model=SessionPublic)
