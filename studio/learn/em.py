@@ -1,17 +1,21 @@
 """Expectation-maximisation of a full-covariance Gaussian mixture (scikit-learn), best of several starts.
 
 The first start slices the data into K equal time intervals (when a time column is given), so that the
-states come out ordered in time; the others are k-means++ seeds.
+states come out ordered in time; the others are k-means++ seeds. scikit-learn is imported on the first fit,
+so that importing the package (the server's start-up) does not pay for it.
 """
 
+from __future__ import annotations
+
 import warnings
+from typing import TYPE_CHECKING
 
 import numpy as np
-from sklearn.exceptions import ConvergenceWarning
-from sklearn.mixture import GaussianMixture
-from threadpoolctl import threadpool_limits
 
 from studio.exceptions import ModelError
+
+if TYPE_CHECKING:
+    from sklearn.mixture import GaussianMixture
 
 
 def best_of_em(
@@ -35,6 +39,10 @@ def best_of_em(
     ModelError
         When scikit-learn's EM meets an ill-defined covariance.
     """
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.mixture import GaussianMixture
+    from threadpoolctl import threadpool_limits
+
     with threadpool_limits(limits=1, user_api="blas"):
         best, best_score = None, -np.inf
         for i in range(n_init):

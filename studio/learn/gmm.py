@@ -328,7 +328,9 @@ class GMM(BaseEstimator):
         """K by BIC or held-out likelihood on `samples_per_demo` points per demonstration."""
         keep = subsample_demonstrations(groups, self.samples_per_demo)
         if self.selection == "bic":
-            self.bic_ = bic_scores(self._em, Z[keep], self.max_components, log_scale)
+            self.bic_ = bic_scores(
+                self._em, Z[keep], self.max_components, log_scale, groups[keep], self.time_column
+            )
             self.heldout_ = {}
             return min(self.bic_, key=self.bic_.get)
         self.heldout_ = heldout_scores(self._em, Z[keep], groups[keep], self.max_components, log_scale)

@@ -1,19 +1,27 @@
 """Choice of the number of GMM states K: BIC or held-out likelihood on subsampled demonstrations.
 
-Densely sampled trajectories are autocorrelated and make BIC over-pick K, so both criteria score a few
-evenly spaced points per demonstration. Scores are computed on standardised data and reported in the
-data's units through ``log_scale`` (the sum of the log standard deviations).
+Densely sampled trajectories are autocorrelated and make BIC over-pick K (K = 10, the cap, on 8 box
+demonstrations): successive samples of a demonstration are not independent draws. BIC therefore counts
+n_eff = n / tau samples, tau the integrated autocorrelation time of the steps between successive samples
+(:func:`autocorrelation_time`), which does not depend on how densely the demonstrations are sampled. Scores
+are computed on standardised data and reported in the data's units through ``log_scale`` (the sum of the log
+standard deviations). scikit-learn is imported by the EM when first used, not with this module.
 """
 
+from __future__ import annotations
+
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
-from sklearn.mixture import GaussianMixture
+
+if TYPE_CHECKING:
+    from sklearn.mixture import GaussianMixture
 
 SELECTIONS = ("bic", "heldout")
 HELDOUT_FOLDS = 5
 
-FitEM = Callable[[np.ndarray, int], GaussianMixture]
+FitEM = Callable[[np.ndarray, int], "GaussianMixture"]
 
 
 def subsample_demonstrations(groups: np.ndarray, samples_per_demo: int) -> np.ndarray:
@@ -26,10 +34,62 @@ def subsample_demonstrations(groups: np.ndarray, samples_per_demo: int) -> np.nd
     )
 
 
-def bic_scores(em: FitEM, Z: np.ndarray, max_components: int, log_scale: float) -> dict[int, float]:
-    """BIC of the model fitted by `em` for each K in 1..min(max_components, distinct samples)."""
+def autocorrelation_time(Z: np.ndarray, groups: np.ndarray, time_column: int | None = 0) -> float:
+    """Integrated autocorrelation time tau = 1 + 2 sum_k rho_k of the steps between successive samples.
+
+    The steps (the differences of successive rows of each demonstration, the time column left out) are
+    centred per demonstration; rho_k is their autocorrelation at lag k pooled over demonstrations and
+    dimensions, summed up to its first non-positive value. tau is in [1, shortest demonstration].
+    """
+    keep = [c for c in range(Z.shape[1]) if c != time_column]
+    steps = []
+    for g in np.unique(groups):
+        block = np.diff(Z[groups == g][:, keep], axis=0)
+        if len(block) > 1:
+            steps.append(block - block.mean(axis=0))
+    if not steps:
+        return 1.0
+    variance = sum(float((b * b).sum()) for b in steps)
+    if variance <= 0.0:
+        return 1.0
+    longest = min(len(b) for b in steps)
+    tau = 1.0
+    for lag in range(1, longest):
+        rho = sum(float((b[lag:] * b[:-lag]).sum()) for b in steps) / variance
+        if rho <= 0.0:
+            break
+        tau += 2.0 * rho
+    return float(np.clip(tau, 1.0, longest + 1))
+
+
+def n_parameters(K: int, D: int) -> int:
+    """Free parameters of a K-state full-covariance mixture in D dimensions: priors, means, covariances."""
+    return K - 1 + K * D + K * D * (D + 1) // 2
+
+
+def bic_scores(
+    em: FitEM,
+    Z: np.ndarray,
+    max_components: int,
+    log_scale: float,
+    groups: np.ndarray | None = None,
+    time_column: int | None = 0,
+) -> dict[int, float]:
+    """BIC = -2 (n_eff / n) log L + p ln n_eff for each K in 1..min(max_components, distinct samples).
+
+    With ``groups`` (the demonstration of each row, rows in time order within each), n_eff = n / tau
+    (:func:`autocorrelation_time`): each sample's log-likelihood counts 1 / tau. Without, n_eff = n (the
+    plain BIC).
+    """
+    n = len(Z)
+    effective = n if groups is None else n / autocorrelation_time(Z, groups, time_column)
     k_max = min(max_components, len(np.unique(Z, axis=0)))
-    return {K: float(em(Z, K).bic(Z) + 2 * len(Z) * log_scale) for K in range(1, k_max + 1)}
+    scores = {}
+    for K in range(1, k_max + 1):
+        log_likelihood = float(em(Z, K).score(Z)) * n - n * log_scale  # in the data's units
+        penalty = n_parameters(K, Z.shape[1]) * np.log(effective)
+        scores[K] = -2.0 * effective / n * log_likelihood + penalty
+    return scores
 
 
 def heldout_scores(
