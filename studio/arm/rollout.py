@@ -24,7 +24,7 @@ from studio.arm.path import (
     obstacle_repulsors,
     roll,
 )
-from studio.arm.reaching import ArmReachingProblem
+from studio.arm.reaching import TAU, ArmReachingProblem
 from studio.exceptions import InvalidInput
 from studio.learn.dynamics import Context, DSState, Repulsor
 from studio.learn.improve.base import Rollout
@@ -172,12 +172,14 @@ def relearning_problem(
     seed: int = 0,
     n_steps: int | None = None,
     check_every: int = 1,
+    tau: float = TAU,
 ) -> ArmReachingProblem:
     """The :class:`ArmReachingProblem` for :func:`studio.learn.improve.registry.run`.
 
     Raises :class:`InvalidInput` when the goal is out of reach (the closest IK posture stays more than
     :data:`GOAL_TOLERANCE` from the goal point), the start touches something, or obstacles enclose the goal.
     ``seed`` is unused (rollouts are deterministic; exploration draws from the ``rng`` that ``run`` passes).
+    ``tau`` shapes gamma v2 (4.5-4.8): ours :data:`~studio.arm.reaching.TAU`, the thesis's 35.
     """
     del seed  # Deterministic.
     setup = arm_setup(robot, arm, scene, demonstrations, start, goal, model)
@@ -187,4 +189,4 @@ def relearning_problem(
             f"{np.round(setup.goal_point, 3).tolist()}",
             field="goal",
         )
-    return ArmReachingProblem(setup, space, physics, n_steps, check_every)
+    return ArmReachingProblem(setup, space, physics, n_steps, check_every, tau=tau)
