@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput
-from studio.lab import ch45_jobs, exp_ch5, exp_ch45, exp_chess, exp_embodiment
+from studio.lab import ch45_jobs, exp_ch5, exp_ch45, exp_chess, exp_embodiment, exp_learned_ds, exp_methods
 from studio.lab.report import write_section
 from studio.tasks import box
 
 RUNS = {
     "nac-starts": exp_ch45.run_nac_starts,
-    "methods-60": exp_ch45.run_methods,
+    "methods-60": exp_methods.run_methods,
     "chess": exp_chess.run_chess,
     "potential-field": exp_ch5.run_potential_field,
     "learned-repulsor": exp_ch5.run_learned_repulsor,
-    "learned-ds": exp_ch5.run_learned_ds,
+    "learned-ds": exp_learned_ds.run_learned_ds,
     "embodiment": exp_embodiment.run_embodiment,
 }
 
@@ -42,7 +42,7 @@ def test_files_and_sections_are_written(report):
         assert list(folder.glob("*.csv")) and list(folder.glob("*.png")), name
         assert all(p.stat().st_size > 1000 for p in folder.glob("*.png"))
         text = (out / f"{name}.md").read_text()
-        assert "| Quantity | Thesis | Ours | Agrees |" in text and "**Agreement.**" in text
+        assert "| Quantity | Thesis |" in text and "**Agreement.**" in text
         assert s.quick and s.seed == 1 and s.wall_s > 0 and s.comparisons
 
 
@@ -64,11 +64,19 @@ def test_no_rl_needed_for_the_highest_start(report):
     assert len({r["seed"] for r in rows}) == len(rows)  # every run records its own seed
 
 
-def test_taguchi_final_fitness_spreads_less_than_nac(report):
-    out, _ = report
-    summary = {r["method"]: r for r in _rows(out / "methods-60" / "methods_summary.csv")}
-    assert float(summary["taguchi"]["fitness_std"]) < float(summary["nac"]["fitness_std"])
-    assert summary["taguchi"]["runs"] == "3" and summary["nac"]["runs"] == "6"  # Taguchi is deterministic
+def test_taguchi_final_fitness_spreads_less_than_nac_in_both_settings(report):
+    out, sections = report
+    rows = _rows(out / "methods-60" / "methods_summary.csv")
+    for setting in ("thesis", "ours"):
+        summary = {r["method"]: r for r in rows if r["setting"] == setting}
+        assert float(summary["taguchi"]["fitness_std"]) < float(summary["nac"]["fitness_std"])
+        assert summary["taguchi"]["runs"] == "3" and summary["nac"]["runs"] == "6"  # Taguchi: deterministic
+    thesis_nac = {r["method"]: r for r in rows if r["setting"] == "thesis"}["nac"]
+    ours_nac = {r["method"]: r for r in rows if r["setting"] == "ours"}["nac"]
+    # (4.12) exploration needs more trials to R_t than our parameter-space exploration
+    assert float(thesis_nac["to_threshold_mean"]) > float(ours_nac["to_threshold_mean"])
+    text = (out / "methods-60.md").read_text()
+    assert "| Thesis settings here | Our settings here |" in text
 
 
 def test_the_repulsor_lowers_mean_fitness_over_the_starts(report):
@@ -84,7 +92,7 @@ def test_learned_repulsor_and_learned_ds_improve_the_fitness(report):
     out, _ = report
     for r in _rows(out / "learned-repulsor" / "learned_repulsor.csv"):
         assert float(r["fitness_learned"]) <= float(r["fitness_default"])
-    (row,) = _rows(out / "learned-ds" / "learned_ds.csv")
+    row = next(r for r in _rows(out / "learned-ds" / "learned_ds.csv") if r["setting"] == "ours")
     assert row["collided_first"] == "True" and float(row["fitness_final"]) < float(row["fitness_first"])
     assert abs(float(row["learned_time"]) - float(row["vite_time"])) < 0.5 * float(row["vite_time"])
 

@@ -16,13 +16,14 @@ from studio.arm.path import roll
 from studio.arm.reaching import ArmReachingProblem, score
 from studio.learn.dynamics import Context, ModulatedDS
 from studio.learn.improve.base import Rollout
+from studio.learn.improve.policy import GMRPolicy, ProfileRollouts
 from studio.learn.rewards import reward_first_version, reward_forbidden_volume
 from studio.sim.scene import Scene
 from studio.tasks import chess
 
 
 @dataclass(frozen=True, eq=False)
-class FirstVersionProblem:
+class FirstVersionProblem(ProfileRollouts):
     """The first version of 4.6.1 on the arm: only the modulation xi^m is optimised.
 
     A rollout integrates the joint-space DS modulated by xi.^m with gamma v1 (4.4) for exactly T steps
@@ -34,6 +35,11 @@ class FirstVersionProblem:
     inner: ArmReachingProblem
     c1: float = 1.0
     c2: float = 100.0
+
+    @property
+    def policy(self) -> GMRPolicy:
+        """The inner problem's speed policy (exploration 4.12 around it)."""
+        return self.inner.policy
 
     def initial_parameters(self) -> np.ndarray:
         """The joint-speed GMM's output means (K * n,)."""
@@ -80,22 +86,13 @@ class FirstVersionProblem:
             out.append(replace(scored, reward=r))
         return out
 
-    def rollout(self, params: np.ndarray, rng: np.random.Generator) -> Rollout:
-        """Noise-free rollout of the profile for ``params`` (P,)."""
-        del rng  # Deterministic.
-        return self.simulate(self.inner.policy.profile(params)[:, None, :])[0]
-
-    def rollout_batch(self, params: np.ndarray, rng: np.random.Generator) -> list[Rollout]:
-        """Rollouts of the rows of ``params`` (N, P), stepped together."""
-        del rng  # Deterministic.
-        return self.simulate(self.inner.policy.profile(np.atleast_2d(params)))
-
 
 @dataclass(frozen=True, eq=False)
 class ForbiddenVolumeProblem:
-    """The chess task (A.1): the hand-space modulated DS scored by (A.1)-(A.2) against the volume V.
+    """The chess task (A.1): the modulated DS scored by (A.1)-(A.2) against the volume V.
 
-    ``inner`` must be a Cartesian :class:`ArmReachingProblem` on the chess scene with the piece as goal.
+    ``inner`` is an :class:`ArmReachingProblem` on the chess scene with the piece as goal: in joint space
+    (the chapter-4 system, as A.1 runs it) or in hand space (ours).
     Success (the stopping condition of A.1): no contact, the hand never inside V and ending within
     :data:`studio.arm.path.GOAL_TOLERANCE` of the grasp point (:func:`studio.tasks.chess.success`).
     """
@@ -105,20 +102,28 @@ class ForbiddenVolumeProblem:
     c: tuple[float, float, float] = (0.1, 10.0, 100.0)
 
     def initial_parameters(self) -> np.ndarray:
-        """The hand-speed GMM's output means (K * 3,)."""
+        """The speed GMM's output means (K * d,)."""
         return self.inner.initial_parameters()
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """+-:data:`studio.arm.reaching.HAND_SPEED_LIMIT` on every mean."""
+        """The inner problem's bounds: the joint speed limits, or the hand speed limit."""
         return self.inner.bounds()
 
     def rescore(self, rollout: Rollout) -> Rollout:
-        """``rollout`` with the reward (A.1) and the chess success test."""
+        """``rollout`` with the reward (A.1) and the chess success test: in the inner problem's space (the
+        joint speeds and posture in joint space, A.1), the penalty P_t always on the hand in V (A.2)."""
         hand = rollout.trajectory
-        velocity = np.gradient(hand, self.inner.setup.model.dt, axis=0)
         inside = chess.inside_forbidden(self.scene)
+        if self.inner.space == "joint":
+            state = np.asarray(rollout.info["joint_angles"], dtype=float)
+
+            def in_volume(_: np.ndarray) -> np.ndarray:
+                return inside(hand)
+        else:
+            state, in_volume = hand, inside
+        velocity = np.gradient(state, self.inner.setup.model.dt, axis=0)
         r = reward_forbidden_volume(
-            hand, velocity, self.inner.policy.profile0, self.inner.goal, inside, c=self.c
+            state, velocity, self.inner.policy.profile0, self.inner.goal, in_volume, c=self.c
         )
         collided = bool(rollout.info["collided"])
         info = {**rollout.info, "steps_in_V": int(np.count_nonzero(inside(hand)))}

@@ -1,6 +1,7 @@
 """The chapter-4 experiments on the box task (simulated HOAP-3, right arm) and their shared helpers.
 
-nac-starts (figs. 4.11, 4.14, 4.17, 4.20) and methods-60 (4.23-4.25); the chapter-5 ones are in
+nac-starts (figs. 4.11, 4.14, 4.17, 4.20); methods-60 (4.23-4.25) is in :mod:`studio.lab.exp_methods`, the
+chapter-5 ones are in
 :mod:`studio.lab.exp_ch5`, chess (A.2) in :mod:`studio.lab.exp_chess`. Each ``run_*`` builds its sweep of
 :mod:`studio.lab.ch45_jobs`, writes CSV tables and PNG plots under ``out / name`` and returns its
 :class:`~studio.lab.report.Section` with the thesis's figure beside ours.
@@ -21,8 +22,8 @@ from studio.lab.report import Comparison, Section, new_figure, save_figure, sect
 from studio.lab.sweep import Job, JobResult, ProgressBar, run_jobs, spawn_seeds
 from studio.tasks import box
 
-N_DEMOS = 6
-"""Teacher demonstrations per model (the thesis used 12 kinesthetic ones, fig. 4.10)."""
+N_DEMOS = 26
+"""Teacher demonstrations per model: the thesis's 26 kinesthetic ones (4.6; fig. 4.10 shows 12)."""
 CONFIGS = ((1, "convergence"), (1, "distance"), (2, "convergence"), (2, "threshold"))
 """(eNAC version, stopping condition) of figs. 4.11, 4.14, 4.17 and 4.20."""
 
@@ -194,165 +195,3 @@ def run_nac_starts(out: Path, quick: bool, workers: int, scheduler: str | None, 
         "failed runs shape the per-start profile",
     )
     return section("nac-starts", summary, comparisons, verdict, tables, figures, start, seed, quick)
-
-
-METHOD_RUNS = {"taguchi": 1, "nac": 2, "cmaes": 2}
-"""Runs per start: Taguchi is deterministic (4.8.1), the thesis ran 10 of each stochastic method."""
-
-
-def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
-    """Figs. 4.23-4.25: NAC vs Taguchi vs CMA-ES over 60 workspace starts, trials and final fitness."""
-    start, folder = time.perf_counter(), Path(out) / "methods-60"
-    starts = jobs.workspace_starts(60)
-    indices = [0, 20, 40] if quick else list(range(60))
-    budgets = (
-        {"taguchi": 300, "nac": 150, "cmaes": 150} if quick else {"taguchi": 2500, "nac": 1000, "cmaes": 1000}
-    )
-    model = fitted_model("box", seed)
-    kwargs = [
-        {"model": model, "start": starts[i], "method": m, "budget": budgets[m]}
-        for m, runs in METHOD_RUNS.items()
-        for i in indices
-        for _ in range(runs)
-    ]
-    names = [f"{k['method']} start {starts.index(k['start']) + 1}" for k in kwargs]
-    results = sweep("methods-60", jobs.method_job, kwargs, names, seed, workers, scheduler)
-    rows = [
-        [
-            r.kwargs["method"],
-            starts.index(r.kwargs["start"]) + 1,
-            r.value["trials"],
-            r.value["trials_to_success"] or "",
-            r.value["success"],
-            r.value["reason"],
-            r.value["first_success"],
-            r.value["first_fitness"],
-            r.value["final_fitness"],
-            r.seed,
-        ]
-        for r in results
-    ]
-    by = {m: [r for r in rows if r[0] == m] for m in METHOD_RUNS}
-    stats, figure = [], new_figure(2, 1)
-    for m, mine in by.items():
-        trials, final = [r[2] for r in mine], [r[8] for r in mine]
-        to_success = [r[3] if r[3] != "" else budgets[m] for r in mine]
-        stats.append(
-            [
-                m,
-                len(mine),
-                *stats_of(trials)[:2],
-                *stats_of(to_success)[:2],
-                *stats_of(final)[:2],
-                sum(r[4] for r in mine),
-            ]
-        )
-        figure.axes[0].plot([r[1] for r in mine], trials, "o", label=m, alpha=0.7)
-        figure.axes[1].plot([r[1] for r in mine], final, "o", label=m, alpha=0.7)
-    figure.axes[0].set(title="trials to convergence", xlabel="start", ylabel="trials")
-    figure.axes[1].set(title="final fitness |r|", xlabel="start", ylabel="fitness", yscale="log")
-    for ax in figure.axes:
-        ax.legend(fontsize=8)
-    header = [
-        "method",
-        "runs",
-        "trials_mean",
-        "trials_std",
-        "to_success_mean",
-        "to_success_std",
-        "fitness_mean",
-        "fitness_std",
-        "successes",
-    ]
-    tables = [
-        write_csv(
-            folder / "methods_runs.csv",
-            [
-                "method",
-                "start",
-                "trials",
-                "trials_to_success",
-                "success",
-                "reason",
-                "first_success",
-                "first_fitness",
-                "final_fitness",
-                "seed",
-            ],
-            rows,
-        ),
-        write_csv(folder / "methods_summary.csv", header, stats),
-    ]
-    figures = [save_figure(figure, folder / "methods_60.png")]
-    s = {row[0]: row for row in stats}
-    comparisons = [
-        Comparison(
-            "NAC trials, mean (std)",
-            "1556 (1801)",
-            f"{s['nac'][2]:.0f} ({s['nac'][3]:.0f})",
-            abs(s["nac"][2] - 1556) < 0.5 * 1556 or quick,
-        ),
-        Comparison(
-            "Taguchi trials, mean (std)",
-            "1716 (592)",
-            f"{s['taguchi'][2]:.0f} ({s['taguchi'][3]:.0f})",
-            abs(s["taguchi"][2] - 1716) < 0.5 * 1716 or quick,
-        ),
-        Comparison(
-            "CMA-ES trials, mean (std)", "(not run)", f"{s['cmaes'][2]:.0f} ({s['cmaes'][3]:.0f})", None
-        ),
-        Comparison(  # Fitness is |reward| in our units (joint space, our c weights): another scale.
-            "NAC final fitness, mean (std)", "142 (194)", f"{s['nac'][6]:.1f} ({s['nac'][7]:.1f})", None
-        ),
-        Comparison(
-            "Taguchi final fitness, mean (std)",
-            "14 (2.7)",
-            f"{s['taguchi'][6]:.1f} ({s['taguchi'][7]:.1f})",
-            None,
-        ),
-        Comparison(
-            "NAC's final fitness worse than Taguchi's",
-            "142 > 14",
-            f"{s['nac'][6]:.1f} vs {s['taguchi'][6]:.1f}",
-            s["nac"][6] > s["taguchi"][6],
-        ),
-        Comparison(
-            "Taguchi's final fitness spread smaller than NAC's",
-            "2.7 < 194",
-            f"{s['taguchi'][7]:.1f} < {s['nac'][7]:.1f}",
-            s["taguchi"][7] < s["nac"][7],
-        ),
-        Comparison(
-            "Taguchi's trial spread smaller than NAC's",
-            "592 < 1801",
-            f"{s['taguchi'][3]:.0f} vs {s['nac'][3]:.0f}",
-            s["taguchi"][3] < s["nac"][3],
-        ),
-        Comparison(
-            "CMA-ES final fitness, mean (std)",
-            "(not run)",
-            f"{s['cmaes'][6]:.1f} ({s['cmaes'][7]:.1f})",
-            None,
-        ),
-    ]
-    summary = (
-        f"{len(indices)} starts on a 3 x 4 x 5 grid of hand positions in the workspace around the start line "
-        f"({sum(r[6] for r in by['taguchi'])} of them reach the box without learning); the DS model fitted "
-        "once. Each "
-        "method runs to its own convergence: Taguchi (L54 for the 20 means, 55 rollouts an iteration, "
-        "alpha_red 0.8) "
-        "until |f_ref(q) - f_ref(q-1)| < 0.05 (4.48); eNAC (as in nac-starts, Rprop) until the reward slope "
-        "flattens (4.34); CMA-ES until pycma stops; budgets "
-        + ", ".join(f"{m} {b}" for m, b in budgets.items())
-        + f"; runs per start {METHOD_RUNS} (the thesis: 10 for NAC). Trials count every rollout; "
-        "'to_success' in the "
-        "CSV is the first noise-free success. Fitness is |r| of (4.14-4.15) in joint space (4.41)."
-    )
-    verdict = verdict_of(
-        comparisons,
-        "Taguchi's final fitness spreads less than eNAC's and its trial counts are of the thesis's order",
-        "our eNAC (parameter exploration, an update forced every 30 episodes, the reward-slope stop) "
-        "converges in far fewer trials and to a fitness no worse than Taguchi's, so the thesis's long failed "
-        "NAC runs and its 142-vs-14 fitness gap do not appear; fitness values are on our own reward scale",
-    )
-    return section("methods-60", summary, comparisons, verdict, tables, figures, start, seed, quick)

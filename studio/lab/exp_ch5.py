@@ -1,6 +1,6 @@
 """The chapter-5 experiments: the potential field with and without the repulsor over the 60 workspace
-starts (fig. 5.4), Taguchi learning of the repulsor (5.3.2, figs. 5.7-5.9) and of the learned DS (5.5,
-figs. 5.10-5.11).
+starts (fig. 5.4) and Taguchi learning of the repulsor (5.3.2, figs. 5.7-5.9); the learned DS (5.5,
+figs. 5.10-5.11) is in :mod:`studio.lab.exp_learned_ds`.
 """
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from studio.lab import ch45_jobs as jobs
+from studio.lab import ch5_jobs as jobs
+from studio.lab.ch45_jobs import workspace_starts
 from studio.lab.exp_ch45 import fitted_model, sweep
 from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
 from studio.tasks import box
@@ -22,7 +23,7 @@ REPULSOR_STARTS = (1, 5, 9)
 def run_potential_field(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
     """Fig. 5.4: mean fitness of the potential field (5.1) with and without the repulsor over the starts."""
     start, folder = time.perf_counter(), Path(out) / "potential-field"
-    starts = jobs.workspace_starts(60)
+    starts = workspace_starts(60)
     indices = [0, 15, 30, 45, 59] if quick else list(range(60))
     model = fitted_model("box", seed)
     kwargs = [{"model": model, "start": starts[i]} for i in indices]
@@ -136,7 +137,7 @@ def run_learned_repulsor(out: Path, quick: bool, workers: int, scheduler: str | 
         for label, path in (("default", row["path_default"]), ("learned", row["path_learned"])):
             p = np.asarray(path)
             ax.plot(p[:, 1], p[:, 2], label=label)
-        ax.add_patch(_circle(centre[1:], value["radius"]))
+        ax.add_patch(obstacle_circle(centre[1:], value["radius"]))
         ax.set(title=f"start {REPULSOR_STARTS[row['start']]}", xlabel="y [m]", ylabel="z [m]", aspect="equal")
         ax.legend(fontsize=8)
     tables = [
@@ -195,94 +196,8 @@ def run_learned_repulsor(out: Path, quick: bool, workers: int, scheduler: str | 
     return section("learned-repulsor", summary, comparisons, verdict, tables, figures, start, seed, quick)
 
 
-def _circle(centre: np.ndarray, radius: float):
+def obstacle_circle(centre: np.ndarray, radius: float):
+    """A red disc for an obstacle's section in a plot."""
     from matplotlib.patches import Circle
 
     return Circle(tuple(centre), radius, color="r", alpha=0.3)
-
-
-def run_learned_ds(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
-    """Figs. 5.10-5.11: the learned DS beside the VITE DS it learned, and Taguchi on its output centres."""
-    start, folder = time.perf_counter(), Path(out) / "learned-ds"
-    n_demos, n_starts, budget = (6, 1, 60) if quick else (10, 3, 400)
-    kwargs = [{"n_demos": n_demos, "n_starts": n_starts, "budget": budget}]
-    value = sweep("learned-ds", jobs.learned_ds_job, kwargs, ["learned DS"], seed, 1, scheduler)[0].value
-    keys = [
-        "start",
-        "vite_error",
-        "learned_error",
-        "vite_time",
-        "learned_time",
-        "path_gap",
-        "collided_first",
-        "fitness_first",
-        "trials",
-        "success",
-        "fitness_final",
-        "collided_final",
-        "distance_final",
-    ]
-    rows = [[r[k] for k in keys] for r in value["rows"]]
-    figure = new_figure(3, 1, size=(4.0, 3.4))
-    r0 = value["rows"][0]
-    t = np.asarray(r0["t"])
-    for label, key in (("VITE", "vite"), ("learned DS", "learned")):
-        figure.axes[0].plot(t, np.linalg.norm(r0[key], axis=1), label=label)
-        figure.axes[1].plot(t, np.linalg.norm(r0[f"{key}_speed"], axis=1), label=label)
-    figure.axes[0].set(title="distance to the goal", xlabel="t [s]", ylabel="|x| [m]")
-    figure.axes[1].set(title="speed", xlabel="t [s]", ylabel="|x.| [m/s]")
-    ax = figure.axes[2]
-    for label, key in (("before", "first_path"), ("after Taguchi", "best_path")):
-        p = np.asarray(r0[key])
-        ax.plot(p[:, 1], p[:, 2], label=label)
-    ax.add_patch(_circle(np.asarray(r0["obstacle"])[1:], 0.02))
-    ax.set(title="obstacle on the way (fig. 5.11)", xlabel="y [m]", ylabel="z [m]", aspect="equal")
-    for a in figure.axes:
-        a.legend(fontsize=8)
-    tables = [write_csv(folder / "learned_ds.csv", keys, rows)]
-    figures = [save_figure(figure, folder / "learned_ds.png")]
-    comparisons = [
-        Comparison(
-            "learned DS converges like the VITE DS",
-            "very similar convergence times (fig. 5.10)",
-            "; ".join(f"{r[4]:.2f} s vs {r[3]:.2f} s" for r in rows),
-            all(np.isfinite(r[4]) and abs(r[4] - r[3]) < 0.5 * r[3] for r in rows),
-        ),
-        Comparison(
-            "after Taguchi the reach avoids the obstacle",
-            "no contact (fig. 5.11)",
-            f"{sum(not r[11] for r in rows)}/{len(rows)} (blocked before: {sum(r[6] for r in rows)})",
-            not any(r[11] for r in rows),
-        ),
-        Comparison(
-            "... and ends at the goal (< 2 cm)",
-            "reaches the goal (fig. 5.11)",
-            "; ".join(f"{r[12] * 100:.1f} cm" for r in rows),
-            all(r[9] for r in rows),
-        ),
-        Comparison(
-            "fitness before -> after",
-            "(a figure only)",
-            "; ".join(f"{r[7]:.1f} -> {r[10]:.1f}" for r in rows),
-            all(r[10] < r[7] for r in rows),
-        ),
-    ]
-    summary = (
-        f"A GMM (K = 5) on [x, x., x..] of {n_demos} VITE reaches (alpha 4, beta 1) to the origin from "
-        "starts within "
-        "3 cm of a reference point 15 cm to the side and 12 cm above the goal (5.5); the learned DS "
-        "integrated step "
-        f"by step from {n_starts} new start(s), beside VITE's own reach. Then a sphere (2 cm) on the "
-        "straight way, "
-        f"and Taguchi (L27, 15 centres, bounds +-1 m/s^2, budget {budget}) on the output centres (5.5.1), "
-        "the DS "
-        "given the studio's spring of 4 s^-2 to the goal (without it a changed centre moves the "
-        "equilibrium off the "
-        "goal), 6 s of motion, success: no contact and within 2 cm of the goal."
-    )
-    verdict = verdict_of(
-        comparisons,
-        "the learned DS reproduces the VITE reach and Taguchi bends it around the obstacle",
-        "see the CSV",
-    )
-    return section("learned-ds", summary, comparisons, verdict, tables, figures, start, seed, quick)

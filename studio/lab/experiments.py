@@ -16,8 +16,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from studio.exceptions import InvalidInput
-from studio.lab import exp_ch3, exp_ch5, exp_ch45, exp_chess, exp_embodiment
+from studio.lab import exp_ch3, exp_ch5, exp_ch45, exp_chess, exp_embodiment, exp_learned_ds, exp_methods
 from studio.lab.report import Section, write_report, write_section
+from studio.lab.settings import differences
 from studio.lab.sweep import default_workers
 
 Runner = Callable[[Path, bool, int, "str | None", int], Section]
@@ -56,7 +57,7 @@ register(
     "eNAC over 23 starts on a vertical line (figs. 4.11, 4.14, 4.17, 4.20)",
     exp_ch45.run_nac_starts,
 )
-register("methods-60", "NAC vs Taguchi vs CMA-ES over 60 starts (figs. 4.23-4.25)", exp_ch45.run_methods)
+register("methods-60", "NAC vs Taguchi vs CMA-ES over 60 starts (figs. 4.23-4.25)", exp_methods.run_methods)
 register(
     "potential-field", "Potential field with and without the repulsor (fig. 5.4)", exp_ch5.run_potential_field
 )
@@ -64,7 +65,9 @@ register(
     "learned-repulsor", "Learning the repulsor for three starts (figs. 5.7-5.9)", exp_ch5.run_learned_repulsor
 )
 register(
-    "learned-ds", "The learned DS and its Taguchi optimisation (figs. 5.10-5.11)", exp_ch5.run_learned_ds
+    "learned-ds",
+    "The learned DS and its Taguchi optimisation (figs. 5.10-5.11)",
+    exp_learned_ds.run_learned_ds,
 )
 register("chess", "The chess task over 23 starts (fig. A.2)", exp_chess.run_chess)
 register(
@@ -109,6 +112,9 @@ def main_experiment(args: argparse.Namespace) -> int:
     for s in sections:
         judged = [c.agrees for c in s.comparisons if c.agrees is not None]
         print(f"{s.name}: {sum(judged)}/{len(judged)} agree with the thesis, {s.wall_s:.1f} s")
-    path = write_report(out, sections) if args.name == "all" else write_section(out, sections[0])
+    if args.name == "all":
+        path = write_report(out, sections, settings=differences())
+    else:
+        path = write_section(out, sections[0])
     print(f"wrote {path}", file=sys.stderr)
     return 0

@@ -28,12 +28,16 @@ class Comparison:
 
     ``agrees`` is None where no verdict is possible: the thesis did not run it, or the quantity is on another
     scale (our reward units differ from the thesis's); such rows are shown as "n/a" and not counted.
+    ``here`` is the value with the thesis's settings on our system (:mod:`studio.lab.settings`), ``ours``
+    then the value with our settings; ``why`` names the setting that explains a remaining difference.
     """
 
     quantity: str
     thesis: str
     ours: str
     agrees: bool | None
+    here: str | None = None
+    why: str = ""
 
 
 @dataclass(frozen=True)
@@ -89,10 +93,31 @@ def _relative(path: Path, base: Path) -> str:
 
 
 def comparison_table(rows: Iterable[Comparison]) -> str:
-    """Markdown table with the columns Quantity | Thesis | Ours | Agrees."""
-    lines = ["| Quantity | Thesis | Ours | Agrees |", "|---|---|---|---|"]
+    """Markdown table with the columns Quantity | Thesis | Ours | Agrees, or, where a row has the value
+    with the thesis's settings, Quantity | Thesis | Thesis settings here | Our settings here | Agrees |
+    Explained by."""
+    rows = list(rows)
+    if not any(row.here is not None for row in rows):
+        lines = ["| Quantity | Thesis | Ours | Agrees |", "|---|---|---|---|"]
+        for row in rows:
+            lines.append(f"| {row.quantity} | {row.thesis} | {row.ours} | {_verdict(row.agrees)} |")
+        return "\n".join(lines)
+    lines = [
+        "| Quantity | Thesis | Thesis settings here | Our settings here | Agrees | Explained by |",
+        "|---|---|---|---|---|---|",
+    ]
     for row in rows:
-        lines.append(f"| {row.quantity} | {row.thesis} | {row.ours} | {_verdict(row.agrees)} |")
+        here = "" if row.here is None else row.here
+        lines.append(
+            f"| {row.quantity} | {row.thesis} | {here} | {row.ours} | {_verdict(row.agrees)} | {row.why} |"
+        )
+    return "\n".join(lines)
+
+
+def settings_table(rows: Iterable[Sequence[str]]) -> str:
+    """Markdown table of the settings that differ: Setting | Thesis | Ours | Why."""
+    lines = ["| Setting | Thesis | Ours | Why ours differs |", "|---|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows]
     return "\n".join(lines)
 
 
@@ -153,15 +178,29 @@ def write_section(out: Path, section: Section) -> Path:
 
 
 def write_report(
-    out_dir: Path, sections: Sequence[Section], title: str = "RbD Studio: the lab report"
+    out_dir: Path,
+    sections: Sequence[Section],
+    title: str = "RbD Studio: the lab report",
+    settings: Sequence[Sequence[str]] = (),
 ) -> Path:
-    """Assemble the sections into ``out_dir / "report.md"`` with a summary table of wall times.
+    """Assemble the sections into ``out_dir / "report.md"`` with a summary table of wall times and, first,
+    the table of ``settings`` where ours differ from the thesis's (:func:`settings_table`).
 
     Returns the path of report.md.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    lines = [f"# {title}", "", "| Experiment | Agrees with the thesis | Wall time [s] |", "|---|---|---|"]
+    lines = [f"# {title}", ""]
+    if settings:
+        lines += [
+            "Where our settings differ from the thesis's, an experiment runs both: *thesis settings here* "
+            "(its success test, exploration, stopping rules, spaces and IK as written, with our errata only) "
+            "and *our settings here*.",
+            "",
+            settings_table(settings),
+            "",
+        ]
+    lines += ["| Experiment | Agrees with the thesis | Wall time [s] |", "|---|---|---|"]
     for s in sections:
         lines.append(f"| {s.title} | {'yes' if s.agrees else 'partly'} | {s.wall_s:.1f} |")
     lines.append("")

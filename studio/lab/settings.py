@@ -59,7 +59,9 @@ class Setting:
 
 THESIS = Setting(
     name="thesis",
-    nac=_frozen({"exploration": "action", "window": 5, "angle_tolerance": 5.0, "per_component": 5, "batch": 5}),
+    nac=_frozen(
+        {"exploration": "action", "window": 5, "angle_tolerance": 5.0, "per_component": 5, "batch": 5}
+    ),
     nac_convergence=_frozen({"convergence_window": 10, "slope_tolerance": 0.1}),
     taguchi=_frozen({"array": "L54", "reduction": 0.8, "tolerance": 0.05, "range_tolerance": 1e-3}),
     tau=35.0,

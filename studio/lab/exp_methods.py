@@ -1,0 +1,206 @@
+"""methods-60 (figs. 4.23-4.25): NAC vs Taguchi vs CMA-ES over 60 workspace starts, in the thesis's settings
+and in ours (:mod:`studio.lab.settings`).
+
+Every run goes to its method's convergence and counts on the way the trials to the first reached trial, to
+R_t (4.35) and to convergence, so one run gives every stopping rule's count: the thesis's 1716 is Taguchi to
+convergence.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from studio.lab import ch45_jobs as jobs
+from studio.lab.exp_ch45 import N_DEMOS, fitted_model, stats_of, sweep
+from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
+from studio.lab.settings import SETTINGS, WHY
+
+METHOD_RUNS = {"taguchi": 1, "nac": 10, "cmaes": 10}
+"""Runs per start of the full run: Taguchi is deterministic (4.8.1), the thesis ran 10 of NAC."""
+QUICK_RUNS = {"taguchi": 1, "nac": 2, "cmaes": 2}
+BUDGETS = {"taguchi": 2500, "nac": 3000, "cmaes": 3000}
+QUICK_BUDGETS = {"taguchi": 300, "nac": 150, "cmaes": 150}
+COLUMNS = [
+    "setting",
+    "method",
+    "start",
+    "trials",
+    "to_reached",
+    "to_threshold",
+    "to_convergence",
+    "success",
+    "reason",
+    "first_success",
+    "first_fitness",
+    "final_fitness",
+    "seed",
+]
+SUMMARY = [
+    "setting",
+    "method",
+    "runs",
+    "to_convergence_mean",
+    "to_convergence_std",
+    "to_reached_mean",
+    "to_threshold_mean",
+    "to_threshold_std",
+    "fitness_mean",
+    "fitness_std",
+    "successes",
+]
+
+
+def _count(value: int | None, budget: int) -> int:
+    """A count, or the budget where the run never got there (as the thesis's 10 000)."""
+    return budget if value is None else int(value)
+
+
+def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
+    """Figs. 4.23-4.25 in both settings: trials (to each stopping rule) and final fitness per start."""
+    start, folder = time.perf_counter(), Path(out) / "methods-60"
+    starts = jobs.workspace_starts(60)
+    indices = [0, 20, 40] if quick else list(range(60))
+    runs, budgets = (QUICK_RUNS, QUICK_BUDGETS) if quick else (METHOD_RUNS, BUDGETS)
+    model = fitted_model("box", seed)
+    kwargs = [
+        {"model": model, "start": starts[i], "method": m, "budget": budgets[m], "setting": name}
+        for name in SETTINGS
+        for m, n in runs.items()
+        for i in indices
+        for _ in range(n)
+    ]
+    names = [f"{k['setting']} {k['method']} start {starts.index(k['start']) + 1}" for k in kwargs]
+    results = sweep("methods-60", jobs.method_job, kwargs, names, seed, workers, scheduler)
+    rows = []
+    for r in results:
+        v, k = r.value, r.kwargs
+        counts = [v[c] or "" for c in ("trials_to_success", "trials_to_threshold", "trials_to_convergence")]
+        rows.append(
+            [
+                k["setting"],
+                k["method"],
+                starts.index(k["start"]) + 1,
+                v["trials"],
+                *counts,
+                v["success"],
+                v["reason"],
+                v["first_success"],
+                v["first_fitness"],
+                v["final_fitness"],
+                r.seed,
+            ]
+        )
+    stats, s, figure = [], {}, new_figure(2, 2)
+    for row_axes, name in zip(np.asarray(figure.axes).reshape(2, 2), SETTINGS, strict=True):
+        for m in runs:
+            mine = [r for r in rows if r[0] == name and r[1] == m]
+            b = budgets[m]
+            converged = [_count(r[6] or None, b) for r in mine]
+            reached = [_count(r[4] or None, b) for r in mine]
+            threshold = [_count(r[5] or None, b) for r in mine]
+            final = [r[11] for r in mine]
+            s[(name, m)] = (
+                *stats_of(converged)[:2],
+                np.mean(reached),
+                *stats_of(threshold)[:2],
+                *stats_of(final)[:2],
+            )
+            stats.append([name, m, len(mine), *s[(name, m)], sum(r[7] for r in mine)])
+            row_axes[0].plot([r[2] for r in mine], converged, "o", label=m, alpha=0.7)
+            row_axes[1].plot([r[2] for r in mine], final, "o", label=m, alpha=0.7)
+        row_axes[0].set(title=f"{name} settings: trials to convergence", xlabel="start", ylabel="trials")
+        row_axes[1].set(title=f"{name} settings: final fitness |r|", xlabel="start", yscale="log")
+        for ax in row_axes:
+            ax.legend(fontsize=8)
+    tables = [
+        write_csv(folder / "methods_runs.csv", COLUMNS, rows),
+        write_csv(folder / "methods_summary.csv", SUMMARY, stats),
+    ]
+    figures = [save_figure(figure, folder / "methods_60.png")]
+    comparisons = _comparisons(s, quick)
+    summary = (
+        f"{len(indices)} starts on a 3 x 4 x 5 grid of hand positions in the workspace around the start "
+        f"line; the DS model fitted once on {N_DEMOS} teacher demonstrations. Each run goes to its method's "
+        "convergence: Taguchi on L54 (55 rollouts an iteration, alpha_red 0.8) until |f_ref(q) - "
+        "f_ref(q-1)| < 0.05 (4.48) and R_q / R_1 < 1e-3; eNAC until the reward slope flattens (4.34); CMA-ES "
+        f"until pycma stops; budgets {budgets}; runs per start {runs}. Each run counts the trials to the "
+        f"first trial that reached the box, to R_t = {jobs.REWARD_THRESHOLD:g} (4.35) and to convergence; "
+        "a count never reached is the budget. Thesis settings: eNAC explores by (4.12) with the angle "
+        "test alone, one regression per mu_k; tau 35. Ours: "
+        + WHY["nac"]
+        + "; tau 70. Fitness is |r| of (4.14-4.15) in "
+        "joint space (4.41), our reward scale."
+    )
+    verdict = verdict_of(
+        comparisons,
+        "Taguchi to convergence takes the thesis's order of trials and ends better than eNAC",
+        "the settings named in the last column explain it",
+    )
+    return section("methods-60", summary, comparisons, verdict, tables, figures, start, seed, quick)
+
+
+def _comparisons(s: dict, quick: bool) -> list[Comparison]:
+    """Thesis figure | thesis settings here | our settings here, per quantity of figs. 4.23-4.25 (the counts
+    are not judged in a quick run: its budgets cap them)."""
+
+    def pair(method: str, i: int, j: int, digits: int = 0) -> tuple[str, str]:
+        return tuple(f"{s[(n, method)][i]:.{digits}f} ({s[(n, method)][j]:.{digits}f})" for n in SETTINGS)
+
+    t, o = "thesis", "ours"
+    rows = []
+    here, ours = pair("nac", 3, 4)
+    rows.append(
+        Comparison(
+            "NAC trials to R_t, mean (std)",
+            "1556 (1801)",
+            ours,
+            None if quick else abs(s[(t, "nac")][3] - 1556) < 0.5 * 1556,
+            here,
+            "nac: exploration",
+        )
+    )
+    here, ours = pair("taguchi", 0, 1)
+    rows.append(
+        Comparison(
+            "Taguchi trials to convergence, mean (std)",
+            "1716 (592)",
+            ours,
+            None if quick else abs(s[(t, "taguchi")][0] - 1716) < 0.5 * 1716,
+            here,
+            "",
+        )
+    )
+    here, ours = pair("taguchi", 3, 4)
+    rows.append(Comparison("Taguchi trials to R_t, mean (std)", "(not reported)", ours, None, here, ""))
+    here, ours = pair("cmaes", 0, 1)
+    rows.append(Comparison("CMA-ES trials to convergence, mean (std)", "(not run)", ours, None, here, ""))
+    here, ours = pair("nac", 5, 6, 1)
+    rows.append(Comparison("NAC final fitness, mean (std)", "142 (194)", ours, None, here, "reward scale"))
+    here, ours = pair("taguchi", 5, 6, 1)
+    rows.append(Comparison("Taguchi final fitness, mean (std)", "14 (2.7)", ours, None, here, "tau"))
+    worse = {n: s[(n, "nac")][5] > s[(n, "taguchi")][5] for n in SETTINGS}
+    rows.append(
+        Comparison(
+            "NAC's final fitness worse than Taguchi's",
+            "142 > 14",
+            str(worse[o]),
+            worse[t],
+            str(worse[t]),
+            "nac: exploration",
+        )
+    )
+    narrow = {n: s[(n, "taguchi")][6] < s[(n, "nac")][6] for n in SETTINGS}
+    rows.append(
+        Comparison(
+            "Taguchi's final fitness spread smaller than NAC's",
+            "2.7 < 194",
+            str(narrow[o]),
+            narrow[t],
+            str(narrow[t]),
+            "",
+        )
+    )
+    return rows
