@@ -108,8 +108,8 @@ def run_learned_ds(out: Path, quick: bool, workers: int, scheduler: str | None, 
         "sphere (2 cm) on the straight way, and Taguchi (L27, 15 centres, bounds +-1 m/s^2, budget "
         f"{budget}) on the output centres (5.5.1) until complete convergence (4.48 and the range "
         "shrunk), 6 s of motion, success: no contact and within 2 cm of the goal. Thesis setting: the "
-        f"learned DS of (5.6)-(5.10) alone; ours adds a spring of {OURS.learned_spring:g} s^-2 to the goal (without it a changed centre moves the "
-        "equilibrium off the goal)."
+        f"learned DS of (5.6)-(5.10) alone; ours adds a spring of {OURS.learned_spring:g} s^-2 to the "
+        "goal (without it a changed centre moves the equilibrium off the goal)."
     )
     verdict = verdict_of(
         comparisons,
