@@ -10,7 +10,7 @@ import cma
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import Recorder
+from studio.learn.improve.recorder import Recorder
 from studio.learn.rewards import fitness
 
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import BatchExploringProblem, BatchProblem, ExploringProblem, Recorder
+from studio.learn.improve.base import BatchExploringProblem, BatchProblem, ExploringProblem
+from studio.learn.improve.recorder import Recorder
 from studio.learn.improve.rprop import Rprop
 
 UPDATES: tuple[str, ...] = ("rprop", "gradient")

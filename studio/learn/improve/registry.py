@@ -14,17 +14,18 @@ from typing import Any
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import Recorder, RelearningProblem, RelearningResult, StopRelearning, Trial
+from studio.learn.improve.base import RelearningProblem, RelearningResult, Trial
 from studio.learn.improve.cmaes import run_cmaes
 from studio.learn.improve.nac import run_nac
+from studio.learn.improve.recorder import Recorder, StopRelearning
 from studio.learn.improve.taguchi import run_taguchi
 
 Method = Callable[..., str]
 
 
 REGISTRY: dict[str, Method] = {"nac": run_nac, "taguchi": run_taguchi, "cmaes": run_cmaes}
-"""The relearning methods by name: each takes a :class:`~studio.learn.improve.base.Recorder` and its settings,
-runs trials through it and returns why it stopped."""
+"""The relearning methods by name: each takes a :class:`~studio.learn.improve.recorder.Recorder` and its
+settings, runs trials through it and returns why it stopped."""
 
 METHODS: tuple[str, ...] = tuple(REGISTRY)
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import Recorder
 from studio.learn.improve.orthogonal import orthogonal_array, smallest_array, three_level_columns
+from studio.learn.improve.recorder import Recorder
 from studio.learn.rewards import fitness
 
 _SMALLEST_FITNESS = 1e-12
