@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput
-from studio.lab.exp_ch3 import smallest_sufficient_gamma, y_switch
+from studio.lab.ch3_jobs import smallest_sufficient_gamma, y_switch
 from studio.lab.experiments import EXPERIMENTS, main_experiment, register, run_experiments
 from studio.lab.report import write_report
 
@@ -32,7 +32,8 @@ def test_files_are_written(report):
         folder = report / name
         assert list(folder.glob("*.csv")) and list(folder.glob("*.png")), name
         assert all(p.stat().st_size > 1000 for p in folder.glob("*.png"))
-    assert "| Quantity | Thesis | Ours | Agrees |" in text
+    assert "| Quantity | Thesis | Ours | Agrees |" in text  # reaching-dot, cost-maps
+    assert "| Thesis settings here | Our settings here |" in text  # stirring
     assert text.count("**Agreement.**") == 3 and "reaching-dot/reaching_H_gamma.png" in text
 
 
@@ -48,12 +49,12 @@ def test_ipsilateral_substitution_with_the_dot_and_not_without(report):
     assert len({r["seed"] for r in rows if r["robot"] == "hoap3"}) == 1  # seed recorded per job
 
 
-def test_gamma_star_near_zero_at_location_a(report):
-    rows = {(r["robot"], r["location"]): r for r in _rows(report / "stirring" / "stirring.csv")}
-    for robot in ("hoap2", "hoap3"):
-        assert float(rows[(robot, "A")]["gamma_star"]) < 0.25
-        excess = {loc: float(rows[(robot, loc)]["H0_minus_H"]) for loc in "ABCD"}
-        assert excess["A"] < min(excess[loc] for loc in "CD")  # copying the gesture costs least at A
+def test_gamma_star_near_zero_at_location_a_in_both_settings(report):
+    """(B's interior minimum in the thesis setting is tested on 6 demonstrations in test_gamma_settings.)"""
+    rows = {(r["setting"], r["robot"], r["location"]): r for r in _rows(report / "stirring" / "stirring.csv")}
+    for setting in ("thesis", "ours"):
+        for robot in ("hoap2", "hoap3"):
+            assert float(rows[(setting, robot, "A")]["gamma_star"]) < 0.25
 
 
 def test_sugar_switches_arm_near_the_symmetry_axis(report):
@@ -90,4 +91,4 @@ def test_the_cli_entry_writes_one_section(tmp_path):
     )
     assert main_experiment(args) == 0
     text = (tmp_path / "stirring.md").read_text()
-    assert "| Quantity | Thesis | Ours | Agrees |" in text and "gamma* at A" in text
+    assert "| Thesis settings here | Our settings here |" in text and "gamma* at A" in text

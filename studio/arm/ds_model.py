@@ -15,19 +15,17 @@ demonstrations (for the box task, about 5 cm above the rim over the box centre).
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
 from studio.exceptions import DemonstrationError, InvalidInput, ModelError
-from studio.learn.dynamics import Context, DSState
 from studio.learn.gmm import GMM
 from studio.learn.gmr import gmr
 from studio.learn.improve.policy import GMRPolicy
-from studio.learn.learned_ds import LearnedDS
-from studio.learn.potential import PotentialFieldDS, two_frame_trajectory
+from studio.learn.potential import two_frame_trajectory
 from studio.learn.task_model import DemoArrays, TaskModel
 
 SCHEMA_VERSION = 1
@@ -257,55 +255,3 @@ def attractor_trajectory(
         [f.mean for f in frames], [f.covariance for f in frames], [np.asarray(start), np.asarray(goal)]
     )
     return mean, covariance @ np.linalg.inv(frames[1].covariance)
-
-
-@dataclass(frozen=True)
-class GoalFrameField:
-    """The potential field (5.1) whose attractor's goal frame sits on ``context.goal`` at every step, so a
-    goal that moves moves the attractor trajectory too (5.2.2, 6.2).
-
-    Attributes: ``field`` built for the goal ``goal0`` (3,) [m]; ``goal_gain`` (T, 3, 3) from
-    :func:`attractor_trajectory`.
-    """
-
-    field: PotentialFieldDS
-    goal0: np.ndarray
-    goal_gain: np.ndarray
-
-    @property
-    def dt(self) -> float:
-        """Time step [s]."""
-        return self.field.dt
-
-    def step(self, state: DSState, context: Context) -> DSState:
-        """One step of the field with the attractor shifted by gain x (x^g - x^g_0)."""
-        shift = np.asarray(context.goal, float) - self.goal0
-        field = self.field
-        if np.any(shift):
-            attractor = field.attractor + np.einsum("tij,j->ti", self.goal_gain, shift)
-            field = replace(field, attractor=attractor)
-        return field.step(state, context)
-
-
-@dataclass(frozen=True)
-class GoalFrameDS:
-    """The learned DS (5.6-5.10) in the frame of the goal: it sees x - x^g, read from the context each step,
-    so a goal that moves is followed at once."""
-
-    inner: LearnedDS
-
-    @property
-    def dt(self) -> float:
-        """Time step [s]."""
-        return self.inner.dt
-
-    def initial_state(self, position: np.ndarray, velocity: np.ndarray | None = None) -> DSState:
-        """State at t = 0, at rest unless ``velocity`` is given."""
-        return self.inner.initial_state(position, velocity)
-
-    def step(self, state: DSState, context: Context) -> DSState:
-        """One step of the learned DS on x - x^g, shifted back to the world."""
-        goal = np.asarray(context.goal, float)
-        local = DSState(state.t, state.position - goal, state.velocity)
-        moved = self.inner.step(local, Context(np.zeros_like(goal)))
-        return DSState(moved.t, moved.position + goal, moved.velocity, gamma=0.0)

@@ -14,7 +14,8 @@ from typing import Any
 
 import numpy as np
 
-from studio.arm.ds_model import GoalFrameDS, GoalFrameField, attractor_trajectory
+from studio.arm.ds_model import attractor_trajectory
+from studio.arm.goal_frame import GoalFrameDS, GoalFrameField
 from studio.arm.path import (
     GOAL_TOLERANCE,
     ArmSetup,

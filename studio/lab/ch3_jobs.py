@@ -13,14 +13,14 @@ import numpy as np
 from studio.lab.ch3_demos import (
     anatomical,
     carry_demos,
-    pan_location,
     reaching_demos,
-    stirring_demos,
     task_layout,
 )
+from studio.lab.settings import setting as named_setting
 from studio.learn.reproduce import Reproduction, reproduce
 from studio.learn.task_model import fit_task_model
 from studio.sim.robot import load_robot
+from studio.tasks import stirring
 
 ROBOTS_CH3 = ("hoap2", "hoap3")
 """The chapter-3 experiments run on HOAP-2, the thesis's robot there, and on HOAP-3."""
@@ -66,19 +66,26 @@ def reaching_job(robot: str, dot: bool, n_demos: int, seed: int) -> dict:
     return out
 
 
-def stirring_job(robot: str, location: str, n_demos: int, seed: int) -> dict:
-    """gamma* and H(gamma) of the right arm stirring with the saucepan at ``location`` (fig. 3.9)."""
+def stirring_job(robot: str, location: str, n_demos: int, seed: int, setting: str = "ours") -> dict:
+    """gamma* and H(gamma) of the right arm stirring with the saucepan at ``location`` (fig. 3.9): the
+    stirring task's teacher demonstrates at A (:func:`studio.tasks.stirring.demonstrate`), the gamma IK is
+    the ``setting``'s ((3.30) open loop in "thesis", ours in "ours")."""
     frames = ("joints", "object:saucepan")  # the hand-position constraint moves with the saucepan (3.4.3)
-    model = fit_task_model(stirring_demos(robot, n_demos, seed), frames, 8, {f: 0.5 for f in frames}, seed)
-    pan = pan_location(robot, location)
-    rep = reproduce(model, {"right": load_robot(robot).arm("right")}, objects={"saucepan": pan})
+    demos = stirring.demonstrate(robot, "right", n_demos, seed)
+    model = fit_task_model(demos, frames, 8, {f: 0.5 for f in frames}, seed)
+    pan = stirring.default_scene(robot, "right", location=location)["saucepan"].position
+    ik = named_setting(setting).gamma_ik
+    rep = reproduce(model, {"right": load_robot(robot).arm("right")}, objects={"saucepan": pan}, ik=ik)
+    interior = [float(m) for m in rep.search.minima if 0.1 < m < 0.9]
     return {
         "robot": robot,
         "location": location,
+        "setting": setting,
         "pan": pan.tolist(),
         "gamma": rep.gamma,
         "H": rep.H,
         "H_per_frame": rep.H_per_frame,
+        "interior_minimum": interior[0] if interior else None,
         "curve": _curve(rep),
     }
 

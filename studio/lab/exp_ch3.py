@@ -1,5 +1,6 @@
-"""The chapter-3 experiments: H(gamma) with and without the dot (figs. 3.7-3.8), gamma* at the stirring
-locations A-D (fig. 3.9) and the cost maps of chess, sugar and bucket (figs. 3.17, 3.20, 3.23).
+"""The chapter-3 experiments: H(gamma) with and without the dot (figs. 3.7-3.8) and the cost maps of chess,
+sugar and bucket (figs. 3.17, 3.20, 3.23); gamma* at the stirring locations A-D (fig. 3.9) is in
+:mod:`studio.lab.exp_stirring`.
 
 Each ``run_*`` builds its sweep of :mod:`studio.lab.ch3_jobs`, runs it, writes CSV tables and a PNG under
 ``out / name`` and returns its :class:`~studio.lab.report.Section` with the thesis's result beside ours.
@@ -12,15 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from studio.lab.ch3_demos import STIR_LOCATIONS, task_layout
+from studio.lab.ch3_demos import task_layout
 from studio.lab.ch3_jobs import (
     CARRY_TASKS,
     ROBOTS_CH3,
     cost_map_job,
     map_grid,
     reaching_job,
-    smallest_sufficient_gamma,
-    stirring_job,
     y_switch,
 )
 from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
@@ -142,118 +141,6 @@ def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None
         "still favour the left arm: the switch depends on how far the dot lies beyond reach",
     )
     return section("reaching-dot", summary, comparisons, verdict, tables, figures, start, seed, quick)
-
-
-def run_stirring(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
-    """Fig. 3.9: gamma* of stirring the fondue with the saucepan at locations A-D."""
-    start = time.perf_counter()
-    folder = Path(out) / "stirring"
-    n_demos = 4 if quick else 6
-    seeds = dict(zip(ROBOTS_CH3, spawn_seeds(seed, len(ROBOTS_CH3)), strict=True))
-    jobs = [
-        Job(
-            stirring_job,
-            {"robot": robot, "location": loc, "n_demos": n_demos},
-            seeds[robot],
-            f"{robot} {loc}",
-        )
-        for robot in ROBOTS_CH3
-        for loc in STIR_LOCATIONS
-    ]
-    results = _sweep(jobs, workers, scheduler, "stirring")
-    figure = new_figure(2, 1)
-    rows, curves = [], []
-    for res in results:
-        v = res.value
-        ax = figure.axes[ROBOTS_CH3.index(v["robot"])]
-        g, h = np.asarray(v["curve"]).T
-        ax.plot(g, h, "x-", ms=4, label=f"location {v['location']}")
-        ax.set(title=v["robot"], xlabel="gamma", ylabel="H")
-        ax.legend(fontsize=8)
-        v["gamma_sufficient"] = smallest_sufficient_gamma(v["curve"])
-        v["gesture_excess"] = float(h[0] - h.min())  # H(0) - H(gamma*): what copying the gesture costs
-        pf = v["H_per_frame"]
-        rows.append(
-            [
-                v["robot"],
-                v["location"],
-                *v["pan"],
-                v["gamma"],
-                v["gamma_sufficient"],
-                v["H"],
-                v["gesture_excess"],
-                pf["joints"],
-                pf["object:saucepan"],
-                res.seed,
-            ]
-        )
-        curves += [[v["robot"], v["location"], gg, hh] for gg, hh in v["curve"]]
-    tables = [
-        write_csv(
-            folder / "stirring.csv",
-            [
-                "robot",
-                "location",
-                "x",
-                "y",
-                "z",
-                "gamma_search",
-                "gamma_star",
-                "H",
-                "H0_minus_H",
-                "H_joints",
-                "H_saucepan",
-                "seed",
-            ],
-            rows,
-        ),
-        write_csv(folder / "stirring_curves.csv", ["robot", "location", "gamma", "H"], curves),
-    ]
-    figures = [save_figure(figure, folder / "stirring_H_gamma.png")]
-    thesis = {
-        "A": ("-> 0", lambda g: g < 0.25),
-        "B": ("-> 0.5", lambda g: 0.25 <= g <= 0.75),
-        "C": ("-> 1", lambda g: g > 0.75),
-        "D": ("-> 0.5", lambda g: 0.25 <= g <= 0.75),
-    }
-    comparisons = []
-    for res in results:
-        v = res.value
-        text, check = thesis[v["location"]]
-        comparisons.append(
-            Comparison(
-                f"{v['robot']}: gamma* at {v['location']}",
-                text,
-                f"{v['gamma_sufficient']:.2f} (H {v['H']:.3f}, H(0) - H {v['gesture_excess']:.3f})",
-                check(v["gamma_sufficient"]),
-            )
-        )
-    for robot in ROBOTS_CH3:
-        h = {r.value["location"]: r.value["H"] for r in results if r.value["robot"] == robot}
-        worst = max(h, key=h.get)
-        comparisons.append(
-            Comparison(
-                f"{robot}: location with the largest H", "C", f"{worst} (H {h[worst]:.3f})", worst == "C"
-            )
-        )
-    summary = (
-        f"Stirring (a reach into the saucepan, then two circles of 2 cm radius) demonstrated {n_demos} times "
-        "with the right arm at A, in front of the right shoulder (private demonstrator, "
-        "`studio/lab/ch3_demos.py`); reproduced with the saucepan at A, B (6 cm toward the middle), C (8 cm "
-        "toward the middle and 6 cm higher) and D (5 cm forward, 3 cm outward). As in the thesis the hand "
-        "constraint is transposed with the saucepan: the frames are the joint angles and the hand relative "
-        "to the saucepan, with equal alphas. gamma* is the smallest gamma within 0.03 (3% of the range of H) "
-        "of the lowest H (H is flat at A: the gesture alone is enough); the search's own minimum is in the "
-        "CSV, and H(0) - H is what copying the gesture costs."
-    )
-    verdict = verdict_of(
-        comparisons,
-        "gamma* goes to 0 at A, where the gesture already puts the hand in the "
-        "saucepan, and to 1 at C, as in the thesis",
-        "at the side-shifted locations our H(gamma) is lowest at an end rather than near 0.5: "
-        "mixing the two velocity fields (3.33) part-way makes the hand drift off both targets",
-    )
-    return section("stirring", summary, comparisons, verdict, tables, figures, start, seed, quick)
 
 
 def run_cost_maps(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:

@@ -4,7 +4,7 @@ An experiment is a name, a title and ``run(out, quick, workers, scheduler, seed)
 its CSV tables and PNG plots under ``out / name`` and returns its part of the report. Registering one is
 one line::
 
-    register("stirring", "Stirring the fondue at locations A-D (fig. 3.9)", exp_ch3.run_stirring)
+    register("stirring", "Stirring the fondue at locations A-D (fig. 3.9)", exp_stirring.run_stirring)
 """
 
 from __future__ import annotations
@@ -16,7 +16,16 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from studio.exceptions import InvalidInput
-from studio.lab import exp_ch3, exp_ch5, exp_ch45, exp_chess, exp_embodiment, exp_learned_ds, exp_methods
+from studio.lab import (
+    exp_ch3,
+    exp_ch5,
+    exp_ch45,
+    exp_chess,
+    exp_embodiment,
+    exp_learned_ds,
+    exp_methods,
+    exp_stirring,
+)
 from studio.lab.report import Section, write_report, write_section
 from studio.lab.settings import differences
 from studio.lab.sweep import default_workers
@@ -50,7 +59,7 @@ register(
     "Contralateral reaching with and without the dot (figs. 3.7-3.8)",
     exp_ch3.run_reaching_dot,
 )
-register("stirring", "Stirring the fondue at locations A-D (fig. 3.9)", exp_ch3.run_stirring)
+register("stirring", "Stirring the fondue at locations A-D (fig. 3.9)", exp_stirring.run_stirring)
 register("cost-maps", "Cost maps for chess, bucket and sugar (figs. 3.17, 3.20, 3.23)", exp_ch3.run_cost_maps)
 register(
     "nac-starts",
