@@ -54,11 +54,14 @@ def test_no_rl_needed_for_the_highest_start(report):
         for r in rows
         if r["start"] == "23" and (r["version"], r["stopping"]) in {("1", "distance"), ("2", "threshold")}
     ]
-    assert len(top) == 4 and all(r["trials"] == "1" and r["first_success"] == "True" for r in top)
+    assert len(top) == 8 and all(r["trials"] == "1" and r["first_success"] == "True" for r in top)
     low = [
         int(r["trials"])
         for r in rows
-        if r["start"] == "1" and r["version"] == "1" and r["stopping"] == "distance"
+        if r["start"] == "1"
+        and r["version"] == "1"
+        and r["stopping"] == "distance"
+        and r["setting"] == "ours"
     ]
     assert min(low) > 1  # the lowest start is blocked: eNAC has to learn (fig. 4.14)
     assert len({r["seed"] for r in rows}) == len(rows)  # every run records its own seed

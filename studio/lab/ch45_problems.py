@@ -136,3 +136,14 @@ class ForbiddenVolumeProblem:
     def rollout_batch(self, params: np.ndarray, rng: np.random.Generator) -> list[Rollout]:
         """Rollouts of the rows of ``params`` (N, P), scored by (A.1)."""
         return [self.rescore(r) for r in self.inner.rollout_batch(params, rng)]
+
+    def explore(self, params: np.ndarray, rng: np.random.Generator) -> tuple[Rollout, np.ndarray]:
+        """A noisy rollout (4.12) scored by (A.1), and its psi."""
+        rollout, psi = self.inner.explore(params, rng)
+        return self.rescore(rollout), psi
+
+    def explore_batch(
+        self, params: np.ndarray, count: int, rng: np.random.Generator
+    ) -> list[tuple[Rollout, np.ndarray]]:
+        """``count`` noisy rollouts (4.12) stepped together, scored by (A.1), with their psi."""
+        return [(self.rescore(r), psi) for r, psi in self.inner.explore_batch(params, count, rng)]
