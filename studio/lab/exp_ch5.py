@@ -94,8 +94,8 @@ def run_potential_field(out: Path, quick: bool, workers: int, scheduler: str | N
         f"The hand-space potential field (5.1), alpha = (0.4, 0.4, 0.2), from {len(indices)} of the 60 "
         "workspace "
         "starts of methods-60, with the obstacle's Gaussian repulsor (A_R 0.2, Sigma_R from its size plus "
-        "4 cm, "
-        "with a tangential part) and without it, no learning; one GMM (the thesis trained one per run). "
+        "4 cm, pointing away from the obstacle, no tangential part) and without it, no learning; one GMM "
+        "(the thesis trained one per run). "
         "Fitness "
         "|r| of (4.14-4.15) in hand space [m, m/s], so its scale differs from the thesis's joint-space 139.5."
     )
