@@ -106,10 +106,11 @@ def run_learned_ds(out: Path, quick: bool, workers: int, scheduler: str | None, 
         "starts within 3 cm of a reference point 15 cm to the side and 12 cm above the goal (5.5); the "
         f"learned DS integrated step by step from {n_starts} new start(s), beside VITE's own reach. Then a "
         "sphere (2 cm) on the straight way, and Taguchi (L54, the smallest array with 15 3-level columns; "
-        f"15 centres, bounds +-1 m/s^2, budget {budget}) on the output centres (5.5.1) until complete convergence (4.48 and the range "
-        "shrunk), 6 s of motion, success: no contact and within 2 cm of the goal. Thesis setting: the "
-        f"learned DS of (5.6)-(5.10) alone; ours adds a spring of {OURS.learned_spring:g} s^-2 to the "
-        "goal (without it a changed centre moves the equilibrium off the goal)."
+        f"15 centres, bounds +-1 m/s^2, budget {budget}) on the output centres (5.5.1) until complete "
+        "convergence (4.48 and the range shrunk), 6 s of motion, success: no contact and within 2 cm of "
+        "the goal. Thesis setting: the learned DS of (5.6)-(5.10) alone; ours adds a spring of "
+        f"{OURS.learned_spring:g} s^-2 to the goal (without it a changed centre moves the equilibrium off "
+        "the goal)."
     )
     verdict = verdict_of(
         comparisons,
