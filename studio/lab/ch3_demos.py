@@ -1,6 +1,7 @@
-"""A private scripted demonstrator for the chapter-3 experiments: dots, saucepan, chess, sugar and bucket.
+"""A private scripted demonstrator for the chapter-3 experiments that do not use a task's teacher yet: dots,
+chess, sugar and bucket (stirring uses :func:`studio.tasks.stirring.demonstrate`).
 
-No scripted tasks for these exist in :mod:`studio.tasks` yet, so the demonstrations are made here by
+The demonstrations are made here by
 pure kinematics through :class:`studio.sim.robot.Arm`: minimum-jerk hand paths
 (:func:`studio.tasks.teacher.minimum_jerk_via`) turned into joint angles by damped least squares with a
 null-space
@@ -23,14 +24,6 @@ from studio.tasks.teacher import minimum_jerk_via
 
 SAMPLES = 100
 """T of every demonstration."""
-STIR_LOCATIONS = {
-    "A": (0.0, 0.0, 0.0),
-    "B": (0.0, 0.06, 0.0),
-    "C": (0.0, 0.08, 0.06),
-    "D": (0.05, -0.03, 0.0),
-}
-"""Saucepan offsets from the demonstrated location A [m]: B toward the middle, C higher up in front of the
-robot (3.4.3), D further forward and outward."""
 HUMAN_ROLL = np.deg2rad(45.0)
 """How far the demonstrator's shoulder rolls inward [rad]; the robots stop at 0."""
 
@@ -121,36 +114,6 @@ def anatomical(demos: Sequence[DemoArrays]) -> list[DemoArrays]:
         DemoArrays(d.t, d.joint_angles * HOAP_MIRROR_SIGN, d.hand_path, d.objects, d.gripper, "left")
         for d in demos
     ]
-
-
-def pan_location(robot: str, location: str) -> np.ndarray:
-    """Saucepan position (3,) [m] at location A-D: A in front of the right shoulder on the table."""
-    r = load_robot(robot)
-    arm = r.arm("right")
-    a = np.array([arm.shoulder[0] + 0.55 * _reach_length(arm), arm.shoulder[1], r.table_height + 0.02])
-    return a + np.asarray(STIR_LOCATIONS[location])
-
-
-def stirring_demos(robot: str, n: int, seed: int) -> list[DemoArrays]:
-    """Stirring at A: reach into the saucepan (1 s), then two circles of 2 cm radius 3 cm above its floor."""
-    r = load_robot(robot)
-    arm = r.arm("right")
-    rng = np.random.default_rng(seed)
-    t = np.linspace(0.0, 4.0, SAMPLES)
-    demos = []
-    for _ in range(n):
-        pan = pan_location(robot, "A") + np.r_[rng.normal(0, 0.01, 2), 0.0]
-        q0 = np.clip(arm.rest + rng.normal(0, 0.05, arm.n), arm.lower, arm.upper)
-        p0 = arm.hand_position(q0)
-        centre = pan + np.array([0.0, 0.0, 0.03])
-        first = centre + np.array([0.02, 0.0, 0.0])
-        reach = minimum_jerk_via(p0, 0.5 * (p0 + first) + np.array([0, 0, 0.02]), first, 0.5, 1.0)
-        phase = 4 * np.pi * np.clip((t - 1.0) / 3.0, 0.0, 1.0)
-        circle = centre + 0.02 * np.stack([np.cos(phase), np.sin(phase), np.zeros_like(phase)], axis=1)
-        path = np.where((t < 1.0)[:, None], reach(t), circle) + rng.normal(0, 0.001, (SAMPLES, 3))
-        q = follow(arm, q0, path, np.asarray(arm.lower), np.asarray(arm.upper))
-        demos.append(_demo(arm, t, q, {"saucepan": np.repeat(pan[None], SAMPLES, axis=0)}, np.zeros(SAMPLES)))
-    return demos
 
 
 def task_layout(robot: str, task: str) -> dict:
