@@ -1,7 +1,8 @@
 """Expectation-maximisation of a full-covariance Gaussian mixture (scikit-learn), best of several starts.
 
 The first start slices the data into K equal time intervals (when a time column is given), so that the
-states come out ordered in time; the others are k-means++ seeds.
+states come out ordered in time; the others are k-means++ seeds. scikit-learn is imported on the first fit,
+so that importing the package (the server's start-up) does not pay for it.
 """
 
 from __future__ import annotations
@@ -10,7 +11,6 @@ import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from studio.exceptions import ModelError
 
@@ -41,6 +41,7 @@ def best_of_em(
     """
     from sklearn.exceptions import ConvergenceWarning  # imported here: `import studio.learn` stays light
     from sklearn.mixture import GaussianMixture
+    from threadpoolctl import threadpool_limits
 
     with threadpool_limits(limits=1, user_api="blas"):
         best, best_score = None, -np.inf

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from studio.arm.path import ENTRY_MARGIN
+from studio.arm.setup import ENTRY_MARGIN
 from studio.sim.scene import Scene
 from studio.tasks.teacher import GOAL_HEIGHT
 
