@@ -70,7 +70,7 @@ def test_replan_after_move_equals_fresh(scene, model, monkeypatch):
         outcomes.append(cached)
     assert {o[2] for o in outcomes if len(o) > 2} == {True, False}  # Some reach the box, some hit.
     assert sum(len(o) == 2 for o in outcomes) == len(FAILING)
-    assert "overlaps the robot (l_wrist)" in outcomes[-2][1]  # World's own check, on a reused world.
+    assert "overlaps the robot's left wrist" in outcomes[-2][1]  # World's own check, on a reused world.
 
 
 @pytest.mark.parametrize("method", ["potential-field", "learned-ds"])
