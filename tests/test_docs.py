@@ -85,3 +85,22 @@ def test_every_operation_has_a_short_unique_id() -> None:
     ids = [op["operationId"] for op in operations]
     assert len(ids) == len(set(ids)) and {"create_session", "train", "start_relearning"} <= set(ids)
     assert all(re.fullmatch(r"[a-z][a-z_]*", i) and "_api_" not in i for i in ids), ids
+
+
+def test_the_api_reference_builds_from_the_docstrings(tmp_path: Path) -> None:
+    pytest.importorskip("pdoc")
+    build = subprocess.run(
+        [sys.executable, str(ROOT / "docs" / "build_reference.py"), str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert build.returncode == 0, build.stderr[-3000:]
+    for module in (ROOT / "studio").rglob("*.py"):
+        parts = module.relative_to(ROOT).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        if len(parts) > 1 and not any(p.startswith("_") for p in parts):
+            assert (tmp_path / Path(*parts[:-1]) / f"{parts[-1]}.html").is_file(), module
+    gmm = (tmp_path / "studio" / "learn" / "gmm.html").read_text()
+    assert 'id="parameters">Parameters' in gmm and "Gaussian Mixture Model" in gmm  # numpydoc sections
