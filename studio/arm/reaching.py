@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from studio.arm.ds_model import speed_policy
-from studio.arm.path import ArmPath, ArmSetup, BeforeStep, reached, roll
+from studio.arm.path import ArmPath, BeforeStep, roll
+from studio.arm.setup import ArmSetup, reached
 from studio.exceptions import InvalidInput
 from studio.learn.dynamics import Context, ModulatedDS
 from studio.learn.improve.base import Rollout
