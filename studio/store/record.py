@@ -228,7 +228,7 @@ class Recorder:
     def _copy(self, recording_id: str, application_id: str) -> bytes | None:
         """A complete .rrd (footer included) of the flushed file, made by a stream of its own that is freed
         after: the file being written is left as it is."""
-        copy = self.path.with_name(f"{self.path.stem}.download.rrd")
+        copy = self.path.with_name(f".tmp-{self.path.stem}-download.rrd")  # a crash leaves a leftover
         stream: rr.RecordingStream | None = None
         try:
             stream = rr.RecordingStream(application_id, recording_id=recording_id)
