@@ -294,3 +294,23 @@ def test_slow_headers_and_bodies_time_out() -> None:
         assert fast.json() == {"received": 2}
     finally:
         server.should_exit = True
+
+
+def test_a_damaged_session_is_listed_and_deleted_after_a_restart(tmp_path: Path) -> None:
+    app = App(Settings(sessions=tmp_path, viser_port=0))
+    good = app("POST", "/api/sessions", json={}).json()["id"]
+    bad = app("POST", "/api/sessions", json={}).json()["id"]
+    app.close()
+    (tmp_path / bad / "session.json").write_text('{"schema_version": 1, "robot": []}')
+    app = App(Settings(sessions=tmp_path, viser_port=0))
+    try:
+        listing = app("GET", "/api/sessions")
+        assert listing.status_code == 200
+        damaged = {s["id"]: s["damaged"] for s in listing.json()}
+        assert damaged[good] is None and "robot" in damaged[bad]
+        assert app("GET", f"/api/sessions/{bad}").json()["damaged"] == damaged[bad]
+        assert app("POST", f"/api/sessions/{bad}/demonstrations/auto", json={}).status_code == 409
+        assert app("DELETE", f"/api/sessions/{bad}").status_code == 204
+        assert [s["id"] for s in app("GET", "/api/sessions").json()] == [good]
+    finally:
+        app.close()
