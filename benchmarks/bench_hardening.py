@@ -168,7 +168,7 @@ def start_server(folder: Path) -> tuple[subprocess.Popen, str]:
     raise RuntimeError("studio serve did not answer /api/health within 60 s")
 
 
-def part_reads(clients: int, seconds: float) -> None:
+def part_reads(clients: int, seconds: float, count: int = 50) -> None:
     folder = Path(tempfile.mkdtemp(prefix="bench-hardening-"))
     server, base = start_server(folder)
     try:
@@ -183,7 +183,10 @@ def part_reads(clients: int, seconds: float) -> None:
         def demonstrate() -> None:
             started = time.perf_counter()
             with httpx.Client(base_url=base, timeout=seconds + 60) as http:
-                http.post(f"/api/sessions/{busy}/demonstrations/auto", json={"count": 50, "seed": 1})
+                if count:
+                    http.post(f"/api/sessions/{busy}/demonstrations/auto", json={"count": count, "seed": 1})
+                else:  # the baseline: the same reads with no command running, for 10 s
+                    time.sleep(10)
             auto["seconds"] = time.perf_counter() - started
             finished.set()
 
@@ -209,7 +212,7 @@ def part_reads(clients: int, seconds: float) -> None:
             thread.join(seconds + 60)
         ms = np.array(latencies) * 1000
         print(
-            f"reads: {len(ms)} reads by {clients} clients while 50 demonstrations were made "
+            f"reads: {len(ms)} reads by {clients} clients while {count} demonstrations were made "
             f"({auto.get('seconds', float('nan')):.1f} s): p50 {np.percentile(ms, 50):.1f} ms, "
             f"p95 {np.percentile(ms, 95):.1f} ms (target < 100 ms), max {ms.max():.0f} ms"
         )
@@ -225,6 +228,7 @@ def main() -> None:
     parser.add_argument("--downloads", type=int, default=100)
     parser.add_argument("--clients", type=int, default=50)
     parser.add_argument("--seconds", type=float, default=60.0)
+    parser.add_argument("--auto", type=int, default=50, help="demonstrations made during the reads (0: none)")
     parser.add_argument("--part", choices=("all", "startup", "downloads", "reads"), default="all")
     args = parser.parse_args()
     print(f"load average: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
@@ -233,7 +237,7 @@ def main() -> None:
     if args.part in ("all", "downloads"):
         part_downloads(args.downloads, args.seconds)
     if args.part in ("all", "reads"):
-        part_reads(args.clients, args.seconds)
+        part_reads(args.clients, args.seconds, args.auto)
 
 
 if __name__ == "__main__":
