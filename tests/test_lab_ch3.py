@@ -38,7 +38,9 @@ def test_files_are_written(report):
 
 
 def test_ipsilateral_substitution_with_the_dot_and_not_without(report):
-    rows = _rows(report / "reaching-dot" / "reaching.csv")
+    everything = _rows(report / "reaching-dot" / "reaching.csv")
+    rows = [r for r in everything if r["setting"] == "ours"]
+    assert {r["setting"] for r in everything} == {"thesis", "ours"}
     chosen = {(r["robot"], r["dot"]): r["arm"] for r in rows if r["chosen"] == "True"}
     gamma = {(r["robot"], r["dot"], r["arm"]): float(r["gamma_star"]) for r in rows}
     for robot in ("hoap2", "hoap3"):

@@ -45,15 +45,17 @@ def smallest_sufficient_gamma(curve: Sequence[tuple[float, float]], tolerance: f
     return float(g[h <= h.min() + tolerance].min())
 
 
-def reaching_job(robot: str, dot: bool, n_demos: int, seed: int) -> dict:
-    """H(gamma) of the right arm (the contralateral gesture as shown) and of the left arm (ipsilateral)."""
+def reaching_job(robot: str, dot: bool, n_demos: int, seed: int, setting: str = "ours") -> dict:
+    """H(gamma) of the right arm (the contralateral gesture as shown) and of the left arm (ipsilateral), by
+    the ``setting``'s gamma IK."""
+    ik = named_setting(setting).gamma_ik
     r = load_robot(robot)
     demos, target = reaching_demos(robot, dot, n_demos, seed)
     objects = {"dot": target} if dot else {}
-    out: dict = {"robot": robot, "dot": dot, "target": target.tolist(), "arms": {}}
+    out: dict = {"robot": robot, "dot": dot, "setting": setting, "target": target.tolist(), "arms": {}}
     for side, arm_demos in (("right", demos), ("left", anatomical(demos))):
         model = fit_task_model(arm_demos, alphas=REACH_ALPHAS, n_components=4, seed=seed)
-        rep = reproduce(model, {side: r.arm(side)}, objects=objects)
+        rep = reproduce(model, {side: r.arm(side)}, objects=objects, ik=ik)
         out["arms"][side] = {
             "H": rep.H,
             "gamma": rep.gamma,

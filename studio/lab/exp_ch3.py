@@ -23,6 +23,7 @@ from studio.lab.ch3_jobs import (
     y_switch,
 )
 from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
+from studio.lab.settings import SETTINGS
 from studio.lab.sweep import Job, JobResult, ProgressBar, run_jobs, spawn_seeds
 
 
@@ -30,99 +31,61 @@ def _sweep(jobs: list[Job], workers: int, scheduler: str | None, label: str) -> 
     return run_jobs(jobs, workers=workers, scheduler=scheduler, on_progress=ProgressBar(label))
 
 
+REACHING_COLUMNS = ["setting", "robot", "dot", "arm", "H", "gamma_search", "gamma_star", "chosen", "H_joints",
+                    "H_hand", "H_dot", "seed"]  # fmt: skip
+REACHING_THESIS = {
+    "arm chosen with the dot": "left (ipsilateral substitution)",
+    "gamma* of the ipsilateral reach": "toward the hand path",
+    "arm chosen without the dot": "right (the gesture copied)",
+    "gamma* of the contralateral reach without the dot": "toward the joint angles (the gesture copied)",
+}
+"""The thesis's result for each quantity of reaching-dot (figs. 3.7-3.8)."""
+
+
 def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
-    """Figs. 3.7-3.8: H(gamma) of each arm for a contralateral reach, with and without the target dot."""
+    """Figs. 3.7-3.8 in both settings: H(gamma) of each arm for a contralateral reach, with and without the
+    target dot, by the thesis's gamma IK ((3.30) open loop) and ours."""
     start = time.perf_counter()
     folder = Path(out) / "reaching-dot"
     n_demos = 8 if quick else 12
     seeds = dict(zip(ROBOTS_CH3, spawn_seeds(seed, len(ROBOTS_CH3)), strict=True))
     jobs = [
-        Job(
-            reaching_job, {"robot": robot, "dot": dot, "n_demos": n_demos}, seeds[robot], f"{robot} dot={dot}"
-        )
+        Job(reaching_job, {"robot": robot, "dot": dot, "n_demos": n_demos, "setting": name}, seeds[robot],
+            f"{name} {robot} dot={dot}")
+        for name in SETTINGS
         for robot in ROBOTS_CH3
         for dot in (True, False)
-    ]
+    ]  # fmt: skip
     results = _sweep(jobs, workers, scheduler, "reaching-dot")
     rows, curves = [], []
-    figure = new_figure(2, 2)
+    figure = new_figure(4, 2)
     for ax, res in zip(figure.axes, results, strict=True):
         v = res.value
         for side, arm in v["arms"].items():
             pf = arm["H_per_frame"]
-            rows.append(
-                [
-                    v["robot"],
-                    v["dot"],
-                    side,
-                    arm["H"],
-                    arm["gamma"],
-                    arm["gamma_star"],
-                    v["chosen"] == side,
-                    pf.get("joints", 0.0),
-                    pf.get("hand", 0.0),
-                    pf.get("object:dot", float("nan")),
-                    res.seed,
-                ]
-            )
-            curves += [[v["robot"], v["dot"], side, g, h] for g, h in arm["curve"]]
+            rows.append([v["setting"], v["robot"], v["dot"], side, arm["H"], arm["gamma"], arm["gamma_star"],
+                         v["chosen"] == side, pf.get("joints", 0.0), pf.get("hand", 0.0),
+                         pf.get("object:dot", float("nan")), res.seed])  # fmt: skip
+            curves += [[v["setting"], v["robot"], v["dot"], side, g, h] for g, h in arm["curve"]]
             g, h = np.asarray(arm["curve"]).T
             ax.plot(g, h, "x-", ms=4, label=f"{side} arm ({'ipsi' if side == 'left' else 'contra'}lateral)")
             ax.plot([arm["gamma"]], [arm["H"]], "o", color=ax.lines[-1].get_color())
-        ax.set(title=f"{v['robot']}, {'with' if v['dot'] else 'without'} the dot", xlabel="gamma", ylabel="H")
-        ax.legend(fontsize=8)
+        title = f"{v['robot']}, {'with' if v['dot'] else 'without'} the dot, {v['setting']} IK"
+        ax.set(title=title, xlabel="gamma", ylabel="H")
+        ax.legend(fontsize=7)
     tables = [
-        write_csv(
-            folder / "reaching.csv",
-            [
-                "robot",
-                "dot",
-                "arm",
-                "H",
-                "gamma_search",
-                "gamma_star",
-                "chosen",
-                "H_joints",
-                "H_hand",
-                "H_dot",
-                "seed",
-            ],
-            rows,
-        ),
-        write_csv(folder / "reaching_curves.csv", ["robot", "dot", "arm", "gamma", "H"], curves),
+        write_csv(folder / "reaching.csv", REACHING_COLUMNS, rows),
+        write_csv(folder / "reaching_curves.csv", ["setting", "robot", "dot", "arm", "gamma", "H"], curves),
     ]
     figures = [save_figure(figure, folder / "reaching_H_gamma.png")]
-    by = {(r.value["robot"], r.value["dot"]): r.value for r in results}
+    by = {(r.value["setting"], r.value["robot"], r.value["dot"]): r.value for r in results}
     comparisons = []
     for robot in ROBOTS_CH3:
-        with_dot, without = by[(robot, True)], by[(robot, False)]
-        g = with_dot["arms"]["left"]["gamma_star"]
-        g_right = without["arms"]["right"]["gamma_star"]
-        comparisons += [
-            Comparison(
-                f"{robot}: arm chosen with the dot",
-                "left (ipsilateral substitution)",
-                f"{with_dot['chosen']} (H right {with_dot['arms']['right']['H']:.3f}, "
-                f"left {with_dot['arms']['left']['H']:.3f})",
-                with_dot["chosen"] == "left",
-            ),
-            Comparison(
-                f"{robot}: gamma* of the ipsilateral reach", "toward the hand path", f"{g:.2f}", g > 0.5
-            ),
-            Comparison(
-                f"{robot}: arm chosen without the dot",
-                "right (the gesture copied)",
-                f"{without['chosen']} (H right {without['arms']['right']['H']:.3f}, "
-                f"left {without['arms']['left']['H']:.3f})",
-                without["chosen"] == "right",
-            ),
-            Comparison(
-                f"{robot}: gamma* of the contralateral reach without the dot",
-                "toward the joint angles (the gesture copied)",
-                f"{g_right:.2f}",
-                g_right < 0.5,
-            ),
-        ]
+        here, ours = (_reaching_measures(by[(n, robot, True)], by[(n, robot, False)]) for n in SETTINGS)
+        for quantity, text in REACHING_THESIS.items():
+            (h_text, h_ok), (o_text, o_ok) = here[quantity], ours[quantity]
+            why = "" if h_ok == o_ok else "gamma_ik"
+            comparisons.append(Comparison(f"{robot}: {quantity}", text, o_text, h_ok, h_text, why))
     summary = (
         f"A right-hand reach from the middle of the body to the left side ({n_demos} demonstrations per "
         "condition, made by the private demonstrator of `studio/lab/ch3_demos.py` with a human shoulder "
@@ -130,17 +93,40 @@ def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None
         "joint-space gesture. alpha = (1/7, 2/7, 4/7) as in the thesis (without the dot the object term is "
         "missing and the others are rescaled). The right arm reproduces the demonstrated (contralateral) "
         "gesture; the left arm keeps the Cartesian goals and maps the joint angles anatomically (roll and "
-        "yaw change sign). "
-        "gamma-ik (3.33) with the search of (3.34)-(3.40); crosses are the points the search evaluated. "
-        "gamma* is the smallest gamma within 0.03 of the lowest H (the search's own minimum is in the CSV)."
+        "yaw change sign). gamma-ik (3.33) with the search of (3.34)-(3.40), by (3.30) open loop (thesis "
+        "settings) and by ours (20 % feedback, rest pull 0.1); crosses are the points the search "
+        "evaluated. gamma* is the smallest gamma within 0.03 of the lowest H (the search's own minimum is "
+        "in the CSV)."
     )
     verdict = verdict_of(
         comparisons,
         "the dot makes the left arm's ipsilateral reach cheaper, as in the thesis",
-        "where the right arm's shortfall is small, the hand-path term (2/3 without the dot) can "
-        "still favour the left arm: the switch depends on how far the dot lies beyond reach",
+        "where the right arm's shortfall is small, the hand-path term (2/3 without the dot) can still "
+        "favour the left arm: the switch depends on how far the dot lies beyond reach (the last column "
+        "names the IK where the two settings disagree)",
     )
     return section("reaching-dot", summary, comparisons, verdict, tables, figures, start, seed, quick)
+
+
+def _reaching_measures(with_dot: dict, without: dict) -> dict[str, tuple[str, bool]]:
+    """Each quantity of :data:`REACHING_THESIS` for one setting: what we show and whether it matches."""
+    g, g_right = with_dot["arms"]["left"]["gamma_star"], without["arms"]["right"]["gamma_star"]
+
+    def chosen(v: dict) -> str:
+        return f"{v['chosen']} (H right {v['arms']['right']['H']:.3f}, left {v['arms']['left']['H']:.3f})"
+
+    return dict(
+        zip(
+            REACHING_THESIS,
+            [
+                (chosen(with_dot), with_dot["chosen"] == "left"),
+                (f"{g:.2f}", g > 0.5),
+                (chosen(without), without["chosen"] == "right"),
+                (f"{g_right:.2f}", g_right < 0.5),
+            ],
+            strict=True,
+        )
+    )
 
 
 def run_cost_maps(out: Path, quick: bool, workers: int, scheduler: str | None, seed: int) -> Section:
