@@ -1,12 +1,12 @@
 """CMA-ES (pycma) on the same parameters and fitness: the modern baseline the thesis did not have.
 
 The search runs in coordinates scaled to the bounds, z = (theta - lower) / (upper - lower) in [0, 1], so one
-sigma0 fits parameters of any units; costs are the fitness |r| (4.40-4.41), minimised.
+sigma0 fits parameters of any units; costs are the fitness |r| (4.40-4.41), minimised. Each generation is
+one :meth:`~studio.learn.improve.recorder.Recorder.iteration`: a stopping rule ends the run after it.
 """
 
 from __future__ import annotations
 
-import cma
 import numpy as np
 
 from studio.exceptions import InvalidInput
@@ -29,6 +29,8 @@ def run_cmaes(recorder: Recorder, *, sigma0: float = 0.2, popsize: int | None = 
     str
         "converged" when pycma's own criteria stop it; other endings come from the recorder.
     """
+    import cma  # pycma, imported on the first run: the server's start-up does not pay for it
+
     if not 0.0 < sigma0 <= 1.0:
         raise InvalidInput(
             f"sigma0 must be in (0, 1] (fraction of the range), got {sigma0!r}", field="sigma0"
