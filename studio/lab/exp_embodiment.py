@@ -21,6 +21,7 @@ import numpy as np
 from studio.lab.ch3_demos import follow
 from studio.lab.exp_ch45 import sweep
 from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
+from studio.lab.settings import OURS
 from studio.learn.correspondence import ROBOTA2_TO_HOAP, arm_length_ratio, retarget
 from studio.learn.reproduce import reproduce
 from studio.learn.task_model import DemoArrays, fit_task_model
@@ -79,7 +80,7 @@ def embodiment_job(imitator: str, n_demos: int, step: float, seed: int) -> dict:
     rows = []
     for alphas in simplex_grid(step):
         weighted = dataclasses.replace(model, alphas=dict(zip(FRAMES, alphas, strict=True)))
-        rep = reproduce(weighted, {"right": arm}, objects={"cup": cup})
+        rep = reproduce(weighted, {"right": arm}, objects={"cup": cup}, ik=OURS.gamma_ik)
         pf = rep.H_per_frame
         rows.append(
             {
@@ -151,7 +152,8 @@ def run_embodiment(out: Path, quick: bool, workers: int, scheduler: str | None, 
         "and HOAP-2 (pitch = pi/2 - flexion, roll = abduction, yaw = humeral rotation, elbow negated; "
         "hand and cup "
         f"rescaled by the arm-length ratio {ratios}), one task model "
-        "(K = 4) per imitator, reproduced by gamma-ik with the cup moved 2 cm, for alphas on a simplex "
+        "(K = 4) per imitator, reproduced by gamma-ik (our IK settings: the thesis ran no such experiment) "
+        "with the cup moved 2 cm, for alphas on a simplex "
         "grid of "
         f"step {step}."
     )
