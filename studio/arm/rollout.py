@@ -16,16 +16,9 @@ import numpy as np
 
 from studio.arm.ds_model import attractor_trajectory
 from studio.arm.goal_frame import GoalFrameDS, GoalFrameField
-from studio.arm.path import (
-    GOAL_TOLERANCE,
-    ArmSetup,
-    BatchOfOne,
-    BeforeStep,
-    arm_setup,
-    obstacle_repulsors,
-    roll,
-)
+from studio.arm.path import BatchOfOne, BeforeStep, roll
 from studio.arm.reaching import TAU, ArmReachingProblem
+from studio.arm.setup import GOAL_TOLERANCE, ArmSetup, arm_setup, obstacle_repulsors
 from studio.exceptions import InvalidInput
 from studio.learn.dynamics import Context, DSState, Repulsor
 from studio.learn.improve.base import Rollout

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from studio.arm.ds_model import fit_ds_model
-from studio.arm.path import ArmCollision, goal_posture
+from studio.arm.posture import goal_posture
 from studio.arm.reaching import REWARD_THRESHOLD
 from studio.arm.rollout import relearning_problem
 from studio.exceptions import InvalidInput
@@ -22,6 +22,7 @@ from studio.lab.settings import setting as named_setting
 from studio.learn.improve.base import RelearningResult
 from studio.learn.improve.registry import run
 from studio.learn.rewards import fitness
+from studio.sim.arm_collision import ArmCollision
 from studio.sim.robot import load_robot
 from studio.sim.world import World
 from studio.tasks import box, chess

@@ -94,7 +94,7 @@ class ForbiddenVolumeProblem:
     ``inner`` is an :class:`ArmReachingProblem` on the chess scene with the piece as goal: in joint space
     (the chapter-4 system, as A.1 runs it) or in hand space (ours).
     Success (the stopping condition of A.1): no contact, the hand never inside V and ending within
-    :data:`studio.arm.path.GOAL_TOLERANCE` of the grasp point (:func:`studio.tasks.chess.success`).
+    :data:`studio.arm.setup.GOAL_TOLERANCE` of the grasp point (:func:`studio.tasks.chess.success`).
     """
 
     inner: ArmReachingProblem

@@ -10,8 +10,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from studio.arm.ds_model import DSModel, attractor_trajectory
-from studio.arm.path import GOAL_LIFT, GOAL_TOLERANCE, obstacle_repulsors
 from studio.arm.rollout import ALPHAS, reproduce_ds
+from studio.arm.setup import GOAL_LIFT, GOAL_TOLERANCE, obstacle_repulsors
 from studio.lab.ch45_jobs import ARM, ROBOT
 from studio.lab.settings import setting as named_setting
 from studio.learn.dynamics import Context, ModulatedDS, Repulsor, integrate

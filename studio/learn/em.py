@@ -39,7 +39,7 @@ def best_of_em(
     ModelError
         When scikit-learn's EM meets an ill-defined covariance.
     """
-    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.exceptions import ConvergenceWarning  # imported here: `import studio.learn` stays light
     from sklearn.mixture import GaussianMixture
     from threadpoolctl import threadpool_limits
 
