@@ -74,13 +74,15 @@ def toy_rollout(delay: float = 0.0) -> SimpleNamespace:
 
 
 def synthetic_demo(offset: float, samples: int = 30, order: tuple[int, ...] = (0, 1, 2, 3)) -> dict:
-    """An upload payload: the right HOAP-3 arm moving from rest by ``offset`` rad on every joint."""
+    """An upload payload: the right HOAP-3 arm moving from rest by ``offset`` rad on every joint, kept for
+    training although it does not reach the box."""
     arm = load_robot("hoap3").arm("right")
     q = np.linspace(arm.rest, np.clip(arm.rest + offset, arm.lower, arm.upper), samples)
     return {
         "t": np.linspace(0.0, 2.0, samples).tolist(),
         "joint_names": [arm.joint_names[i] for i in order],
         "joint_angles": q[:, list(order)].tolist(),
+        "keep": True,
     }
 
 
@@ -206,7 +208,8 @@ def test_upload_reorders_joints_and_computes_the_hand_path(manager: SessionManag
     s.delete_demonstration(view["index"])
     with pytest.raises(NotFound):
         s.delete_demonstration(view["index"])
-    assert manager.store.files(s.id, "demonstrations") == []
+    assert s.summary()["demonstrations"] == [] and s.summary()["deleted_demonstrations"] == [0]
+    assert manager.store.files(s.id, "demonstrations") == ["demonstrations/0.npz"]  # kept for the undo
 
 
 def test_scene_overlapping_the_robot_is_refused_and_nothing_changes(manager: SessionManager) -> None:
@@ -268,13 +271,17 @@ def test_sim_methods_go_through_the_rollout_adapter(tmp_path: Path) -> None:
     m.close()
 
 
-def test_configure_refuses_another_arm_once_demonstrated(manager: SessionManager) -> None:
+def test_configure_keeps_the_demonstrations_of_another_arm(manager: SessionManager) -> None:
     s = manager.create()
     assert s.configure(arm="left")["scene"]["objects"][0]["position"][1] > 0  # The box follows the arm.
     s.configure(arm="right")
     s.upload_demonstration(synthetic_demo(0.1))
-    with pytest.raises(Conflict):
-        s.configure(arm="left")
+    left = s.configure(arm="left")  # The right arm's demonstration stays; the left arm has none of its own.
+    assert left["demonstrations"] == [0] and left["teaching"]["mode"] == "none"
+    with pytest.raises(ModelError, match="left arm"):
+        s.train()
+    assert s.configure(arm="right")["teaching"] == {**left["teaching"], "mode": "own", "trained_on": [0],
+        "words": "hoap3 learns from its own 1 demonstration(s)."}  # fmt: skip
     assert s.configure(task=None)["scene"]["objects"] == []
 
 

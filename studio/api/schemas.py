@@ -6,7 +6,7 @@ bad body is refused (422, naming the field) before it reaches a session. Units: 
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
@@ -52,16 +52,26 @@ class RobotPublic(Public):
     table_bounds: list[list[float]]
 
 
+TaskName = Literal["box", "chess", "sugar", "bucket", "stirring", "dots"]
+
+
 class SessionCreate(Request):
     robot: Literal["hoap3", "hoap2", "robota2"] = "hoap3"
     arm: Literal["left", "right"] = "right"
-    task: Literal["box"] | None = "box"
+    task: TaskName | None = "box"
 
 
 class SessionUpdate(Request):
-    robot: Literal["hoap3", "hoap2", "robota2"] | None = None
+    robot: Literal["hoap3", "hoap2", "robota2"] | None = Field(
+        None, description="another robot: every demonstration stays, with the robot that made it"
+    )
     arm: Literal["left", "right"] | None = None
-    task: Literal["box", "none"] | None = Field(None, description='"none" for a free task, null to keep it')
+    task: TaskName | Literal["none"] | None = Field(
+        None, description='"none" for a free task, null to keep it'
+    )
+    variant: str | None = Field(
+        None, pattern=NAME, description="the task's variant (stirring: A-D; dots: contralateral, ipsilateral)"
+    )
     record_each_drag: StrictBool | None = Field(
         None, description="whether a drag of the hand in the studio records a demonstration; null keeps it"
     )
@@ -124,6 +134,7 @@ class ModelPublic(Public):
     duration: float
     explanation: str
     trained: float
+    teaching: str | None = Field(None, description='"own" demonstrations or "imitation" of another robot\'s')
 
 
 class SessionPublic(Public):
@@ -139,6 +150,20 @@ class SessionPublic(Public):
     reproductions: int
     jobs: list[JobPublic]
     record_each_drag: bool
+    variant: str | None = None
+    lesson: dict[str, Any] | None = Field(None, description="the task's title and what to teach (GET /tasks)")
+    method: str = Field("gamma-ik", description="Try it's method (the last one used)")
+    alphas: dict[str, Any] = Field(
+        default_factory=dict, description="which methods use the alphas (3.29), which ignore them"
+    )
+    teaching: dict[str, Any] = Field(
+        default_factory=dict, description="own demonstrations or imitation of another robot's, and which"
+    )
+    deleted_demonstrations: list[int] = Field(default_factory=list, description="restorable (undo)")
+    practice: dict[str, Any] | None = Field(None, description="as GET .../practice, without the trials")
+    comparison: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="the last reproduction of each method"
+    )
 
 
 # --- demonstrations ------------------------------------------------------------------------------------
@@ -163,6 +188,7 @@ class DemonstrationIn(Request):
         None, max_length=MAX_SAMPLES, description="(T, 3) [m]; forward kinematics when absent"
     )
     gripper: list[Literal[0, 1]] | None = Field(None, max_length=MAX_SAMPLES, description="1 = closed")
+    keep: StrictBool | None = Field(None, description="train on it whatever its check; null: as checked")
     objects: dict[Annotated[str, Field(pattern=NAME)], ObjectPosition] = Field(
         default_factory=dict, max_length=32, description="object positions; default the scene's"
     )
@@ -173,6 +199,12 @@ class DemonstrationPublic(Public):
     samples: int
     duration: float
     source: str
+    robot: str | None = None
+    arm: str | None = None
+    check: dict[str, Any] | None = Field(
+        None, description="reached, duration, speed_peaks, smooth, keep, words"
+    )
+    used: bool | None = Field(None, description="whether the next training uses it")
     joint_names: list[str]
     objects: dict[str, dict[str, list[float]]]
     hand_path: list[list[float]]
@@ -237,6 +269,7 @@ class ReproductionSummary(Public):
     goal: list[float]
     collided_with: list[str]
     entered_forbidden: list[str]
+    played: str = Field("taught", description='"practised: <method>, job <id>" or "taught"')
 
 
 class ReproductionPublic(ReproductionSummary):

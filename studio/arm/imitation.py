@@ -16,6 +16,7 @@ from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput, ModelError, SceneError
 from studio.learn.correspondence import arm_length_ratio, joint_map, rescale_path, retarget
 from studio.learn.reproduce import TaskModel, fit_task_model
+from studio.learn.task_model import DemoArrays
 from studio.sim.robot import Arm, load_robot
 from studio.sim.scene import Scene, SceneObject, place
 
@@ -46,11 +47,29 @@ def imitator_scene(scene: Scene, demonstrator: Arm, imitator: Arm, ratio: float)
         ) from None
 
 
+def retargeted(demo: Demonstration, imitator: Arm) -> DemoArrays:
+    """``demo``, recorded on ``demo.robot``'s arm, as ``imitator``'s arm of the same side sees it through
+    the correspondence map (3.4.1): joints mapped and clipped to its limits, hand path and objects rescaled
+    about the shoulders by the ratio of the arm lengths (3.4.3)."""
+    if demo.arm != imitator.side:
+        raise InvalidInput(
+            f"arm: a demonstration of the {demo.arm} arm cannot be retargeted to a {imitator.side} arm",
+            field="arm",
+        )
+    demonstrator = load_robot(demo.robot).arm(demo.arm)
+    ratio = arm_length_ratio(arm_reach(demonstrator), arm_reach(imitator))
+    mapping = joint_map(demo.robot, imitator.robot, imitator.side)
+    return retarget(
+        demo, mapping, imitator.lower, imitator.upper, demonstrator.shoulder, imitator.shoulder, ratio
+    )
+
+
 class Imitations:
-    """The imitators' task models of one session, each fitted once per training (keyed by its time)."""
+    """The imitators' task models of one session, each fitted once per training and weighting (keyed by the
+    training's time and the alphas)."""
 
     def __init__(self) -> None:
-        self._models: dict[tuple[str, float], TaskModel] = {}
+        self._models: dict[tuple[str, float, tuple], TaskModel] = {}
 
     def task(
         self,
@@ -81,11 +100,10 @@ class Imitations:
         """
         arm = load_robot(imitator).arm(demonstrator.side)
         ratio = arm_length_ratio(arm_reach(demonstrator), arm_reach(arm))
-        key = (imitator, float(info["trained"]))
+        key = (imitator, float(info["trained"]), tuple(sorted(model.alphas.items())))
         if key not in self._models:
-            mapping = joint_map(demonstrator.robot, imitator, demonstrator.side)
             demos = [
-                retarget(d, mapping, arm.lower, arm.upper, demonstrator.shoulder, arm.shoulder, ratio)
+                retargeted(d, arm) if d.robot != imitator else d
                 for k, d in sorted(demonstrations.items())
                 if k in info["demonstrations"]
             ]

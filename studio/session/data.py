@@ -20,7 +20,7 @@ from studio.learn.reproduce import TaskModel
 from studio.sim.robot import Arm
 from studio.sim.scene import Scene
 from studio.sim.world import World
-from studio.tasks import get_task
+from studio.tasks.lessons import Judge, get_lesson
 from studio.tasks.teacher import GOAL_HEIGHT, START_SPREAD, start_offset
 
 START_ATTEMPTS = 50
@@ -30,11 +30,12 @@ REACH_TOLERANCE = 0.03
 """A reproduction succeeds when its simulated hand ends this close to the goal [m] without a collision."""
 
 
-def task_scene(task: str | None, robot_name: str, arm: str) -> Scene:
-    """The task's objects where ``arm`` reaches them, less its obstacles: the learner adds those (ux.md)."""
+def task_scene(task: str | None, robot_name: str, arm: str, variant: str | None = None) -> Scene:
+    """The lesson's table for ``task`` (and its ``variant``) where ``arm`` reaches it, less its obstacles:
+    the learner adds those (ux.md)."""
     if task is None:
         return Scene()
-    scene = get_task(task).default_scene(robot_name, arm)
+    scene = get_lesson(task).scene(robot_name, arm, variant)
     return Scene(tuple(o for o in scene if o.kind != "obstacle"))
 
 
@@ -126,6 +127,8 @@ def describe_demonstration(index: int, demo: Demonstration, arrays: bool) -> dic
         "samples": int(demo.t.size),
         "duration": demo.duration,
         "source": str(demo.meta.get("source", "unknown")),
+        "robot": demo.robot,
+        "arm": demo.arm,
         "joint_names": list(demo.joint_names),
         "objects": {n: {"position": p[0].tolist()} for n, p in demo.objects.items()},
         "hand_path": demo.hand_path.tolist(),
@@ -195,12 +198,13 @@ def task_goal(task: str | None, scene: Scene, model: TaskModel | None) -> np.nda
     return model.generalized["hand"].mean[-1].copy()
 
 
-def evaluate(world: World, reproduction: Any, goal: np.ndarray) -> dict[str, Any]:
+def evaluate(world: World, reproduction: Any, goal: np.ndarray, judge: Judge | None = None) -> dict[str, Any]:
     """Play a reproduction's joint trajectory back on the simulated arm; judge it against ``goal`` (3,) [m].
 
     Success: the simulated hand ends within :data:`REACH_TOLERANCE` of the goal, the arm touched no obstacle
-    and not the table (touching the box it reaches into is allowed) and the hand never entered a forbidden
-    volume (appendix A).
+    and not the table (touching the box it reaches into is allowed), the hand never entered a forbidden
+    volume (appendix A) and, with ``judge``, the task's own success test passes on the simulated hand path
+    (:meth:`studio.tasks.lessons.Lesson.judge`).
     """
     t = np.asarray(reproduction.t, float)
     playback = world.playback(np.asarray(reproduction.joint_angles, float), float(t[1] - t[0]))
@@ -212,8 +216,11 @@ def evaluate(world: World, reproduction: Any, goal: np.ndarray) -> dict[str, Any
         for o in world.scene
         if o.kind == "forbidden" and any(o.contains(p) for p in playback.hand_path)
     ]
+    success = reached < REACH_TOLERANCE and not hit and not forbidden
+    if success and judge is not None:
+        success = judge(playback.hand_path, world.scene, bool(hit), world.arm.side)
     return {
-        "success": bool(reached < REACH_TOLERANCE and not hit and not forbidden),
+        "success": bool(success),
         "reached_distance": reached,
         "goal": goal.tolist(),
         "collided_with": list(playback.collided_with),

@@ -22,26 +22,41 @@ from studio.session.files import (
     save_demonstration,
 )
 from studio.session.state import DRAG_STEP, TASKS, SessionState
+from studio.session.teaching import training_keys
+from studio.session.verdicts import check_demonstration
 from studio.sim.robot import load_robot
-from studio.tasks import get_task
+from studio.tasks.lessons import get_lesson
+
+MAX_DELETED = 20
+"""Deleted demonstrations kept for an undo (the oldest files are removed beyond)."""
 
 
 class DemonstrationCommands(SessionState):
     """The session's demonstrating commands."""
 
-    def _add_demonstration(self, demo: Demonstration) -> dict[str, Any]:
+    def _add_demonstration(self, demo: Demonstration, keep: bool | None = None) -> dict[str, Any]:
         k = self._next_demo
         save_demonstration(self.store, self.id, k, demo)
         self._next_demo = k + 1
         self.demonstrations[k] = demo
+        self.checks[k] = {**check_demonstration(demo, self.task, self.scene), "keep": keep}
         self._save()
-        view = describe_demonstration(k, demo, arrays=False)
+        view = self._view(k, arrays=False)
         self._emit(
             "demonstration_recorded",
-            {key: view[key] for key in ("index", "samples", "duration", "source", "joint_names")},
+            {
+                key: view[key]
+                for key in ("index", "samples", "duration", "source", "joint_names", "robot", "check", "used")
+            },
             {"t": demo.t, "joint_angles": demo.joint_angles, "hand_path": demo.hand_path},
         )
         return view
+
+    def _view(self, k: int, arrays: bool) -> dict[str, Any]:
+        """Demonstration ``k`` with its check and whether the next training uses it."""
+        _, keys = training_keys(self.demonstrations, self.checks, self.robot, self.arm)
+        view = describe_demonstration(k, self.demonstrations[k], arrays=arrays)
+        return {**view, "check": self.checks.get(k), "used": k in keys}
 
     def auto_demonstrate(self, count: int = 4, seed: int = 1) -> list[dict[str, Any]]:
         """Record ``count`` demonstrations of the session's task by its scripted teacher through a sim arm.
@@ -55,14 +70,19 @@ class DemonstrationCommands(SessionState):
                 raise Conflict(f"auto-demonstrate: choose a task first (one of {list(TASKS)})")
             check_integer(count, "count", 1, 100)
             check_integer(seed, "seed", 0)
-            demos = get_task(self.task).demonstrate(self.robot, self.arm, count, seed)
+            demos = get_lesson(self.task).demonstrate(self.robot, self.arm, count, seed, self.variant)
             return [self._add_demonstration(d) for d in demos]
 
     def upload_demonstration(self, payload: Mapping[str, Any]) -> dict[str, Any]:
-        """Add a demonstration given as arrays (see :func:`demonstration_from_upload`)."""
+        """Add a demonstration given as arrays (see :func:`demonstration_from_upload`); ``payload["keep"]``
+        (true, false or absent) is as :meth:`keep_demonstration`'s."""
         with self._lock:
+            keep = payload.get("keep")
+            if keep is not None and not isinstance(keep, bool):
+                raise InvalidInput(f"keep: {keep!r}, expected true, false or null", field="keep")
             arm = load_robot(self.robot).arm(self.arm)
-            return self._add_demonstration(demonstration_from_upload(payload, arm, self.scene, self.robot))
+            demo = demonstration_from_upload(payload, arm, self.scene, self.robot)
+            return self._add_demonstration(demo, keep)
 
     def start_recording(self) -> dict[str, Any]:
         """Start a kinesthetic demonstration: the arm samples at 100 Hz while drag targets move its hand."""
@@ -117,24 +137,58 @@ class DemonstrationCommands(SessionState):
     def list_demonstrations(self) -> list[dict[str, Any]]:
         """Every demonstration (hand paths only)."""
         with self._lock:
-            return [
-                describe_demonstration(k, d, arrays=False) for k, d in sorted(self.demonstrations.items())
-            ]
+            return [self._view(k, arrays=False) for k in sorted(self.demonstrations)]
 
     def demonstration(self, k: int) -> dict[str, Any]:
         """Demonstration ``k`` with every array."""
         with self._lock:
             if k not in self.demonstrations:
                 raise NotFound(f"demonstration {k} not found; demonstrations: {sorted(self.demonstrations)}")
-            return describe_demonstration(k, self.demonstrations[k], arrays=True)
+            return self._view(k, arrays=True)
+
+    def keep_demonstration(self, k: int, keep: bool | None) -> dict[str, Any]:
+        """Whether demonstration ``k`` trains the model whatever its check says (None: as the check says:
+        a demonstration that missed the goal is left out)."""
+        with self._lock:
+            if keep is not None and not isinstance(keep, bool):
+                raise InvalidInput(f"keep: {keep!r}, expected true, false or null", field="keep")
+            self.demonstration(k)
+            check = self.checks.get(k) or check_demonstration(self.demonstrations[k], self.task, self.scene)
+            self.checks[k] = {**check, "keep": keep}
+            self._save()
+            view = self._view(k, arrays=False)
+            self._emit("demonstration_kept", {"index": k, "keep": keep, "used": view["used"]})
+            return view
 
     def delete_demonstration(self, k: int) -> None:
-        """Remove demonstration ``k`` (the model stays until the next training)."""
+        """Remove demonstration ``k`` (the model stays until the next training); its file stays, so
+        :meth:`restore_demonstration` can undo this for the last :data:`MAX_DELETED` deletions."""
         with self._lock:
             self.demonstration(k)
-            del self.demonstrations[k]
+            self.deleted[k] = self.demonstrations.pop(k)
+            forgotten = sorted(self.deleted)[:-MAX_DELETED]
+            for old in forgotten:  # only the last MAX_DELETED deletions can be undone
+                del self.deleted[old]
+                self.checks.pop(old, None)
             self._save()
-            self.store.delete_file(self.id, f"demonstrations/{k}.npz")
+            for old in forgotten:
+                self.store.delete_file(self.id, f"demonstrations/{old}.npz")
             self._emit("demonstration_deleted", {"index": k})
+
+    def restore_demonstration(self, k: int) -> dict[str, Any]:
+        """Undo the deletion of demonstration ``k``: it is back in the list with its index and check."""
+        with self._lock:
+            if k not in self.deleted:
+                raise NotFound(f"demonstration {k} was not deleted; deleted: {sorted(self.deleted)}")
+            self.demonstrations[k] = self.deleted.pop(k)
+            self._save()
+            view = self._view(k, arrays=False)
+            demo = self.demonstrations[k]
+            self._emit(
+                "demonstration_recorded",
+                {key: view[key] for key in ("index", "samples", "duration", "source", "joint_names")},
+                {"t": demo.t, "joint_angles": demo.joint_angles, "hand_path": demo.hand_path},
+            )
+            return view
 
     # --- commands: learning ------------------------------------------------------------------------------

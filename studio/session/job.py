@@ -32,6 +32,8 @@ from studio.store.record import Recorder
 _log = logging.getLogger(__name__)
 ROLLOUT_MODULE = "studio.arm.rollout"
 JOB_STATES = ("running", "done", "cancelled", "failed", "interrupted")
+PRIVATE = ("best_hand_path", "best_params")
+"""Fields of a job's state kept on disk but not in its public view."""
 
 
 @dataclass(frozen=True)
@@ -190,6 +192,7 @@ class RelearningJob:
             "success": False,
             "best_trial": None,
             "best_hand_path": None,
+            "best_params": None,
             "created": time.time(),
             "finished": None,
         }
@@ -211,8 +214,8 @@ class RelearningJob:
             return {**self.state, "trials": list(self.state["trials"])}
 
     def public(self) -> dict[str, Any]:
-        """The state without the best trajectory."""
-        return {k: v for k, v in self.snapshot().items() if k != "best_hand_path"}
+        """The state without the best trajectory and parameters."""
+        return {k: v for k, v in self.snapshot().items() if k not in PRIVATE}
 
     def running(self) -> bool:
         return self.state["status"] == "running"
@@ -250,6 +253,7 @@ class RelearningJob:
                     best_reward=entry["reward"],
                     success=entry["success"],
                     best_hand_path=path.tolist(),
+                    best_params=np.asarray(trial.params, float).tolist(),
                 )
         self._save(self.snapshot())
         self._emit("trial", {"job": self.id, **entry}, {"hand_path": path})

@@ -14,7 +14,7 @@ import numpy as np
 
 from studio.exceptions import Conflict, NotFound
 from studio.learn.improve.base import RelearningProblem
-from studio.session.job import RelearningJob
+from studio.session.job import PRIVATE, RelearningJob
 from studio.sim.robot import Arm
 from studio.store.folder import Store
 
@@ -112,7 +112,7 @@ class SessionJobs:
         if job_id in self.running:
             return self.running[job_id].public()
         if job_id in self.past:
-            return {k: v for k, v in self.past[job_id].items() if k != "best_hand_path"}
+            return {k: v for k, v in self.past[job_id].items() if k not in PRIVATE}
         raise NotFound(f"relearning job {str(job_id)[:20]!r} not found in session {self.session_id}")
 
     def list(self) -> list[dict[str, Any]]:

@@ -12,9 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from studio.exceptions import InvalidInput, ModelError
+from studio.exceptions import InvalidInput, ModelError, NotFound
 from studio.session.checks import check_choice, check_integer, start_angles
 from studio.session.jobs import trial_hand_path
+from studio.session.practice import job_state, practice_view, situation
 from studio.session.state import MAX_BUDGET, RELEARNING_METHODS, SessionState
 from studio.sim.robot import load_robot
 
@@ -51,7 +52,7 @@ class RelearningCommands(SessionState):
             arm = load_robot(self.robot).arm(self.arm)
             q0 = start_angles(start, arm)
             kwargs = self._rollout_inputs()
-            return self.jobs.start(
+            job = self.jobs.start(
                 method,
                 budget,
                 seed,
@@ -65,6 +66,29 @@ class RelearningCommands(SessionState):
                 },
                 save_session=self._save,
             )
+            # What the job practises: once it succeeds, "ds" from this start in this scene plays its best.
+            self.practice = {"job": job["id"], "method": method, **situation(self.scene, q0, self.model_info)}
+            self._save()
+            return job
+
+    def forget_practice(self) -> dict[str, Any]:
+        """Go back to the taught model: the practice no longer plays "ds" (the job and its trials stay)."""
+        with self._lock:
+            if self.practice is not None:
+                self.practice = None
+                self._save()
+                self._emit("practice_forgotten", {})
+            return self.summary()
+
+    def practice_details(self) -> dict[str, Any]:
+        """The practice (:func:`~studio.session.practice.practice_view`) with its job's trials and the best
+        trial's hand path (T, 3) [m], what the studio redraws after a reload; :class:`NotFound` without."""
+        with self._lock:
+            view = practice_view(self.practice, self.jobs, self.scene, self.model_info)
+            if view is None or self.practice is None:
+                raise NotFound(f"session {self.id} has no practice: start a relearning job first")
+            state = job_state(self.jobs, self.practice["job"]) or {}
+            return {**view, "trials": state.get("trials", []), "best_hand_path": state.get("best_hand_path")}
 
     def job(self, job_id: str) -> dict[str, Any]:
         """State of a relearning job: status, trials, best reward, success (:class:`NotFound` if unknown)."""

@@ -22,6 +22,14 @@ from studio.session.files import (
     prune_reproductions,
     save_reproduction,
 )
+from studio.session.practice import (
+    PRACTISED_METHOD,
+    TAUGHT,
+    best_parameters,
+    playing,
+    replay,
+    situation,
+)
 from studio.session.state import (
     IMITATOR_METHODS,
     MAX_REPRODUCTIONS,
@@ -29,8 +37,10 @@ from studio.session.state import (
     SIM_METHODS,
     SessionState,
 )
+from studio.session.teaching import training_set
 from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.world import World
+from studio.tasks.lessons import get_lesson
 
 
 class ReproductionCommands(SessionState):
@@ -73,7 +83,14 @@ class ReproductionCommands(SessionState):
                 model, scene = self._imitations.task(
                     imitator, demonstrator, self.demonstrations, self.scene, self.model, self.model_info or {}
                 )
-            if method in SIM_METHODS:
+            played = TAUGHT
+            params = best_parameters(self.practice, self.jobs) if imitator is None else None
+            if method == PRACTISED_METHOD and params is not None and self.practice is not None:
+                played = playing(self.practice, self.jobs, situation(self.scene, q0, self.model_info))
+            if played != TAUGHT:  # the practice's best trial, replayed on its own problem
+                problem = self.rollout.relearning_problem(**self._rollout_inputs(), start=q0, seed=0)
+                result = replay(problem, params)
+            elif method in SIM_METHODS:
                 result = self.rollout.reproduce_ds(**self._rollout_inputs(), method=method, start=q0, seed=0)
             else:
                 objects = {o.name: o.position for o in scene}
@@ -81,9 +98,15 @@ class ReproductionCommands(SessionState):
                     model, {self.arm: arm}, None if q0 is None else {self.arm: q0}, objects, method
                 )
             world = self.world() if imitator is None else World(robot, self.arm, scene)
-            outcome = evaluate(world, result, task_goal(self.task, scene, model))
+            judge = None if self.task is None else get_lesson(self.task).judge
+            outcome = evaluate(world, result, task_goal(self.task, scene, model), judge)
             r = self._next_reproduction
-            view = {"id": r, "method": method, "arm": self.arm, "robot": robot, "imitator": imitator}
+            view = {
+                "id": r, "method": method, "arm": self.arm, "robot": robot, "imitator": imitator,
+                "played": played,
+            }  # fmt: skip
+            if imitator is None:
+                self.method = method
             view, arrays = reproduction_record(view, result, outcome)
             save_reproduction(self.store, self.id, view, arrays)
             self._next_reproduction = r + 1
@@ -118,12 +141,15 @@ class ReproductionCommands(SessionState):
             }
 
     def _rollout_inputs(self) -> dict[str, Any]:
-        """What :mod:`studio.arm.rollout` needs besides the method, the start and the seed."""
+        """What :mod:`studio.arm.rollout` needs besides the method, the start and the seed: the
+        demonstrations the model was trained on, as the session's arm sees them (3.4.1)."""
+        keys = [k for k in (self.model_info or {}).get("demonstrations", []) if k in self.demonstrations]
+        keys = keys or sorted(self.demonstrations)
         return {
             "robot": self.robot,
             "arm": self.arm,
             "scene": self.scene,
-            "demonstrations": [self.demonstrations[k] for k in sorted(self.demonstrations)],
+            "demonstrations": training_set(self.demonstrations, keys, self.robot, self.arm),
             "model": self.ds_model if self.ds_model is not None else self.model,
         }
 

@@ -9,25 +9,36 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from studio.exceptions import Conflict, InvalidInput
+from studio.exceptions import InvalidInput
 from studio.session.checks import check_choice
 from studio.session.data import (
     task_scene,
 )
+from studio.session.practice import same_scene
 from studio.session.state import TASKS, SessionState
 from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.scene import Scene, SceneObject, place
 from studio.sim.world import World
+from studio.tasks.lessons import get_lesson
 
 
 class SetupCommands(SessionState):
     """The session's setup commands."""
 
-    def configure(self, robot: str | None = None, arm: str | None = None, task: str | None = "keep") -> dict:
-        """Choose the robot, the arm and the task (``None`` = free task; ``"keep"`` leaves it).
+    def configure(
+        self,
+        robot: str | None = None,
+        arm: str | None = None,
+        task: str | None = "keep",
+        variant: str | None = "keep",
+    ) -> dict[str, Any]:
+        """Choose the robot, the arm, the task (``None`` = free task) and its variant (stirring's location,
+        the dots' reach; ``None`` = the task's default); ``"keep"`` leaves task or variant as they are.
 
-        Changing robot or arm needs a session without demonstrations (:class:`Conflict` otherwise) and puts
-        the task's box where the new arm reaches.
+        Every demonstration stays, belonging to the robot and arm that recorded it: the new robot learns
+        from its own once it has some, and until then imitates the others through the correspondence map
+        (the answer's ``teaching`` says which). The task's objects are put where the new arm reaches them
+        and the learner's own objects are re-placed on the new robot's table; a practice is forgotten.
         """
         with self._lock:
             self._idle("changing the robot")
@@ -37,23 +48,28 @@ class SetupCommands(SessionState):
             check_choice(robot, ROBOTS, "robot")
             check_choice(arm, ("left", "right"), "arm")
             check_choice(task, (*TASKS, None), "task")
-            if (robot, arm) != (self.robot, self.arm) and self.demonstrations:
-                raise Conflict(
-                    "robot/arm: the demonstrations were recorded on another arm; delete them first"
-                )
-            # A new task, robot or arm brings the task's objects where the arm reaches them; the learner's
-            # own objects stay.
+            if variant == "keep":
+                variant = self.variant if task == self.task else None
+            if task is None and variant is not None:
+                raise InvalidInput(f"variant: {variant!r}, a free task has no variants", field="variant")
+            variant = None if task is None else get_lesson(task).check_variant(variant)
+            old = (self.robot, self.arm, self.task, self.variant)
+            # A new task, variant, robot or arm brings the task's objects where the arm reaches them; the
+            # learner's own objects stay, set on the new robot's table.
             scene = self.scene
-            if (robot, arm, task) != (self.robot, self.arm, self.task):
-                ours = task_scene(task, robot, arm)
-                theirs = task_scene(self.task, self.robot, self.arm).names
+            if (robot, arm, task, variant) != old:
+                ours = task_scene(task, robot, arm, variant)
+                theirs = task_scene(self.task, self.robot, self.arm, self.variant).names
                 kept = tuple(o for o in self.scene if o.name not in theirs and o.name not in ours)
                 scene = Scene((*ours, *kept))
             scene = place(scene, load_robot(robot))
             world = World(robot, arm, scene)
             self.robot, self.arm, self.task, self.scene, self._world = robot, arm, task, world.scene, world
+            self.variant = variant
+            if (robot, arm, task, variant) != old:
+                self.practice = None
             self._save()
-            self._emit("session_configured", {"robot": robot, "arm": arm, "task": task})
+            self._emit("session_configured", {"robot": robot, "arm": arm, "task": task, "variant": variant})
             self._emit("scene_changed", self.scene_view())
             return self.summary()
 
@@ -76,14 +92,21 @@ class SetupCommands(SessionState):
             if not isinstance(objects, Sequence) or len(objects) > 32:
                 raise InvalidInput("objects: a list of at most 32 objects", field="objects")
             scene = Scene(tuple(SceneObject.from_dict(o) for o in objects))
-            if self.task == "box" and "box" not in scene:
-                raise InvalidInput("objects: the box task needs an object named 'box'", field="objects")
+            needed = [o.name for o in task_scene(self.task, self.robot, self.arm, self.variant)]
+            missing = [name for name in needed if name not in scene]
+            if missing:
+                raise InvalidInput(
+                    f"objects: the {self.task} task needs the objects {needed}; missing {missing}",
+                    field="objects",
+                )
             world = self._world
             if world is not None and scene.geometry == self.scene.geometry:
                 world.rearrange(scene)  # Only positions changed: no recompilation (PUT scene stays fast).
             else:
                 world = World(self.robot, self.arm, scene)
             self.scene, self._world = world.scene, world
+            if self.practice is not None and not same_scene(self.practice["scene"], self.scene.to_dict()):
+                self.practice = None  # the practice was for the table as it was
             self._save()
             self._emit("scene_changed", self.scene_view())
             return self.scene_view()

@@ -34,12 +34,15 @@ from studio.session.files import (
 )
 from studio.session.job import Event, EventBus, RolloutAdapter, record_event
 from studio.session.jobs import SessionJobs
+from studio.session.practice import comparison, practice_view
+from studio.session.teaching import teaching_view
 from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.scene import Scene, place
 from studio.sim.world import World
 from studio.store.folder import Store
 from studio.store.record import Recorder
 from studio.tasks import TASKS as TASK_REGISTRY
+from studio.tasks.lessons import get_lesson
 
 TASKS: tuple[str, ...] = tuple(TASK_REGISTRY)
 MAX_BUDGET = 10_000  # the thesis capped its runs at 10 000 trials (4.6.1)
@@ -48,10 +51,16 @@ SIM_METHODS = ("ds", "potential-field", "learned-ds")
 IMITATOR_METHODS = ("gamma-ik", "constraint-ik")
 """Methods that reproduce on an imitator robot other than the demonstrator (chapter 3, 3.4.1)."""
 RELEARNING_METHODS = ("nac", "taguchi", "cmaes")
+DEFAULT_METHOD = "gamma-ik"
+"""Try it's method until the learner picks another: it weighs the frames by the alphas (3.29)."""
+ALPHA_METHODS = ("gamma-ik", "constraint-ik")
+"""Methods whose cost weighs the frames by alpha_1..3 (3.29), so ``set_alphas`` changes what they do; "ds"
+and "learned-ds" follow the speed profile and the goal frame only, "potential-field" its own weights (5.1)."""
 MAX_REPRODUCTIONS = 50
 """Reproductions kept per session (the oldest are removed)."""
 DRAG_STEP = 0.05
 """Simulated time a drag target advances the arm by default [s] (the browser sends targets at 20 Hz)."""
+
 
 class SessionState:
     """One learner's world. Build it with :class:`SessionManager`; every public method is a command.
@@ -79,11 +88,21 @@ class SessionState:
             self.reproductions: list[dict[str, Any]] = list(meta.get("reproductions", []))
             self.model_info: dict[str, Any] | None = meta.get("model")
             self.record_each_drag = meta.get("record_each_drag", True)
+            variant = meta.get("variant")
+            self.variant: str | None = (
+                None if self.task is None else get_lesson(self.task).check_variant(variant)
+            )
+            self.method: str = meta.get("method", DEFAULT_METHOD)
+            check_choice(self.method, REPRODUCTION_METHODS, "method")
+            self.checks: dict[int, dict[str, Any]] = {int(k): v for k, v in meta.get("checks", {}).items()}
+            self.practice: dict[str, Any] | None = meta.get("practice")
             if not isinstance(self.record_each_drag, bool):
                 raise TypeError(f"record_each_drag: {self.record_each_drag!r}, expected true or false")
         except (KeyError, TypeError, ValueError) as error:
             raise InvalidInput(f"{session_id}/session.json: {error}", field="session.json") from None
         self.demonstrations = load_demonstrations(store, session_id, meta.get("demonstrations", []))
+        self.deleted = load_demonstrations(store, session_id, meta.get("deleted_demonstrations", []))
+        """Demonstrations deleted in this session, kept on disk until restored (undo)."""
         self.model: TaskModel | None = None
         self.ds_model: DSModel | None = None
         if self.model_info is not None:
@@ -110,6 +129,11 @@ class SessionState:
             "model": self.model_info,
             "jobs": self.jobs.ids(),
             "record_each_drag": self.record_each_drag,
+            "variant": self.variant,
+            "method": self.method,
+            "checks": {str(k): v for k, v in sorted(self.checks.items())},
+            "deleted_demonstrations": sorted(self.deleted),
+            "practice": self.practice,
         }
 
     def _save(self) -> None:
@@ -149,6 +173,18 @@ class SessionState:
                 "reproductions": len(self.reproductions),
                 "jobs": self.jobs.list(),
                 "record_each_drag": self.record_each_drag,
+                "variant": self.variant,
+                "lesson": None if self.task is None else get_lesson(self.task).view(),
+                "method": self.method,
+                "alphas": {
+                    "used_by": list(ALPHA_METHODS),
+                    "ignored_by": [m for m in REPRODUCTION_METHODS if m not in ALPHA_METHODS],
+                    "default_method": DEFAULT_METHOD,
+                },
+                "teaching": teaching_view(self.demonstrations, self.checks, self.robot, self.arm),
+                "deleted_demonstrations": sorted(self.deleted),
+                "practice": practice_view(self.practice, self.jobs, self.scene, self.model_info),
+                "comparison": comparison(self.reproductions),
             }
 
     def scene_view(self) -> dict[str, Any]:

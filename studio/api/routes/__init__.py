@@ -6,17 +6,20 @@ from studio.api.routes import (
     demonstrations,
     health,
     model,
+    practice,
     recording,
     relearning,
     reproductions,
     robots,
     scene,
     sessions,
+    tasks,
 )
 
 ROUTERS = (
     health.router,
     robots.router,
+    tasks.router,
     archive.router,
     sessions.router,
     scene.router,
@@ -25,4 +28,5 @@ ROUTERS = (
     model.router,
     reproductions.router,
     relearning.router,
+    practice.router,
 )

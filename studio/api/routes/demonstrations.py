@@ -6,6 +6,7 @@ from fastapi import APIRouter, Path, Response
 
 from studio.api.deps import SessionDep
 from studio.api.schemas import AutoDemonstrationsIn, DemonstrationIn, DemonstrationPublic
+from studio.api.teaching_schemas import DemonstrationUpdate
 
 router = APIRouter(prefix="/sessions/{session_id}/demonstrations", tags=["demonstrations"])
 Index = Path(ge=0, le=10**9, description="demonstration index")
@@ -13,7 +14,7 @@ Index = Path(ge=0, le=10**9, description="demonstration index")
 
 @router.post("/auto", response_model=list[DemonstrationPublic], status_code=201)
 def auto_demonstrate(body: AutoDemonstrationsIn, session: SessionDep) -> list[dict[str, Any]]:
-    """Record ``count`` box-task demonstrations with the scripted teacher through the simulated arm."""
+    """Show me: ``count`` demonstrations of the session's task by its scripted teacher, each checked."""
     return session.auto_demonstrate(body.count, body.seed)
 
 
@@ -42,3 +43,15 @@ def delete_demonstration(session: SessionDep, k: int = Index) -> Response:
     """Remove demonstration ``k``."""
     session.delete_demonstration(k)
     return Response(status_code=204)
+
+
+@router.patch("/{k}", response_model=DemonstrationPublic)
+def keep_demonstration(body: DemonstrationUpdate, session: SessionDep, k: int = Index) -> dict[str, Any]:
+    """Keep demonstration ``k`` for training whatever its check (or leave it out; null: as checked)."""
+    return session.keep_demonstration(k, body.keep)
+
+
+@router.post("/{k}/restore", response_model=DemonstrationPublic)
+def restore_demonstration(session: SessionDep, k: int = Index) -> dict[str, Any]:
+    """Undo the deletion of demonstration ``k``."""
+    return session.restore_demonstration(k)

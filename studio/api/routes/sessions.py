@@ -30,12 +30,14 @@ def read_session(session: SessionDep) -> dict[str, Any]:
 
 @router.patch("/{session_id}", response_model=SessionPublic)
 def update_session(body: SessionUpdate, session: SessionDep) -> dict[str, Any]:
-    """Choose another robot, arm (only without demonstrations) or task ("none" for a free task), and
-    whether each drag of the hand in the studio records a demonstration."""
+    """Choose another robot or arm (the demonstrations stay; ``teaching`` says whether the robot learns
+    from its own or imitates another's), task ("none" for a free task) or variant, and whether each drag
+    of the hand in the studio records a demonstration."""
     summary = session.summary()
-    if (body.robot, body.arm, body.task) != (None, None, None):
+    if (body.robot, body.arm, body.task, body.variant) != (None, None, None, None):
         task = "keep" if body.task is None else None if body.task == "none" else body.task
-        summary = session.configure(body.robot, body.arm, task)
+        variant = "keep" if body.variant is None else body.variant
+        summary = session.configure(body.robot, body.arm, task, variant)
     if body.record_each_drag is not None:
         summary = session.set_record_each_drag(body.record_each_drag)
     return summary

@@ -1,0 +1,48 @@
+"""Bodies of the teaching loop's routes: the tasks' lessons, a demonstration's keep flag, the
+alphas, the practice (pydantic v2; the shared bases are :mod:`studio.api.schemas`')."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from pydantic import Field, StrictBool
+
+from studio.api.schemas import Public, Request, TrialPublic
+
+
+class LessonPublic(Public):
+    name: str
+    title: str = Field(description="the lesson's plain title")
+    teach: str = Field(description="one line: what to teach")
+    description: str
+    method: str = Field(description="the reproduction method that suits the task in a session")
+    components: int | str
+    option: str | None
+    variants: list[str]
+
+
+class PracticePublic(Public):
+    job: str
+    method: str
+    start: list[float] | None
+    status: str | None
+    success: bool
+    best_trial: int | None
+    reproduction_method: str
+    applies: bool = Field(description='whether the practice plays the "ds" reproduction from its start now')
+    playing: str = Field(description='"practised: <method>, job <id>" or "taught"')
+
+
+class PracticeDetails(PracticePublic):
+    trials: list[TrialPublic]
+    best_hand_path: list[list[float]] | None
+
+
+class DemonstrationUpdate(Request):
+    keep: StrictBool | None = Field(description="train on it whatever its check; null: as the check says")
+
+
+class ModelUpdate(Request):
+    alphas: Annotated[list[Annotated[float, Field(ge=0.0, le=1.0)]], Field(min_length=3, max_length=3)] = (
+        Field(description="alpha_1..3 (joints, hand, objects) of (3.29); normalised to sum 1")
+    )
