@@ -168,6 +168,9 @@ def test_practice_is_kept_for_its_situation_and_across_a_reload(tmp_path: Path) 
         assert summary["method"] == "gamma-ik" and summary["comparison"]["ds"]["success"]
         details = ok(api("GET", url(sid, "/practice")))
         assert len(details["trials"]) >= 1 and len(details["best_hand_path"]) > 10
+        last = [t["index"] for t in details["trials"]][-8:]
+        assert [p["index"] for p in details["trial_paths"]] == last
+        assert all(len(p["hand_path"]) > 10 for p in details["trial_paths"])
         assert reproduce(api, sid, "ds")["success"]
         moved = [table[0], {**OBSTACLE, "position": [0.18, -0.21, 0.0]}]
         ok(api("PUT", url(sid, "/scene"), json={"objects": moved}))  # another situation: the taught DS

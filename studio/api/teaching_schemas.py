@@ -33,9 +33,15 @@ class PracticePublic(Public):
     playing: str = Field(description='"practised: <method>, job <id>" or "taught"')
 
 
+class TrialPath(Public):
+    index: int
+    hand_path: list[list[float]] = Field(description="(T, 3) [m]")
+
+
 class PracticeDetails(PracticePublic):
     trials: list[TrialPublic]
-    best_hand_path: list[list[float]] | None
+    best_hand_path: list[list[float]] | None = Field(description="the best trial's hand path [m]")
+    trial_paths: list[TrialPath] = Field(description="the last trials' hand paths, oldest first")
 
 
 class DemonstrationUpdate(Request):

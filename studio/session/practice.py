@@ -9,7 +9,8 @@ practice. :func:`practice_view` says which model plays, in words.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -18,7 +19,10 @@ import numpy as np
 from studio.exceptions import ModelError
 from studio.session.jobs import SessionJobs
 from studio.sim.scene import Scene
+from studio.store.folder import Store
 
+TRIAL_PATHS = 8
+"""Hand paths of a job's last trials kept for the studio to redraw (with the best one)."""
 PRACTISED_METHOD = "ds"
 """The reproduction method relearning improves: the DS modulated by the learned speed profile (4.3-4.8)."""
 TAUGHT = "taught"
@@ -150,3 +154,41 @@ def replay(problem: Any, params: np.ndarray) -> PractisedReproduction:
         reason,
         abs(rollout.reward),
     )
+
+
+def trial_paths_file(job_id: str) -> str:
+    """Where a job's last trials' hand paths are kept: ``runs/<job>-trials.npz``."""
+    return f"runs/{job_id}-trials.npz"
+
+
+class TrialPaths:
+    """The hand paths of a job's last :data:`TRIAL_PATHS` trials, gathered from its events and written to
+    :func:`trial_paths_file` when it ends; ``emit`` wraps the job's event callback."""
+
+    def __init__(self, store: Store, session_id: str, forward: Callable[[str, dict, Mapping], None]) -> None:
+        self.store, self.session_id, self._forward = store, session_id, forward
+        self.recent: deque[tuple[int, np.ndarray]] = deque(maxlen=TRIAL_PATHS)
+
+    def emit(self, kind: str, data: dict[str, Any], arrays: Mapping[str, np.ndarray]) -> None:
+        if kind == "trial" and "hand_path" in arrays:
+            self.recent.append((int(data["index"]), np.asarray(arrays["hand_path"], float)))
+        elif kind == "job_done":
+            self.store.save_array_bundle(
+                self.session_id,
+                trial_paths_file(str(data["id"])),
+                {f"trial_{i}": path for i, path in self.recent},
+                {"indices": [i for i, _ in self.recent]},
+            )
+        self._forward(kind, data, arrays)
+
+    def views(self) -> list[dict[str, Any]]:
+        """``[{"index", "hand_path"}]`` of the kept trials, oldest first."""
+        return [{"index": i, "hand_path": path.tolist()} for i, path in self.recent]
+
+
+def stored_trial_paths(store: Store, session_id: str, job_id: str) -> list[dict[str, Any]]:
+    """The trial paths a finished job left in :func:`trial_paths_file` (empty if it left none)."""
+    if not store.path_of(session_id, trial_paths_file(job_id)).is_file():
+        return []
+    arrays, meta = store.load_array_bundle(session_id, trial_paths_file(job_id))
+    return [{"index": int(i), "hand_path": arrays[f"trial_{i}"].tolist()} for i in meta["indices"]]

@@ -15,7 +15,7 @@ import numpy as np
 from studio.exceptions import InvalidInput, ModelError, NotFound
 from studio.session.checks import check_choice, check_integer, start_angles
 from studio.session.jobs import trial_hand_path
-from studio.session.practice import job_state, practice_view, situation
+from studio.session.practice import TrialPaths, job_state, practice_view, situation, stored_trial_paths
 from studio.session.state import MAX_BUDGET, RELEARNING_METHODS, SessionState
 from studio.sim.robot import load_robot
 
@@ -52,12 +52,13 @@ class RelearningCommands(SessionState):
             arm = load_robot(self.robot).arm(self.arm)
             q0 = start_angles(start, arm)
             kwargs = self._rollout_inputs()
+            paths = TrialPaths(self.store, self.id, lambda kind, data, arrays: self._emit(kind, data, arrays))
             job = self.jobs.start(
                 method,
                 budget,
                 seed,
                 make_problem=lambda: self.rollout.relearning_problem(**kwargs, start=q0, seed=seed),
-                emit=lambda kind, data, arrays: self._emit(kind, data, arrays),
+                emit=paths.emit,
                 hand_path=lambda trajectory: trial_hand_path(arm, trajectory),
                 options={
                     "stop_on_success": bool(stop_on_success),
@@ -68,6 +69,7 @@ class RelearningCommands(SessionState):
             )
             # What the job practises: once it succeeds, "ds" from this start in this scene plays its best.
             self.practice = {"job": job["id"], "method": method, **situation(self.scene, q0, self.model_info)}
+            self._trial_paths = {job["id"]: paths}
             self._save()
             return job
 
@@ -87,8 +89,16 @@ class RelearningCommands(SessionState):
             view = practice_view(self.practice, self.jobs, self.scene, self.model_info)
             if view is None or self.practice is None:
                 raise NotFound(f"session {self.id} has no practice: start a relearning job first")
-            state = job_state(self.jobs, self.practice["job"]) or {}
-            return {**view, "trials": state.get("trials", []), "best_hand_path": state.get("best_hand_path")}
+            job_id = self.practice["job"]
+            state = job_state(self.jobs, job_id) or {}
+            running = self._trial_paths.get(job_id)
+            paths = running.views() if running else stored_trial_paths(self.store, self.id, job_id)
+            return {
+                **view,
+                "trials": state.get("trials", []),
+                "best_hand_path": state.get("best_hand_path"),
+                "trial_paths": paths,
+            }
 
     def job(self, job_id: str) -> dict[str, Any]:
         """State of a relearning job: status, trials, best reward, success (:class:`NotFound` if unknown)."""

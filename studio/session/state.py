@@ -34,7 +34,7 @@ from studio.session.files import (
 )
 from studio.session.job import Event, EventBus, RolloutAdapter, record_event
 from studio.session.jobs import SessionJobs
-from studio.session.practice import comparison, practice_view
+from studio.session.practice import TrialPaths, comparison, practice_view
 from studio.session.teaching import teaching_view
 from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.scene import Scene, place
@@ -110,6 +110,8 @@ class SessionState:
         self.jobs = SessionJobs(store, session_id, meta.get("jobs", []))
         self._world: World | None = None
         self._imitations = Imitations()
+        self._trial_paths: dict[str, TrialPaths] = {}
+        """The running (or last) job's trial paths, before and while they are written."""
         self._recording, self._recording_since = False, 0.0
         self.recorder = Recorder(store.path_of(session_id, "recording.rrd"), session_id, enabled=recording)
         self.events.subscribe(lambda event: record_event(self.recorder, event))
