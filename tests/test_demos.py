@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from studio.demos.demonstration import Demonstration, load_demonstration, save_demonstration
+from studio.demos.demonstration import Demonstration
+from studio.demos.files import load_demonstration, save_demonstration
 from studio.exceptions import DemonstrationError
 
 NAMES = ("r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow")

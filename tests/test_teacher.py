@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from studio.demos.demonstration import load_demonstration
+from studio.demos.files import load_demonstration
 from studio.exceptions import InvalidInput
 from studio.sim.robot import load_robot
 from studio.tasks.teacher import BOX_SIZE, demonstrate_box, minimum_jerk_via, teach_box

@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 
 from studio.arm.ds_model import DSModel
-from studio.demos.demonstration import Demonstration, demonstration_arrays, demonstration_from_arrays
+from studio.demos.demonstration import Demonstration
+from studio.demos.files import demonstration_arrays, demonstration_from_arrays
 from studio.learn.reproduce import TaskModel
 from studio.store.folder import Store
 

@@ -20,7 +20,8 @@ from types import MappingProxyType
 
 import numpy as np
 
-from studio.demos.demonstration import MIRROR_SIGNS, Demonstration, save_demonstration
+from studio.demos.demonstration import MIRROR_SIGNS, Demonstration
+from studio.demos.files import save_demonstration
 from studio.exceptions import DemonstrationError, InvalidInput
 from studio.sim.scene import Scene, SceneObject
 from studio.sim.world import World
