@@ -276,12 +276,12 @@ def test_configure_keeps_the_demonstrations_of_another_arm(manager: SessionManag
     assert s.configure(arm="left")["scene"]["objects"][0]["position"][1] > 0  # The box follows the arm.
     s.configure(arm="right")
     s.upload_demonstration(synthetic_demo(0.1))
-    left = s.configure(arm="left")  # The right arm's demonstration stays; the left arm has none of its own.
-    assert left["demonstrations"] == [0] and left["teaching"]["mode"] == "none"
-    with pytest.raises(ModelError, match="left arm"):
-        s.train()
-    assert s.configure(arm="right")["teaching"] == {**left["teaching"], "mode": "own", "trained_on": [0],
-        "words": "hoap3 learns from its own 1 demonstration(s)."}  # fmt: skip
+    left = s.configure(arm="left")  # The right arm's demonstration stays, mirrored for the left (3.4.3).
+    assert left["demonstrations"] == [0] and left["teaching"]["mode"] == "imitation"
+    assert s.train(components=1)["teaching"] == "imitation"
+    assert s.model is not None and s.model.arm == "left"
+    right = s.configure(arm="right")["teaching"]
+    assert right["mode"] == "own" and right["trained_on"] == [0]
     assert s.configure(task=None)["scene"]["objects"] == []
 
 

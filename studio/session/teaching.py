@@ -1,9 +1,10 @@
-"""Which demonstrations teach the session's robot: its own, or those of another robot through the
+"""Which demonstrations teach the session's robot: its own, or those of another robot or arm through the
 correspondence map (3.4.1); a demonstration that failed its check is left out unless the learner keeps it.
 
 Every demonstration belongs to the robot and arm that recorded it (``Demonstration.robot``, ``.arm``), so
-switching robot keeps them all: the new robot trains on its own set once it has one, and until then
-reproduces the others' through :func:`studio.arm.imitation.retargeted` (same arm side only).
+switching robot or arm keeps them all: the new arm trains on its own set once it has one, and until then
+imitates the others: the other arm's mirrored about the sagittal plane (:meth:`Demonstration.mirror`,
+3.4.3), another robot's retargeted (:func:`studio.arm.imitation.retargeted`).
 """
 
 from __future__ import annotations
@@ -33,23 +34,24 @@ def training_keys(
     demonstrations: Mapping[int, Demonstration], checks: Mapping[int, Any], robot: str, arm: str
 ) -> tuple[str, list[int]]:
     """``(mode, keys)``: "own" and the usable demonstrations of ``robot``'s ``arm`` if there are any, else
-    "imitation" and those of the same arm of other robots, else "none" and no keys."""
-    kept = {k: d for k, d in sorted(demonstrations.items()) if usable(checks.get(k))}
-    own = [k for k, d in kept.items() if (d.robot, d.arm) == (robot, arm)]
+    "imitation" and the usable ones of other robots and arms, else "none" and no keys."""
+    kept = [k for k in sorted(demonstrations) if usable(checks.get(k))]
+    own = [k for k in kept if (demonstrations[k].robot, demonstrations[k].arm) == (robot, arm)]
     if own:
         return "own", own
-    others = [k for k, d in kept.items() if d.arm == arm]
-    return ("imitation", others) if others else ("none", [])
+    return ("imitation", kept) if kept else ("none", [])
 
 
 def training_set(
     demonstrations: Mapping[int, Demonstration], keys: list[int], robot: str, arm: str
 ) -> list[Demonstration | DemoArrays]:
-    """The demonstrations ``keys`` as ``robot``'s ``arm`` sees them (others' retargeted, 3.4.1)."""
+    """The demonstrations ``keys`` as ``robot``'s ``arm`` sees them: the other arm's mirrored (3.4.3),
+    another robot's retargeted (3.4.1)."""
     the_arm = load_robot(robot).arm(arm)
     out: list[Demonstration | DemoArrays] = []
     for k in keys:
         demo = demonstrations[k]
+        demo = demo if demo.arm == arm else demo.mirror()
         out.append(demo if demo.robot == robot else retargeted(demo, the_arm))
     return out
 
@@ -63,11 +65,12 @@ def teaching_view(
     for k, d in sorted(demonstrations.items()):
         by_robot.setdefault(f"{d.robot}/{d.arm}", []).append(k)
     left_out = [k for k in sorted(demonstrations) if not usable(checks.get(k))]
-    sources = sorted({f"{demonstrations[k].robot}" for k in keys})
+    sources = sorted({f"{demonstrations[k].robot}'s {demonstrations[k].arm} arm" for k in keys})
     words = {
-        "own": f"{robot} learns from its own {len(keys)} demonstration(s).",
-        "imitation": f"{robot} has no demonstrations of its own yet: it imitates the {len(keys)} of "
-        f"{', '.join(sources)} through the correspondence map; one shown on {robot} starts its own set.",
+        "own": f"{robot}'s {arm} arm learns from its own {len(keys)} demonstration(s).",
+        "imitation": f"{robot}'s {arm} arm has no demonstrations of its own yet: it imitates the "
+        f"{len(keys)} of {', '.join(sources)} through the correspondence map; one shown on it starts its "
+        "own set.",
         "none": f"{robot}'s {arm} arm has nothing to learn from yet: show it the task.",
     }[mode]
     return {
