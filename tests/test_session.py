@@ -186,6 +186,24 @@ def test_kinesthetic_recording_follows_targets_and_is_on_disk_when_it_ends(manag
         s.stop_recording()
 
 
+def test_a_kinesthetic_demonstration_is_checked_against_the_task(manager: SessionManager) -> None:
+    s = manager.create()
+    goal = s.goal()  # over the box's opening (4.6)
+    verdicts = []
+    for end in (goal + np.array([-0.06, 0.0, 0.05]), goal):  # short of the box, behind and above; into it
+        s.new_start(seed=len(verdicts))
+        s.start_recording()
+        start = np.array(s.recording_state()["hand"])
+        above = end + np.array([0.0, 0.0, 0.06])
+        for k in range(45):  # over the end point, then down onto it, as a hand drag goes
+            s.set_target((start + (above - start) * min(1.0, (k + 1) / 25) if k < 25 else end).tolist())
+        verdicts.append(s.stop_recording())
+    assert [(v["check"]["reached"], v["used"]) for v in verdicts] == [(False, False), (True, True)]
+    assert verdicts[1]["check"]["smooth"] and verdicts[1]["check"]["duration"] == pytest.approx(2.25)
+    assert s.train(components=1)["demonstrations"] == [1]  # the one that missed is left out
+    assert manager.store.load_meta(s.id)["checks"]["0"]["reached"] is False  # on disk with it
+
+
 def test_upload_reorders_joints_and_computes_the_hand_path(manager: SessionManager) -> None:
     s = manager.create()
     arm = load_robot("hoap3").arm("right")

@@ -8,6 +8,7 @@ from studio.session.session import REPRODUCTION_METHODS
 from studio.sim.robot import load_robot
 from studio.tasks import bucket, chess, dots, stirring, sugar
 from studio.tasks.box import BOX
+from studio.tasks.lessons import LESSONS, bucket_hand_success
 
 ROBOT = "hoap3"
 TASKS = {"chess": chess.CHESS, "sugar": sugar.SUGAR, "stirring": stirring.STIRRING, "dots": dots.DOTS}
@@ -228,3 +229,26 @@ def test_teachers_on_the_other_robots(robot: str, arm: str) -> None:
     assert bucket.success(
         bucket.pair_hand_path(pair), _scene_at_start(pair[arm], bucket.default_scene(robot))
     )
+
+
+def test_lessons_name_every_task_and_judge_one_hand(pairs) -> None:
+    assert set(LESSONS) == {"box", "chess", "sugar", "bucket", "stirring", "dots"}
+    for lesson in LESSONS.values():
+        assert lesson.method in REPRODUCTION_METHODS and lesson.title and lesson.teach
+        assert lesson.check_variant(None) == (lesson.variants[0] if lesson.variants else None)
+    scene = bucket.default_scene(ROBOT, "right")
+    for pair in pairs:  # each hand's half of a two-handed demonstration passes the one-hand test
+        for arm in bucket.ARMS:
+            start = _scene_at_start(pair[arm], scene)
+            assert bucket_hand_success(pair[arm].hand_path, start, False, arm)
+            assert not bucket_hand_success(pair[arm].hand_path, start, True, arm)
+            other = "left" if arm == "right" else "right"
+            assert not bucket_hand_success(pair[arm].hand_path, start, False, other)
+        unpulled = pair["right"].hand_path[: len(pair["right"].hand_path) // 2]
+        assert not bucket_hand_success(unpulled, _scene_at_start(pair["right"], scene), False, "right")
+    with pytest.raises(InvalidInput, match="variant.*A"):
+        LESSONS["stirring"].check_variant("E")
+    with pytest.raises(InvalidInput, match="variant.*no variants"):
+        LESSONS["box"].check_variant("A")
+    assert LESSONS["dots"].scene(ROBOT, "right", "ipsilateral")["dot"].position[1] < 0
+    assert all(o.kind != "obstacle" for o in LESSONS["box"].scene(ROBOT, "right"))
