@@ -70,6 +70,7 @@ class ReproductionRecord(Record):
     goal: list[Number]
     collided_with: list[str]
     entered_forbidden: list[str]
+    played: str = "taught"
 
 
 class TrialRecord(Record):
@@ -95,8 +96,30 @@ class JobRecord(Record):
     best_trial: Count | None
     success: StrictBool
     best_hand_path: list[list[Number]] | None = None
+    best_params: list[Number] | None = None
     created: Number
     finished: Number | None
+
+
+class CheckRecord(Record):
+    """``session.json``'s ``checks[k]``: the verdict on demonstration k (:mod:`studio.session.verdicts`)."""
+
+    reached: StrictBool | None
+    duration: Number
+    speed_peaks: Count
+    smooth: StrictBool
+    keep: StrictBool | None = None
+    words: str
+
+
+class PracticeRecord(Record):
+    """``session.json``'s ``practice``: the job whose best trial plays "ds" in its situation."""
+
+    job: str = Field(pattern=JOB_ID)
+    method: str
+    scene: SceneRecord
+    start: list[Number] | None = None
+    trained: Number | None = None
 
 
 class SessionRecord(Record):
@@ -117,6 +140,11 @@ class SessionRecord(Record):
     model: ModelRecord | None = None
     jobs: list[Annotated[str, Field(pattern=JOB_ID)]] = Field(default_factory=list)
     record_each_drag: StrictBool = True
+    variant: str | None = None
+    method: str = "gamma-ik"
+    checks: dict[str, CheckRecord] = Field(default_factory=dict)
+    deleted_demonstrations: list[Count] = Field(default_factory=list)
+    practice: PracticeRecord | None = None
 
 
 def _problem(error: ValidationError) -> str:
@@ -137,6 +165,8 @@ def check_session_record(meta: Any, name: str) -> dict[str, Any]:
         problems.append("demonstrations: an index is listed twice")
     if record.demonstrations and record.next_demonstration <= max(record.demonstrations):
         problems.append(f"next_demonstration: {record.next_demonstration} is not above every index")
+    if set(record.deleted_demonstrations) & set(record.demonstrations):
+        problems.append("deleted_demonstrations: an index is also listed as kept")
     ids = [r.id for r in record.reproductions]
     if len(set(ids)) != len(ids) or (ids and record.next_reproduction <= max(ids)):
         problems.append("reproductions: ids repeat or next_reproduction is not above them")
