@@ -6,7 +6,7 @@ bad body is refused (422, naming the field) before it reaches a session. Units: 
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StrictBool
 
@@ -155,20 +155,6 @@ class SessionPublic(Public):
     reproductions: int
     jobs: list[JobPublic]
     record_each_drag: bool
-    variant: str | None = None
-    lesson: dict[str, Any] | None = Field(None, description="the task's title and what to teach (GET /tasks)")
-    method: str = Field("gamma-ik", description="Try it's method (the last one used)")
-    alphas: dict[str, Any] = Field(
-        default_factory=dict, description="which methods use the alphas (3.29), which ignore them"
-    )
-    teaching: dict[str, Any] = Field(
-        default_factory=dict, description="own demonstrations or imitation of another robot's, and which"
-    )
-    deleted_demonstrations: list[int] = Field(default_factory=list, description="restorable (undo)")
-    practice: dict[str, Any] | None = Field(None, description="as GET .../practice, without the trials")
-    comparison: dict[str, dict[str, Any]] = Field(
-        default_factory=dict, description="the last reproduction of each method"
-    )
 
 
 # --- demonstrations ------------------------------------------------------------------------------------
@@ -204,12 +190,6 @@ class DemonstrationPublic(Public):
     samples: int
     duration: float
     source: str
-    robot: str | None = None
-    arm: str | None = None
-    check: dict[str, Any] | None = Field(
-        None, description="reached, duration, speed_peaks, smooth, keep, words"
-    )
-    used: bool | None = Field(None, description="whether the next training uses it")
     joint_names: list[str]
     objects: dict[str, dict[str, list[float]]]
     hand_path: list[list[float]]

@@ -3,11 +3,11 @@ alphas, the practice (pydantic v2; the shared bases are :mod:`studio.api.schemas
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Any
 
 from pydantic import Field, StrictBool
 
-from studio.api.schemas import Public, Request, TrialPublic
+from studio.api.schemas import DemonstrationPublic, Public, Request, SessionPublic, TrialPublic
 
 
 class LessonPublic(Public):
@@ -51,4 +51,37 @@ class DemonstrationUpdate(Request):
 class ModelUpdate(Request):
     alphas: Annotated[list[Annotated[float, Field(ge=0.0, le=1.0)]], Field(min_length=3, max_length=3)] = (
         Field(description="alpha_1..3 (joints, hand, objects) of (3.29); normalised to sum 1")
+    )
+
+
+class DemonstrationCheck(Public):
+    reached: bool | None = Field(description="the task's success test on it; null for a free task")
+    duration: float = Field(description="[s]")
+    speed_peaks: int = Field(description="peaks of the hand speed (a smooth stroke has one)")
+    smooth: bool
+    keep: bool | None = Field(description="the learner's choice; null: as reached says")
+    words: str
+
+
+class CheckedDemonstrationPublic(DemonstrationPublic):
+    robot: str | None = Field(None, description="the robot that recorded it")
+    arm: str | None = None
+    check: DemonstrationCheck | None = None
+    used: bool | None = Field(None, description="whether the next training uses it")
+
+
+class TeachingSessionPublic(SessionPublic):
+    variant: str | None = None
+    lesson: LessonPublic | None = None
+    method: str = Field("gamma-ik", description="Try it's method (the last one used)")
+    alphas: dict[str, Any] = Field(
+        default_factory=dict, description="which methods use the alphas (3.29), which ignore them"
+    )
+    teaching: dict[str, Any] = Field(
+        default_factory=dict, description="own demonstrations or imitation of another robot's, and which"
+    )
+    deleted_demonstrations: list[int] = Field(default_factory=list, description="restorable (undo)")
+    practice: PracticePublic | None = None
+    comparison: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="the last reproduction of each method"
     )

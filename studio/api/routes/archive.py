@@ -6,7 +6,7 @@ from fastapi import APIRouter, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from studio.api.deps import ManagerDep, SessionDep
-from studio.api.schemas import SessionPublic
+from studio.api.teaching_schemas import TeachingSessionPublic
 
 router = APIRouter(prefix="/sessions", tags=["archive"])
 _ZIP = {200: {"content": {"application/zip": {}}, "description": "a single-file session archive"}}
@@ -15,7 +15,7 @@ _RRD = {200: {"content": {"application/octet-stream": {}}, "description": "a Rer
 
 @router.post(
     "/import",
-    response_model=SessionPublic,
+    response_model=TeachingSessionPublic,
     status_code=201,
     openapi_extra={
         "requestBody": {

@@ -5,8 +5,7 @@ from typing import Any
 from fastapi import APIRouter
 
 from studio.api.deps import SessionDep
-from studio.api.schemas import SessionPublic
-from studio.api.teaching_schemas import PracticeDetails
+from studio.api.teaching_schemas import PracticeDetails, TeachingSessionPublic
 
 router = APIRouter(prefix="/sessions/{session_id}/practice", tags=["relearning"])
 
@@ -17,7 +16,7 @@ def read_practice(session: SessionDep) -> dict[str, Any]:
     return session.practice_details()
 
 
-@router.delete("", response_model=SessionPublic)
+@router.delete("", response_model=TeachingSessionPublic)
 def forget_practice(session: SessionDep) -> dict[str, Any]:
     """Back to the taught model: "ds" no longer plays the practice (its job and trials stay)."""
     return session.forget_practice()

@@ -5,7 +5,8 @@ from typing import Any
 from fastapi import APIRouter
 
 from studio.api.deps import SessionDep
-from studio.api.schemas import DemonstrationPublic, RecordingPublic, TargetIn
+from studio.api.schemas import RecordingPublic, TargetIn
+from studio.api.teaching_schemas import CheckedDemonstrationPublic
 
 router = APIRouter(prefix="/sessions/{session_id}/recording", tags=["recording"])
 
@@ -28,7 +29,7 @@ def set_target(body: TargetIn, session: SessionDep) -> dict[str, Any]:
     return session.set_target(body.position, body.dt)
 
 
-@router.post("/stop", response_model=DemonstrationPublic, status_code=201)
+@router.post("/stop", response_model=CheckedDemonstrationPublic, status_code=201)
 def stop_recording(session: SessionDep) -> dict[str, Any]:
     """End the recording and store the demonstration (409 if none is running)."""
     return session.stop_recording()

@@ -5,30 +5,31 @@ from typing import Any
 from fastapi import APIRouter, Response
 
 from studio.api.deps import ManagerDep, SessionDep
-from studio.api.schemas import SessionCreate, SessionPublic, SessionUpdate
+from studio.api.schemas import SessionCreate, SessionUpdate
+from studio.api.teaching_schemas import TeachingSessionPublic
 
 router = APIRouter(prefix="/sessions", tags=["sessions"])
 
 
-@router.post("", response_model=SessionPublic, status_code=201)
+@router.post("", response_model=TeachingSessionPublic, status_code=201)
 def create_session(body: SessionCreate, manager: ManagerDep) -> dict[str, Any]:
     """A new session for a robot, an arm and a task (the box task puts a box on the table)."""
     return manager.create(body.robot, body.arm, body.task).summary()
 
 
-@router.get("", response_model=list[SessionPublic])
+@router.get("", response_model=list[TeachingSessionPublic])
 def list_sessions(manager: ManagerDep) -> list[dict[str, Any]]:
     """Every session, oldest first."""
     return manager.list()
 
 
-@router.get("/{session_id}", response_model=SessionPublic)
+@router.get("/{session_id}", response_model=TeachingSessionPublic)
 def read_session(session: SessionDep) -> dict[str, Any]:
     """The session's robot, scene, demonstrations, model and jobs."""
     return session.summary()
 
 
-@router.patch("/{session_id}", response_model=SessionPublic)
+@router.patch("/{session_id}", response_model=TeachingSessionPublic)
 def update_session(body: SessionUpdate, session: SessionDep) -> dict[str, Any]:
     """Choose another robot or arm (the demonstrations stay; ``teaching`` says whether the robot learns
     from its own or imitates another's), task ("none" for a free task) or variant, and whether each drag
