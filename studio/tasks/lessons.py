@@ -44,6 +44,9 @@ class Lesson:
         Name of the task's variant argument ("location", "reach"), None for a task without variants.
     variants : tuple of str
         The variants, the first being the default.
+    scene_of : callable, optional
+        ``scene_of(robot, arm, **{option: variant}) -> Scene``, the session's table when it is not the
+        task's ``default_scene`` (the box without its obstacle; the dots where the arm reaches them).
     """
 
     task: str
