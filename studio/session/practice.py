@@ -9,6 +9,7 @@ practice. :func:`practice_view` says which model plays, in words.
 
 from __future__ import annotations
 
+import threading
 from collections import deque
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -157,8 +158,8 @@ def replay(problem: Any, params: np.ndarray) -> PractisedReproduction:
 
 
 def trial_paths_file(job_id: str) -> str:
-    """Where a job's last trials' hand paths are kept: ``runs/<job>-trials.npz``."""
-    return f"runs/{job_id}-trials.npz"
+    """Where a job's last trials' hand paths are kept: ``runs/<job>-paths.npz``."""
+    return f"runs/{job_id}-paths.npz"
 
 
 class TrialPaths:
@@ -167,23 +168,31 @@ class TrialPaths:
 
     def __init__(self, store: Store, session_id: str, forward: Callable[[str, dict, Mapping], None]) -> None:
         self.store, self.session_id, self._forward = store, session_id, forward
-        self.recent: deque[tuple[int, np.ndarray]] = deque(maxlen=TRIAL_PATHS)
+        self._recent: deque[tuple[int, np.ndarray]] = deque(maxlen=TRIAL_PATHS)
+        self._lock = threading.Lock()  # the job's worker appends while a command reads
 
     def emit(self, kind: str, data: dict[str, Any], arrays: Mapping[str, np.ndarray]) -> None:
+        """Keep a trial's path, write the kept ones when the job ends, then pass the event on."""
         if kind == "trial" and "hand_path" in arrays:
-            self.recent.append((int(data["index"]), np.asarray(arrays["hand_path"], float)))
+            with self._lock:
+                self._recent.append((int(data["index"]), np.asarray(arrays["hand_path"], float)))
         elif kind == "job_done":
+            recent = self._kept()
             self.store.save_array_bundle(
                 self.session_id,
                 trial_paths_file(str(data["id"])),
-                {f"trial_{i}": path for i, path in self.recent},
-                {"indices": [i for i, _ in self.recent]},
+                {f"trial_{i}": path for i, path in recent},
+                {"indices": [i for i, _ in recent]},
             )
         self._forward(kind, data, arrays)
 
+    def _kept(self) -> list[tuple[int, np.ndarray]]:
+        with self._lock:
+            return list(self._recent)
+
     def views(self) -> list[dict[str, Any]]:
         """``[{"index", "hand_path"}]`` of the kept trials, oldest first."""
-        return [{"index": i, "hand_path": path.tolist()} for i, path in self.recent]
+        return [{"index": i, "hand_path": path.tolist()} for i, path in self._kept()]
 
 
 def stored_trial_paths(store: Store, session_id: str, job_id: str) -> list[dict[str, Any]]:
