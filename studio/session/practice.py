@@ -135,9 +135,11 @@ class PractisedReproduction:
     gamma: float | None = None
 
 
-def replay(problem: Any, params: np.ndarray) -> PractisedReproduction:
+def replay(problem: Any, params: np.ndarray | None) -> PractisedReproduction:
     """Roll ``problem`` (a :class:`~studio.arm.rollout.ArmReachingProblem`) out with ``params`` once,
     noise-free, as a reproduction."""
+    if params is None:
+        raise ModelError("reproduce: the practice has no successful best trial to play")
     rollout = problem.rollout(np.asarray(params, float), np.random.default_rng(0))
     joints = (rollout.info or {}).get("joint_angles")
     setup = getattr(problem, "setup", None)

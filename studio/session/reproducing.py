@@ -84,12 +84,11 @@ class ReproductionCommands(SessionState):
                     imitator, demonstrator, self.demonstrations, self.scene, self.model, self.model_info or {}
                 )
             played = TAUGHT
-            params = best_parameters(self.practice, self.jobs) if imitator is None else None
-            if method == PRACTISED_METHOD and params is not None and self.practice is not None:
+            if imitator is None and method == PRACTISED_METHOD:
                 played = playing(self.practice, self.jobs, situation(self.scene, q0, self.model_info))
             if played != TAUGHT:  # the practice's best trial, replayed on its own problem
                 problem = self.rollout.relearning_problem(**self._rollout_inputs(), start=q0, seed=0)
-                result = replay(problem, params)
+                result = replay(problem, best_parameters(self.practice, self.jobs))
             elif method in SIM_METHODS:
                 result = self.rollout.reproduce_ds(**self._rollout_inputs(), method=method, start=q0, seed=0)
             else:
