@@ -140,9 +140,12 @@ def test_switching_robot_keeps_the_demonstrations_and_replaces_the_scene(api: Ap
     assert teaching["mode"] == "own" and teaching["trained_on"] == [3, 4]
     back = ok(api("PATCH", url(sid), json={"robot": "hoap3"}))
     assert back["teaching"]["trained_on"] == [0, 1, 2] and back["demonstrations"] == [0, 1, 2, 3, 4]
+    ok(api("PUT", url(sid, "/scene"), json={"objects": [*back["scene"]["objects"], OBSTACLE]}))
     left = ok(api("PATCH", url(sid), json={"arm": "left"}))  # every right-arm demonstration, mirrored
     assert left["teaching"]["mode"] == "imitation" and left["teaching"]["trained_on"] == [0, 1, 2, 3, 4]
-    assert left["scene"]["objects"][0]["position"][1] > 0  # the box is in front of the left hand
+    sides = {o["name"]: o["position"][1] for o in left["scene"]["objects"]}
+    assert sides == pytest.approx({"box": 0.1, "wall": 0.2})  # the table mirrored with the arm
+    assert left["left_out_objects"] == []
 
 
 def test_practice_is_kept_for_its_situation_and_across_a_reload(tmp_path: Path) -> None:

@@ -85,3 +85,6 @@ class TeachingSessionPublic(SessionPublic):
     comparison: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="the last reproduction of each method"
     )
+    left_out_objects: list[dict[str, str]] = Field(
+        default_factory=list, description="after a robot change: the learner's objects that did not fit"
+    )

@@ -7,9 +7,12 @@ One group of :class:`~studio.session.session.Session`'s commands, on the shared 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
-from studio.exceptions import InvalidInput
+import numpy as np
+
+from studio.exceptions import InvalidInput, SceneError
 from studio.session.checks import check_choice
 from studio.session.data import (
     task_scene,
@@ -17,9 +20,24 @@ from studio.session.data import (
 from studio.session.practice import same_scene
 from studio.session.state import TASKS, SessionState
 from studio.sim.robot import ROBOTS, load_robot
-from studio.sim.scene import Scene, SceneObject, place
+from studio.sim.scene import Scene, SceneObject, place, place_object
 from studio.sim.world import World
 from studio.tasks.lessons import get_lesson
+
+
+def replaced(
+    objects: Sequence[SceneObject], robot: str, *, mirrored: bool
+) -> tuple[list[SceneObject], list[dict[str, str]]]:
+    """The learner's ``objects`` on ``robot``'s table (mirrored about y = 0 when the arm changes side, as its
+    demonstrations are), and ``[{"name", "reason"}]`` of those that do not fit there, left out."""
+    the_robot, placed, left_out = load_robot(robot), [], []
+    for o in objects:
+        position = o.position * np.array([1.0, -1.0, 1.0]) if mirrored else o.position
+        try:
+            placed.append(place_object(replace(o, position=position), the_robot))
+        except SceneError as error:
+            left_out.append({"name": o.name, "reason": str(error)})
+    return placed, left_out
 
 
 class SetupCommands(SessionState):
@@ -38,7 +56,8 @@ class SetupCommands(SessionState):
         Every demonstration stays, belonging to the robot and arm that recorded it: the new robot learns
         from its own once it has some, and until then imitates the others through the correspondence map
         (the answer's ``teaching`` says which). The task's objects are put where the new arm reaches them
-        and the learner's own objects are re-placed on the new robot's table; a practice is forgotten.
+        and the learner's own objects are re-placed on the new robot's table (mirrored for the other arm;
+        ``left_out_objects`` names those that do not fit there); a practice is forgotten.
         """
         with self._lock:
             self._idle("changing the robot")
@@ -55,14 +74,14 @@ class SetupCommands(SessionState):
             variant = None if task is None else get_lesson(task).check_variant(variant)
             old = (self.robot, self.arm, self.task, self.variant)
             # A new task, variant, robot or arm brings the task's objects where the arm reaches them; the
-            # learner's own objects stay, set on the new robot's table.
-            scene = self.scene
+            # learner's own objects stay (mirrored with the arm), set on the new robot's table.
+            scene, left_out = place(self.scene, load_robot(robot)), []
             if (robot, arm, task, variant) != old:
                 ours = task_scene(task, robot, arm, variant)
                 theirs = task_scene(self.task, self.robot, self.arm, self.variant).names
-                kept = tuple(o for o in self.scene if o.name not in theirs and o.name not in ours)
+                kept = [o for o in self.scene if o.name not in theirs and o.name not in ours]
+                kept, left_out = replaced(kept, robot, mirrored=arm != self.arm)
                 scene = Scene((*ours, *kept))
-            scene = place(scene, load_robot(robot))
             world = World(robot, arm, scene)
             self.robot, self.arm, self.task, self.scene, self._world = robot, arm, task, world.scene, world
             self.variant = variant
@@ -71,7 +90,7 @@ class SetupCommands(SessionState):
             self._save()
             self._emit("session_configured", {"robot": robot, "arm": arm, "task": task, "variant": variant})
             self._emit("scene_changed", self.scene_view())
-            return self.summary()
+            return {**self.summary(), "left_out_objects": left_out}
 
     def set_record_each_drag(self, on: bool) -> dict[str, Any]:
         """Whether a drag of the hand in the studio records a demonstration (grab starts it, letting go
