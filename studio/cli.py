@@ -39,7 +39,7 @@ def _robots(args: argparse.Namespace) -> int:
 
 def _teach(args: argparse.Namespace) -> int:
     """Record demonstrations of a task with its scripted teacher; write ``<task>_<i>.npz`` + ``.json``."""
-    from studio.demos.demonstration import save_demonstration
+    from studio.demos.files import save_demonstration
     from studio.tasks import get_task
 
     task = get_task(args.task)

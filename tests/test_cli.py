@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from studio.cli import EXIT_CLOSED_PIPE, EXIT_INPUT, main
-from studio.demos.demonstration import load_demonstration
+from studio.demos.files import load_demonstration
 from studio.lab.experiments import EXPERIMENTS
 from studio.tasks import TASKS
 
