@@ -25,9 +25,10 @@ Seed = Annotated[int, Field(ge=0, le=2**31 - 1)]
 
 
 class Request(BaseModel):
-    """Base of every request body: unknown fields and NaN/infinity are refused."""
+    """Base of every request body: unknown fields, NaN/infinity and values of another JSON type (`true` for
+    1, `"200"` for 200; an integer is still a number) are refused."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
 class Public(BaseModel):
@@ -155,6 +156,14 @@ class SessionPublic(Public):
     reproductions: int
     jobs: list[JobPublic]
     record_each_drag: bool
+    damaged: str | None = Field(
+        None, description="why the session cannot be read (it can only be deleted); null when it is whole"
+    )
+    owner_key: str | None = Field(
+        None,
+        description="only in the answer that created the session: the key that commands it (X-Owner-Key) "
+        "when the studio has a token; keep it",
+    )
 
 
 # --- demonstrations ------------------------------------------------------------------------------------

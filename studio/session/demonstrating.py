@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from studio.demos.demonstration import Demonstration
+from studio.demos.demonstration import MIN_SAMPLES, Demonstration
 from studio.exceptions import Conflict, InvalidInput, NotFound
 from studio.session.checks import check_integer
 from studio.session.data import (
@@ -22,13 +22,17 @@ from studio.session.files import (
     save_demonstration,
 )
 from studio.session.state import DRAG_STEP, TASKS, SessionState
-from studio.session.teaching import training_keys
+from studio.session.teaching import owners_of, training_keys
 from studio.session.verdicts import check_demonstration
 from studio.sim.robot import load_robot
+from studio.sim.world import RECORD_EVERY, TIMESTEP
 from studio.tasks.lessons import get_lesson
 
 MAX_DELETED = 20
 """Deleted demonstrations kept for an undo (the oldest files are removed beyond)."""
+
+SAMPLE_PERIOD = RECORD_EVERY * TIMESTEP
+"""Time between two samples of a kinesthetic recording [s] (100 Hz)."""
 
 
 class DemonstrationCommands(SessionState):
@@ -54,7 +58,7 @@ class DemonstrationCommands(SessionState):
 
     def _view(self, k: int, arrays: bool) -> dict[str, Any]:
         """Demonstration ``k`` with its check and whether the next training uses it."""
-        _, keys = training_keys(self.demonstrations, self.checks, self.robot, self.arm)
+        _, keys = training_keys(owners_of(self.demonstrations), self.checks, self.robot, self.arm)
         view = describe_demonstration(k, self.demonstrations[k], arrays=arrays)
         return {**view, "check": self.checks.get(k), "used": k in keys}
 
@@ -130,6 +134,13 @@ class DemonstrationCommands(SessionState):
         with self._lock:
             if not self._recording:
                 raise Conflict("recording: no demonstration is being recorded; start one first")
+            elapsed, shortest = self.world().time - self._recording_since, (MIN_SAMPLES - 0.5) * SAMPLE_PERIOD
+            if elapsed < shortest:  # refused before the world stops sampling: the recording goes on
+                raise InvalidInput(
+                    f"recording: {elapsed:.3f} s recorded, at least {shortest:.3f} s ({MIN_SAMPLES} samples) "
+                    "needed; move the hand on and stop again",
+                    field="recording",
+                )
             self._recording = False
             demo = self.world().stop_recording(meta={"source": "kinesthetic"})
             return self._add_demonstration(demo)

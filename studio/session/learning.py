@@ -28,7 +28,7 @@ from studio.session.files import (
     save_models,
 )
 from studio.session.state import SessionState
-from studio.session.teaching import training_keys, training_set
+from studio.session.teaching import owners_of, training_keys, training_set
 
 
 def reweighted(model: TaskModel, alphas: Sequence[float]) -> TaskModel:
@@ -63,7 +63,7 @@ class LearningCommands(SessionState):
                 raise ModelError("train: record at least one demonstration first")
             check_components(components)
             weights = check_alphas(alphas)
-            mode, keys = training_keys(self.demonstrations, self.checks, self.robot, self.arm)
+            mode, keys = training_keys(owners_of(self.demonstrations), self.checks, self.robot, self.arm)
             if not keys:
                 raise ModelError(
                     f"train: no demonstration of the {self.arm} arm to learn from (those that missed the "
@@ -89,7 +89,7 @@ class LearningCommands(SessionState):
 
     def set_alphas(self, alphas: Sequence[float]) -> dict[str, Any]:
         """Re-weight the trained model's frames by alpha_1..3 (3.29) without refitting a GMM: the methods
-        :data:`~studio.session.state.ALPHA_METHODS` reproduce with the new weights at once."""
+        :data:`~studio.session.teaching_summary.ALPHA_METHODS` reproduce with the new weights at once."""
         with self._lock:
             if self.model is None or self.model_info is None:
                 raise ModelError("alphas: train a model first (Teach in the studio, POST .../model)")

@@ -64,37 +64,42 @@ def job_state(jobs: SessionJobs, job_id: str) -> dict[str, Any] | None:
     return jobs.past.get(job_id)
 
 
-def best_parameters(practice: Mapping[str, Any] | None, jobs: SessionJobs) -> np.ndarray | None:
+StateOf = Callable[[str], Mapping[str, Any] | None]
+"""``state_of(job_id)``: a job's full state (with its best parameters), None if unknown."""
+
+
+def best_parameters(practice: Mapping[str, Any] | None, state_of: StateOf) -> np.ndarray | None:
     """The parameters of the practice's best trial once its job has ended with success, else None."""
     if practice is None:
         return None
-    state = job_state(jobs, practice["job"])
+    state = state_of(practice["job"])
     if state is None or state.get("status") == "running" or not state.get("success"):
         return None
     params = state.get("best_params")
     return None if params is None else np.asarray(params, float)
 
 
-def playing(practice: Mapping[str, Any] | None, jobs: SessionJobs, now: Mapping[str, Any]) -> str:
+def playing(practice: Mapping[str, Any] | None, state_of: StateOf, now: Mapping[str, Any]) -> str:
     """Which model the "ds" reproduction plays in situation ``now``: "practised: <method>, job <id>" or
     "taught"."""
-    if practice is None or best_parameters(practice, jobs) is None or not holds(practice, now):
+    if practice is None or best_parameters(practice, state_of) is None or not holds(practice, now):
         return TAUGHT
     return f"practised: {practice['method']}, job {practice['job']}"
 
 
 def practice_view(
-    practice: Mapping[str, Any] | None, jobs: SessionJobs, scene: Scene, model_info: Mapping[str, Any] | None
+    practice: Mapping[str, Any] | None,
+    state_of: StateOf,
+    scene: Mapping[str, Any],
+    model_info: Mapping[str, Any] | None,
 ) -> dict[str, Any] | None:
     """The practice for the summary: its job, method, start, whether it succeeded and what plays "ds" from
-    its start now (None without a practice)."""
+    its start in ``scene`` (``Scene.to_dict()``) now (None without a practice)."""
     if practice is None:
         return None
-    state = job_state(jobs, practice["job"]) or {}
-    now = situation(
-        scene, None if practice.get("start") is None else np.asarray(practice["start"]), model_info
-    )
-    plays = playing(practice, jobs, now)
+    state = state_of(practice["job"]) or {}
+    now = {"scene": scene, "start": practice.get("start"), "trained": (model_info or {}).get("trained")}
+    plays = playing(practice, state_of, now)
     return {
         "job": practice["job"],
         "method": practice["method"],

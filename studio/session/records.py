@@ -104,6 +104,8 @@ class JobRecord(Record):
 class CheckRecord(Record):
     """``session.json``'s ``checks[k]``: the verdict on demonstration k (:mod:`studio.session.verdicts`)."""
 
+    robot: str | None = None
+    arm: Literal["left", "right"] | None = None
     reached: StrictBool | None
     duration: Number
     speed_peaks: Count
@@ -145,6 +147,7 @@ class SessionRecord(Record):
     checks: dict[str, CheckRecord] = Field(default_factory=dict)
     deleted_demonstrations: list[Count] = Field(default_factory=list)
     practice: PracticeRecord | None = None
+    owner: Annotated[str, Field(pattern=r"^[0-9a-f]{32}$")] | None = None
 
 
 def _problem(error: ValidationError) -> str:

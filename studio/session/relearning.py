@@ -16,7 +16,7 @@ from studio.exceptions import InvalidInput, ModelError, NotFound
 from studio.learn.improve.base import STOPS
 from studio.session.checks import check_choice, check_integer, start_angles
 from studio.session.jobs import trial_hand_path
-from studio.session.practice import TrialPaths, job_state, practice_view, situation, stored_trial_paths
+from studio.session.practice import TrialPaths, practice_view, situation, stored_trial_paths
 from studio.session.state import MAX_BUDGET, RELEARNING_METHODS, SessionState
 from studio.sim.robot import load_robot
 
@@ -97,11 +97,11 @@ class RelearningCommands(SessionState):
         """The practice (:func:`~studio.session.practice.practice_view`) with its job's trials and the best
         trial's hand path (T, 3) [m], what the studio redraws after a reload; :class:`NotFound` without."""
         with self._lock:
-            view = practice_view(self.practice, self.jobs, self.scene, self.model_info)
+            view = practice_view(self.practice, self._job_state, self.scene.to_dict(), self.model_info)
             if view is None or self.practice is None:
                 raise NotFound(f"session {self.id} has no practice: start a relearning job first")
             job_id = self.practice["job"]
-            state = job_state(self.jobs, job_id) or {}
+            state = self._job_state(job_id) or {}
             running = self._trial_paths.get(job_id)
             paths = running.views() if running else stored_trial_paths(self.store, self.id, job_id)
             return {

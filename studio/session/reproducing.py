@@ -85,10 +85,10 @@ class ReproductionCommands(SessionState):
                 )
             played = TAUGHT
             if imitator is None and method == PRACTISED_METHOD:
-                played = playing(self.practice, self.jobs, situation(self.scene, q0, self.model_info))
+                played = playing(self.practice, self._job_state, situation(self.scene, q0, self.model_info))
             if played != TAUGHT:  # the practice's best trial, replayed on its own problem
                 problem = self.rollout.relearning_problem(**self._rollout_inputs(), start=q0, seed=0)
-                result = replay(problem, best_parameters(self.practice, self.jobs))
+                result = replay(problem, best_parameters(self.practice, self._job_state))
             elif method in SIM_METHODS:
                 result = self.rollout.reproduce_ds(**self._rollout_inputs(), method=method, start=q0, seed=0)
             else:

@@ -34,9 +34,9 @@ from studio.session.files import (
 )
 from studio.session.job import Event, EventBus, RolloutAdapter, record_event
 from studio.session.jobs import SessionJobs
-from studio.session.practice import TrialPaths, comparison, practice_view
+from studio.session.practice import TrialPaths, job_state
 from studio.session.records import check_session_record
-from studio.session.teaching import teaching_view
+from studio.session.teaching_summary import DEFAULT_METHOD, teaching_fields
 from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.scene import Scene, place
 from studio.sim.world import World
@@ -52,11 +52,6 @@ SIM_METHODS = ("ds", "potential-field", "learned-ds")
 IMITATOR_METHODS = ("gamma-ik", "constraint-ik")
 """Methods that reproduce on an imitator robot other than the demonstrator (chapter 3, 3.4.1)."""
 RELEARNING_METHODS = ("nac", "taguchi", "cmaes")
-DEFAULT_METHOD = "gamma-ik"
-"""Try it's method until the learner picks another: it weighs the frames by the alphas (3.29)."""
-ALPHA_METHODS = ("gamma-ik", "constraint-ik")
-"""Methods whose cost weighs the frames by alpha_1..3 (3.29), so ``set_alphas`` changes what they do; "ds"
-and "learned-ds" follow the speed profile and the goal frame only, "potential-field" its own weights (5.1)."""
 MAX_REPRODUCTIONS = 50
 """Reproductions kept per session (the oldest are removed)."""
 JOB_WORKER_EVENTS = ("trial", "job_done")
@@ -90,6 +85,7 @@ class SessionState:
             self._next_reproduction = int(meta.get("next_reproduction", 0))
             self.reproductions: list[dict[str, Any]] = list(meta.get("reproductions", []))
             self.model_info: dict[str, Any] | None = meta.get("model")
+            self.owner: str | None = meta.get("owner")
             self.record_each_drag = meta.get("record_each_drag", True)
             variant = meta.get("variant")
             self.variant: str | None = (
@@ -140,7 +136,12 @@ class SessionState:
             "checks": {str(k): v for k, v in sorted(self.checks.items())},
             "deleted_demonstrations": sorted(self.deleted),
             "practice": self.practice,
+            "owner": self.owner,
         }
+
+    def _job_state(self, job_id: str) -> dict[str, Any] | None:
+        """Job ``job_id``'s full state, with its best parameters (None if unknown)."""
+        return job_state(self.jobs, job_id)
 
     def _save(self) -> None:
         self.store.save_meta(self.id, self._meta())
@@ -194,18 +195,8 @@ class SessionState:
                 "model": self.model_info,
                 "reproductions": len(self.reproductions),
                 "record_each_drag": self.record_each_drag,
-                "variant": self.variant,
-                "lesson": None if self.task is None else get_lesson(self.task).view(),
-                "method": self.method,
-                "alphas": {
-                    "used_by": list(ALPHA_METHODS),
-                    "ignored_by": [m for m in REPRODUCTION_METHODS if m not in ALPHA_METHODS],
-                    "default_method": DEFAULT_METHOD,
-                },
-                "teaching": teaching_view(self.demonstrations, self.checks, self.robot, self.arm),
-                "deleted_demonstrations": sorted(self.deleted),
-                "practice": practice_view(self.practice, self.jobs, self.scene, self.model_info),
-                "comparison": comparison(self.reproductions),
+                **teaching_fields(self._meta(), self._job_state),
+                "owner": self.owner,
             }
 
     def scene_view(self) -> dict[str, Any]:

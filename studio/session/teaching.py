@@ -30,13 +30,19 @@ def usable(check: Mapping[str, Any] | None) -> bool:
     return bool(check.get("reached") is not False) if keep is None else bool(keep)
 
 
+def owners_of(demonstrations: Mapping[int, Demonstration]) -> dict[int, tuple[str, str]]:
+    """The robot and arm that recorded each demonstration."""
+    return {k: (d.robot, d.arm) for k, d in demonstrations.items()}
+
+
 def training_keys(
-    demonstrations: Mapping[int, Demonstration], checks: Mapping[int, Any], robot: str, arm: str
+    owners: Mapping[int, tuple[str, str]], checks: Mapping[int, Any], robot: str, arm: str
 ) -> tuple[str, list[int]]:
-    """``(mode, keys)``: "own" and the usable demonstrations of ``robot``'s ``arm`` if there are any, else
-    "imitation" and the usable ones of other robots and arms, else "none" and no keys."""
-    kept = [k for k in sorted(demonstrations) if usable(checks.get(k))]
-    own = [k for k in kept if (demonstrations[k].robot, demonstrations[k].arm) == (robot, arm)]
+    """``(mode, keys)`` for demonstrations recorded by ``owners[k] = (robot, arm)``: "own" and the usable
+    ones of ``robot``'s ``arm`` if there are any, else "imitation" and the usable ones of other robots and
+    arms, else "none" and no keys."""
+    kept = [k for k in sorted(owners) if usable(checks.get(k))]
+    own = [k for k in kept if owners[k] == (robot, arm)]
     if own:
         return "own", own
     return ("imitation", kept) if kept else ("none", [])
@@ -57,15 +63,15 @@ def training_set(
 
 
 def teaching_view(
-    demonstrations: Mapping[int, Demonstration], checks: Mapping[int, Any], robot: str, arm: str
+    owners: Mapping[int, tuple[str, str]], checks: Mapping[int, Any], robot: str, arm: str
 ) -> dict[str, Any]:
     """Which demonstrations the next training uses, whose they are, and which are left out, in words."""
-    mode, keys = training_keys(demonstrations, checks, robot, arm)
+    mode, keys = training_keys(owners, checks, robot, arm)
     by_robot: dict[str, list[int]] = {}
-    for k, d in sorted(demonstrations.items()):
-        by_robot.setdefault(f"{d.robot}/{d.arm}", []).append(k)
-    left_out = [k for k in sorted(demonstrations) if not usable(checks.get(k))]
-    sources = sorted({f"{demonstrations[k].robot}'s {demonstrations[k].arm} arm" for k in keys})
+    for k in sorted(owners):
+        by_robot.setdefault("/".join(owners[k]), []).append(k)
+    left_out = [k for k in sorted(owners) if not usable(checks.get(k))]
+    sources = sorted({f"{owners[k][0]}'s {owners[k][1]} arm" for k in keys})
     words = {
         "own": f"{robot}'s {arm} arm learns from its own {len(keys)} demonstration(s).",
         "imitation": f"{robot}'s {arm} arm has no demonstrations of its own yet: it imitates the "
@@ -73,10 +79,4 @@ def teaching_view(
         "own set.",
         "none": f"{robot}'s {arm} arm has nothing to learn from yet: show it the task.",
     }[mode]
-    return {
-        "mode": mode,
-        "trained_on": keys,
-        "left_out": left_out,
-        "by_robot": by_robot,
-        "words": words,
-    }
+    return {"mode": mode, "trained_on": keys, "left_out": left_out, "by_robot": by_robot, "words": words}

@@ -48,9 +48,9 @@ def speed_peaks(demo: Demonstration) -> int:
 
 
 def check_demonstration(demo: Demonstration, task: str | None, scene: Scene) -> dict[str, Any]:
-    """The verdict on ``demo``: ``reached`` (the task's success test on its hand path, in ``scene`` with the
-    recorded object positions; None for a free task), ``duration`` [s], ``speed_peaks``, ``smooth``,
-    ``keep`` (None: follow ``reached``) and ``words``."""
+    """The verdict on ``demo``: who recorded it (``robot``, ``arm``), ``reached`` (the task's success
+    test on its hand path, in ``scene`` with the recorded object positions; None for a free task),
+    ``duration`` [s], ``speed_peaks``, ``smooth``, ``keep`` (None: follow ``reached``) and ``words``."""
     peaks = speed_peaks(demo)
     reached: bool | None = None
     if task is not None:
@@ -64,6 +64,8 @@ def check_demonstration(demo: Demonstration, task: str | None, scene: Scene) -> 
         False: "It did not reach the goal: it is left out of training unless you keep it.",
     }[reached]
     return {
+        "robot": demo.robot,
+        "arm": demo.arm,
         "reached": reached,
         "duration": demo.duration,
         "speed_peaks": peaks,
