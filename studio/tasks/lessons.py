@@ -39,7 +39,8 @@ class Lesson:
     method : str
         The reproduction method that succeeds on this task in a session (Try it's default).
     components : int or "auto"
-        K of each frame's GMM that suits the task ("auto": by BIC; a circle needs many Gaussians).
+        K of each frame's GMM that suits the task ("auto": by BIC; a circle, or a reach that must end
+        within 2 cm, needs more Gaussians than BIC picks from three demonstrations).
     option : str or None
         Name of the task's variant argument ("location", "reach"), None for a task without variants.
     variants : tuple of str
@@ -135,6 +136,7 @@ LESSONS: Mapping[str, Lesson] = MappingProxyType(
             "Take the chess piece from above",
             "Bring the hand over the piece and down onto it, never through the red zones beside it.",
             "gamma-ik",
+            components=5,  # BIC's 2-3 round the descent off: the hand ends 2.2 cm from the grasp point
         ),
         "sugar": Lesson(
             "sugar",
@@ -162,6 +164,7 @@ LESSONS: Mapping[str, Lesson] = MappingProxyType(
             "Touch the dot",
             "Reach for the dot on the table and touch it, across the body or on the hand's own side.",
             "gamma-ik",
+            components=5,  # with BIC's 3 the reach across grazes the table on the way
             option="reach",
             variants=dots.REACHES,
             scene_of=dots.demonstration_scene,
