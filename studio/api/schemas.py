@@ -53,16 +53,26 @@ class RobotPublic(Public):
     table_bounds: list[list[float]]
 
 
+TaskName = Literal["box", "chess", "sugar", "bucket", "stirring", "dots"]
+
+
 class SessionCreate(Request):
     robot: Literal["hoap3", "hoap2", "robota2"] = "hoap3"
     arm: Literal["left", "right"] = "right"
-    task: Literal["box"] | None = "box"
+    task: TaskName | None = "box"
 
 
 class SessionUpdate(Request):
-    robot: Literal["hoap3", "hoap2", "robota2"] | None = None
+    robot: Literal["hoap3", "hoap2", "robota2"] | None = Field(
+        None, description="another robot: every demonstration stays, with the robot that made it"
+    )
     arm: Literal["left", "right"] | None = None
-    task: Literal["box", "none"] | None = Field(None, description='"none" for a free task, null to keep it')
+    task: TaskName | Literal["none"] | None = Field(
+        None, description='"none" for a free task, null to keep it'
+    )
+    variant: str | None = Field(
+        None, pattern=NAME, description="the task's variant (stirring: A-D; dots: contralateral, ipsilateral)"
+    )
     record_each_drag: StrictBool | None = Field(
         None, description="whether a drag of the hand in the studio records a demonstration; null keeps it"
     )
@@ -130,6 +140,7 @@ class ModelPublic(Public):
     duration: float
     explanation: str
     trained: float
+    teaching: str | None = Field(None, description='"own" demonstrations or "imitation" of another robot\'s')
 
 
 class SessionPublic(Public):
@@ -177,6 +188,7 @@ class DemonstrationIn(Request):
         None, max_length=MAX_SAMPLES, description="(T, 3) [m]; forward kinematics when absent"
     )
     gripper: list[Literal[0, 1]] | None = Field(None, max_length=MAX_SAMPLES, description="1 = closed")
+    keep: StrictBool | None = Field(None, description="train on it whatever its check; null: as checked")
     objects: dict[Annotated[str, Field(pattern=NAME)], ObjectPosition] = Field(
         default_factory=dict, max_length=32, description="object positions; default the scene's"
     )
@@ -251,6 +263,7 @@ class ReproductionSummary(Public):
     goal: list[float]
     collided_with: list[str]
     entered_forbidden: list[str]
+    played: str = Field("taught", description='"practised: <method>, job <id>" or "taught"')
 
 
 class ReproductionPublic(ReproductionSummary):

@@ -6,9 +6,11 @@ from __future__ import annotations
 from typing import Any
 
 from studio.exceptions import InvalidInput
+from studio.session.job import PRIVATE
 from studio.session.jobs import read_job
 from studio.session.records import check_session_record
 from studio.session.state import TASKS
+from studio.session.teaching_summary import teaching_fields
 from studio.sim.robot import ROBOTS
 from studio.store.folder import Store
 
@@ -20,10 +22,11 @@ def disk_summary(store: Store, session_id: str) -> dict[str, Any]:
     meta = check_session_record(store.load_meta(session_id), name)
     if meta["robot"] not in ROBOTS or meta.get("task") not in (*TASKS, None):
         raise InvalidInput(f"{name}: robot {meta['robot']!r} or task {meta.get('task')!r} is unknown")
-    jobs = []
+    jobs, states = [], {}
     for job_id in meta.get("jobs", []):
         _, state = read_job(store, session_id, job_id)
-        jobs.append({k: v for k, v in state.items() if k != "best_hand_path"})
+        states[job_id] = state
+        jobs.append({k: v for k, v in state.items() if k not in PRIVATE})
     return {
         "id": session_id,
         "robot": meta["robot"],
@@ -38,4 +41,5 @@ def disk_summary(store: Store, session_id: str) -> dict[str, Any]:
         "jobs": sorted(jobs, key=lambda j: j["created"]),
         "record_each_drag": meta.get("record_each_drag", True),
         "owner": meta.get("owner"),
+        **teaching_fields(meta, states.get),
     }

@@ -12,10 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from studio.exceptions import InvalidInput, ModelError
+from studio.exceptions import InvalidInput, ModelError, NotFound
 from studio.learn.improve.base import STOPS
 from studio.session.checks import check_choice, check_integer, start_angles
 from studio.session.jobs import trial_hand_path
+from studio.session.practice import TrialPaths, practice_view, situation, stored_trial_paths
 from studio.session.state import MAX_BUDGET, RELEARNING_METHODS, SessionState
 from studio.sim.robot import load_robot
 
@@ -60,12 +61,13 @@ class RelearningCommands(SessionState):
             arm = load_robot(self.robot).arm(self.arm)
             q0 = start_angles(start, arm)
             kwargs = self._rollout_inputs()
-            return self.jobs.start(
+            paths = TrialPaths(self.store, self.id, lambda kind, data, arrays: self._emit(kind, data, arrays))
+            job = self.jobs.start(
                 method,
                 budget,
                 seed,
                 make_problem=lambda: self.rollout.relearning_problem(**kwargs, start=q0, seed=seed),
-                emit=lambda kind, data, arrays: self._emit(kind, data, arrays),
+                emit=paths.emit,
                 hand_path=lambda trajectory: trial_hand_path(arm, trajectory),
                 options={
                     "stop_on_success": bool(stop_on_success),
@@ -76,6 +78,38 @@ class RelearningCommands(SessionState):
                 },
                 save_session=self._save,
             )
+            # What the job practises: once it succeeds, "ds" from this start in this scene plays its best.
+            self.practice = {"job": job["id"], "method": method, **situation(self.scene, q0, self.model_info)}
+            self._trial_paths = {job["id"]: paths}
+            self._save()
+            return job
+
+    def forget_practice(self) -> dict[str, Any]:
+        """Go back to the taught model: the practice no longer plays "ds" (the job and its trials stay)."""
+        with self._lock:
+            if self.practice is not None:
+                self.practice = None
+                self._save()
+                self._emit("practice_forgotten", {})
+            return self.summary()
+
+    def practice_details(self) -> dict[str, Any]:
+        """The practice (:func:`~studio.session.practice.practice_view`) with its job's trials and the best
+        trial's hand path (T, 3) [m], what the studio redraws after a reload; :class:`NotFound` without."""
+        with self._lock:
+            view = practice_view(self.practice, self._job_state, self.scene.to_dict(), self.model_info)
+            if view is None or self.practice is None:
+                raise NotFound(f"session {self.id} has no practice: start a relearning job first")
+            job_id = self.practice["job"]
+            state = self._job_state(job_id) or {}
+            running = self._trial_paths.get(job_id)
+            paths = running.views() if running else stored_trial_paths(self.store, self.id, job_id)
+            return {
+                **view,
+                "trials": state.get("trials", []),
+                "best_hand_path": state.get("best_hand_path"),
+                "trial_paths": paths,
+            }
 
     def job(self, job_id: str) -> dict[str, Any]:
         """State of a relearning job: status, trials, best reward, success (:class:`NotFound` if unknown)."""
