@@ -53,6 +53,23 @@ def _teach(args: argparse.Namespace) -> int:
     return 0
 
 
+def _import_demos(args: argparse.Namespace) -> int:
+    """Add a ``studio teach`` folder's demonstrations to a stored session (the server must not be running)."""
+    from studio.demos.folder import load_demonstration_folder
+    from studio.session.manager import SessionManager, default_root, folder_lock
+
+    root = args.sessions if args.sessions is not None else default_root()
+    demos, lock = load_demonstration_folder(args.folder), folder_lock(root)
+    manager = SessionManager(root)
+    try:
+        added = [manager.get(args.session).import_demonstration(d)["index"] for d in demos]
+    finally:
+        manager.close()
+        lock.release()
+    print(f"imported {len(added)} demonstrations into session {args.session} as {added}")
+    return 0
+
+
 class _Overall:
     """The overall k/N of a long command on stderr: a tqdm bar on a terminal, else one line per step (a log).
 
@@ -234,6 +251,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--arm", default="right", choices=["left", "right"], help="arm that is taught")
     p.add_argument("--out", default="demos", help="output folder (default ./demos)")
     p.set_defaults(handler=_teach)
+
+    p = sub.add_parser("import-demos", help="add a `studio teach` folder's demonstrations to a session")
+    p.add_argument("folder", help="the folder of .npz + .json demonstrations")
+    p.add_argument("--session", required=True, help="id of the session that receives them")
+    p.add_argument("--sessions", type=Path, default=None, help="sessions directory")
+    p.set_defaults(handler=_import_demos)
 
     _add_experiment(sub)
     _add_bench(sub)

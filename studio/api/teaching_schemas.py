@@ -7,7 +7,7 @@ from typing import Annotated, Any
 
 from pydantic import Field, StrictBool
 
-from studio.api.schemas import DemonstrationPublic, Public, Request, SessionPublic, TrialPublic
+from studio.api.schemas import DemonstrationPublic, ModelPublic, Public, Request, SessionPublic, TrialPublic
 
 
 class LessonPublic(Public):
@@ -87,4 +87,21 @@ class TeachingSessionPublic(SessionPublic):
     )
     left_out_objects: list[dict[str, str]] = Field(
         default_factory=list, description="after a robot change: the learner's objects that did not fit"
+    )
+
+
+class GMMParametersPublic(Public):
+    variables: list[str] = Field(description='what each column of a mean is: "t", then the coordinates')
+    priors: list[float] = Field(description="pi_k (3.18), one per component, summing to 1")
+    means: list[list[float]] = Field(description="mu_k (K, D)")
+    covariances: list[list[list[float]]] = Field(description="Sigma_k (K, D, D)")
+    latent_mean: list[float] | None = Field(
+        None, description="of a frame encoded in a latent space (3.48): xi = latent_mean + A zeta"
+    )
+    latent_components: list[list[float]] | None = Field(None, description="A (D_data, D), of (3.48)")
+
+
+class ModelParametersPublic(ModelPublic):
+    parameters: dict[str, GMMParametersPublic] | None = Field(
+        None, description="each frame's GMM (and \"gripper\"'s on [t, h]); only with ?parameters=true"
     )

@@ -132,16 +132,28 @@ def load_demonstration(path: str | os.PathLike[str]) -> Demonstration:
         stem = stem.with_suffix("")
     npz_path, json_path = stem.with_suffix(".npz"), stem.with_suffix(".json")
     try:
-        header = json.loads(json_path.read_text())
-        payload = npz_path.read_bytes()
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        header_bytes, payload = json_path.read_bytes(), npz_path.read_bytes()
+    except OSError as error:
         raise DemonstrationError(f"file {stem}: cannot read ({error})", field="file") from None
+    return demonstration_from_bytes(header_bytes, payload, str(stem))
+
+
+def demonstration_from_bytes(header_bytes: bytes, payload: bytes, name: str) -> Demonstration:
+    """The demonstration of a ``.json`` and ``.npz`` pair given as bytes (files named ``name``).
+
+    Raises :class:`DemonstrationError` naming ``name`` if either is damaged or they do not match.
+    """
+    json_path, npz_path = f"{name}.json", f"{name}.npz"
+    try:
+        header = json.loads(header_bytes)
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise DemonstrationError(f"file {json_path}: cannot read ({error})", field="file") from None
     if not isinstance(header, dict) or header.get("schema_version") != SCHEMA_VERSION:
         raise DemonstrationError(
             f"file {json_path}: not a schema-{SCHEMA_VERSION} demonstration", field="file"
         )
     if hashlib.sha256(payload).hexdigest() != header.get("npz_sha256"):
-        raise DemonstrationError(f"file {npz_path}: checksum does not match {json_path.name}", field="file")
+        raise DemonstrationError(f"file {npz_path}: checksum does not match {json_path}", field="file")
     try:
         with np.load(io.BytesIO(payload), allow_pickle=False) as data:
             arrays = {key: data[key] for key in data.files}
@@ -152,3 +164,87 @@ def load_demonstration(path: str | os.PathLike[str]) -> Demonstration:
         raise DemonstrationError(
             f"file {npz_path}: damaged ({type(error).__name__}: {error})", field="file"
         ) from None
+
+
+CSV_MEDIA_TYPE = "text/csv"
+_AXES = ("x", "y", "z")
+
+
+def _csv_columns(description: Mapping[str, Any]) -> list[str]:
+    """The CSV header of a demonstration: time, joint angles and speeds, hand, gripper, objects."""
+    joints = description["joint_names"]
+    return [
+        "t",
+        *(f"joint_angles.{j}" for j in joints),
+        *(f"joint_velocities.{j}" for j in joints),
+        *(f"hand_path.{a}" for a in _AXES),
+        "gripper",
+        *(f"objects.{o}.{a}" for o in description["objects"] for a in _AXES),
+    ]
+
+
+def demonstration_to_csv(demo: Demonstration) -> str:
+    """A demonstration as CSV: ``#`` lines with the JSON description (robot, arm, meta), a header, then
+    one row per sample; floats in ``repr`` form, so :func:`demonstration_from_csv` gives the same arrays.
+    """
+    arrays, description = demonstration_arrays(demo)
+    columns = [
+        arrays["t"][:, None],
+        arrays["joint_angles"],
+        arrays["joint_velocities"],
+        arrays["hand_path"],
+        arrays["gripper"][:, None],
+        *(positions for positions in arrays["objects"]),
+    ]
+    table = np.hstack(columns)
+    head = {"schema_version": SCHEMA_VERSION, **{k: description[k] for k in ("robot", "arm", "meta")}}
+    lines = [f"# {json.dumps(head, sort_keys=True)}", ",".join(_csv_columns(description))]
+    lines += [",".join(repr(float(v)) for v in row) for row in table]
+    return "\n".join(lines) + "\n"
+
+
+def demonstration_from_csv(text: str) -> Demonstration:
+    """Inverse of :func:`demonstration_to_csv`.
+
+    Raises
+    ------
+    DemonstrationError
+        Field "csv": no description line, an unknown schema, a header that is not the columns of its
+        joints and objects, a row of the wrong length or a cell that is not a number; or the arrays do not
+        make a valid :class:`Demonstration`.
+    """
+    lines = [line for line in text.splitlines() if line.strip()]
+    if len(lines) < 2 or not lines[0].startswith("#"):
+        raise DemonstrationError("csv: expected a '# {...}' description line, then a header", field="csv")
+    try:
+        head = json.loads(lines[0][1:])
+    except json.JSONDecodeError as error:
+        raise DemonstrationError(f"csv: description line is not JSON ({error})", field="csv") from None
+    if not isinstance(head, dict) or head.get("schema_version") != SCHEMA_VERSION:
+        raise DemonstrationError(f"csv: not a schema-{SCHEMA_VERSION} demonstration", field="csv")
+    header = lines[1].split(",")
+    joints = [c.removeprefix("joint_angles.") for c in header if c.startswith("joint_angles.")]
+    objects = list(dict.fromkeys(c.split(".")[1] for c in header if c.startswith("objects.")))
+    description = {**head, "joint_names": joints, "objects": objects}
+    if header != _csv_columns(description):
+        raise DemonstrationError(
+            f"csv: header {header[:6]}... is not t, joint_angles.*, joint_velocities.*, hand_path.x/y/z, "
+            "gripper, objects.<name>.x/y/z",
+            field="csv",
+        )
+    try:
+        table = np.array([[float(v) for v in line.split(",")] for line in lines[2:]], dtype=float)
+    except ValueError as error:
+        raise DemonstrationError(f"csv: a cell is not a number ({error})", field="csv") from None
+    if table.ndim != 2 or table.shape[1] != len(header):
+        raise DemonstrationError(f"csv: every row needs {len(header)} numbers", field="csv")
+    n = len(joints)
+    arrays = {
+        "t": table[:, 0],
+        "joint_angles": table[:, 1 : 1 + n],
+        "joint_velocities": table[:, 1 + n : 1 + 2 * n],
+        "hand_path": table[:, 1 + 2 * n : 4 + 2 * n],
+        "gripper": table[:, 4 + 2 * n],
+        "objects": table[:, 5 + 2 * n :].reshape(len(table), len(objects), 3).transpose(1, 0, 2),
+    }
+    return demonstration_from_arrays(arrays, description)

@@ -88,6 +88,19 @@ class DemonstrationCommands(SessionState):
             demo = demonstration_from_upload(payload, arm, self.scene, self.robot)
             return self._add_demonstration(demo, keep)
 
+    def import_demonstration(self, demo: Demonstration, keep: bool | None = None) -> dict[str, Any]:
+        """Add a whole demonstration as read from its files (CSV, or ``studio teach``'s npz + json), every
+        array and its meta kept; it must be of the session's robot and arm."""
+        with self._lock:
+            joints = load_robot(self.robot).arm(self.arm).joint_names
+            if (demo.robot, demo.arm, tuple(demo.joint_names)) != (self.robot, self.arm, tuple(joints)):
+                raise InvalidInput(
+                    f"robot: a demonstration of {demo.robot} {demo.arm} ({list(demo.joint_names)}) cannot "
+                    f"join a session of {self.robot} {self.arm} ({list(joints)})",
+                    field="robot",
+                )
+            return self._add_demonstration(demo, keep)
+
     def start_recording(self) -> dict[str, Any]:
         """Start a kinesthetic demonstration: the arm samples at 100 Hz while drag targets move its hand."""
         with self._lock:

@@ -2,12 +2,13 @@
 
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Query
 
 from studio.api.deps import SessionDep
 from studio.api.schemas import ModelIn, ModelPublic
-from studio.api.teaching_schemas import ModelUpdate
+from studio.api.teaching_schemas import ModelParametersPublic, ModelUpdate
 from studio.exceptions import NotFound
+from studio.learn.task_model import TaskModel
 
 router = APIRouter(prefix="/sessions/{session_id}/model", tags=["model"])
 
@@ -18,12 +19,36 @@ def train(body: ModelIn, session: SessionDep) -> dict[str, Any]:
     return session.train(body.components, body.frames, body.alphas, body.seed)
 
 
-@router.get("", response_model=ModelPublic)
-def read_model(session: SessionDep) -> dict[str, Any]:
-    """The trained model's summary (404 before training)."""
-    if session.model_info is None:
+def model_parameters(model: TaskModel) -> dict[str, dict[str, Any]]:
+    """Each frame's GMM on [t, xi] (priors, means, covariances of (3.18)-(3.19); and the latent space
+    (3.48) its coordinates live in, if any), and the hand command's GMM on [t, h] as "gripper"."""
+    gmms = {**model.gmms, **({"gripper": model.gripper_gmm} if model.gripper_gmm is not None else {})}
+    out = {}
+    for name, gmm in gmms.items():
+        space = model.spaces.get(name)
+        D = gmm.means_.shape[1]
+        coordinates = "h" if name == "gripper" else ("zeta" if space is not None else "xi")
+        out[name] = {
+            "variables": ["t", *(f"{coordinates}{i}" for i in range(D - 1))],
+            "priors": gmm.priors_.tolist(),
+            "means": gmm.means_.tolist(),
+            "covariances": gmm.covariances_.tolist(),
+            "latent_mean": None if space is None else space.mean_.tolist(),
+            "latent_components": None if space is None else space.components_.tolist(),
+        }
+    return out
+
+
+@router.get("", response_model=ModelParametersPublic)
+def read_model(
+    session: SessionDep,
+    parameters: bool = Query(False, description="add each frame's GMM: priors, means, covariances"),
+) -> dict[str, Any]:
+    """The trained model's summary (404 before training), with its parameters on request."""
+    model, info = session.model, session.model_info
+    if model is None or info is None:
         raise NotFound(f"session {session.id} has no trained model yet")
-    return session.model_info
+    return {**info, "parameters": model_parameters(model) if parameters else None}
 
 
 @router.patch("", response_model=ModelPublic)
