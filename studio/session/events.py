@@ -6,12 +6,14 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable, Mapping
+import weakref
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from studio.session.replay import arm_motion, matching_arm
 from studio.store.record import Recorder
 
 _log = logging.getLogger(__name__)
@@ -81,6 +83,30 @@ class EventBus:
                 _log.exception("event subscriber failed on %s", event.kind)
 
 
+_ROBOTS: weakref.WeakKeyDictionary[Recorder, str] = weakref.WeakKeyDictionary()
+"""The robot of each recording, as its last ``session_configured`` event named it: for the events that
+do not name theirs (a recording rebuilt from an archive's files)."""
+
+
+def _record_arm(
+    recorder: Recorder,
+    owner: str,
+    name: object,
+    robot: str | None,
+    joint_names: Sequence[str],
+    t: Any,
+    q: Any,
+) -> None:
+    """The arm replaying joint angles ``q`` (T, n), when ``robot`` has an arm of these joints (best effort,
+    as all recording: a failure is logged)."""
+    try:
+        arm = None if robot is None else matching_arm(robot, joint_names)
+        if arm is not None and len(t):
+            recorder.log_arm(owner, name, arm_motion(arm, np.asarray(t), np.asarray(q)))
+    except Exception:
+        _log.exception("Rerun: cannot replay the arm of %s %s", owner, name)
+
+
 def record_event(recorder: Recorder, event: Event) -> None:
     """Log ``event`` in the session's Rerun recording (a subscriber of every session). A command's event is
     written to the file before this returns, so what a command acknowledges is in the recording even if the
@@ -88,25 +114,34 @@ def record_event(recorder: Recorder, event: Event) -> None:
     data, arrays = event.data, event.arrays
     if event.kind != "trial":
         recorder.log_command(f"{event.kind}: {_brief(data)}")
-    if event.kind == "scene_changed":
+    robot = data.get("robot") or _ROBOTS.get(recorder)  # whose arm replays it
+    if event.kind == "session_configured":
+        _ROBOTS[recorder] = data["robot"]
+    elif event.kind == "scene_changed":
         recorder.log_scene(data["objects"])
     elif event.kind == "demonstration_recorded":
         recorder.log_demonstration(
             data["index"], arrays["t"], data["joint_names"], arrays["joint_angles"], arrays["hand_path"]
         )
+        q, names = arrays["joint_angles"], data["joint_names"]
+        _record_arm(recorder, "demonstrations", data["index"], robot, names, arrays["t"], q)
     elif event.kind == "model_trained":
         for frame in (key.removesuffix("/means") for key in arrays if key.endswith("/means")):
             recorder.log_gmm(frame, arrays[f"{frame}/means"], arrays[f"{frame}/covariances"])
             recorder.log_gmr(frame, arrays["t"], arrays[f"{frame}/gmr_mean"], arrays[f"{frame}/gmr_cov"])
     elif event.kind == "reproduction":
+        name = f"{data['id']}-{data['method']}"
         recorder.log_reproduction(
-            f"{data['id']}-{data['method']}",
+            name,
             arrays["t"],
             arrays["simulated_hand_path"],
             arrays["joint_angles"],
             data["success"],
             data["H"],
             data["joint_names"],
+        )
+        _record_arm(
+            recorder, "reproductions", name, robot, data["joint_names"], arrays["t"], arrays["joint_angles"]
         )
     elif event.kind == "trial":
         recorder.log_trial(data["job"], data["index"], data["reward"], data["success"], arrays["hand_path"])

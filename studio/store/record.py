@@ -30,6 +30,7 @@ import rerun as rr
 import rerun_bindings
 
 from studio.store.record_entities import (
+    draw_arm,
     draw_command,
     draw_demonstration,
     draw_gmm,
@@ -37,6 +38,7 @@ from studio.store.record_entities import (
     draw_reproduction,
     draw_scene,
     draw_trial,
+    draw_view_coordinates,
 )
 from studio.store.record_streams import BLUEPRINTS, release
 
@@ -106,6 +108,13 @@ class Recorder:
     ) -> None:
         """Demonstration ``index``: times (T,) [s], joint angles (T, n) [rad], hand path (T, 3) [m]."""
         self._put(draw_demonstration, index, t, joint_names, joint_angles, hand_path)
+
+    def log_arm(self, owner: str, name: object, motion: dict[str, Any]) -> None:
+        """The arm replaying demonstration or reproduction ``name`` (``owner`` "demonstrations" or
+        "reproductions"): ``motion`` has ``t``, ``links``, ``translations``, ``quaternions`` and ``segments``
+        (:func:`studio.session.replay.arm_motion`'s)."""
+        keys = ("t", "links", "translations", "quaternions", "segments")
+        self._put(draw_arm, owner, name, *(motion[k] for k in keys))
 
     def log_gmm(self, frame: str, means: Any, covariances: Any) -> None:
         """The spatial part of a GMM in the world frame: means (K, 3) [m], covariances (K, 3, 3), (3.19)."""
@@ -218,6 +227,7 @@ class Recorder:
             )
             if previous.is_file():
                 rec.log_file_from_path(previous)
+            draw_view_coordinates(rec)
             self._carried = True
             return rec
         except Exception:

@@ -5,12 +5,16 @@ Entities (``rerun rrd print -v`` lists them)::
     log/commands                          text log of the learner's commands
     log/results                           text log of reproductions and trials
     world/scene/<object>                  boxes of the scene objects (cleared and redrawn on each change)
+    world                                 view coordinates: x forward, y left, z up (right-handed)
     world/demonstrations/<k>/hand_path    3-D hand path; .../hand moves along it on the demo_time timeline
+    world/demonstrations/<k>/arm/<link>   the arm's links (bone and joint), posed by a Transform3D per link
+                                          on demo_time: the robot replays the demonstration
     curves/demonstrations/<k>/joint_angles  joint angles over demo_time [rad]
     world/gmm/<frame>                     the GMM's Gaussians as 1-sigma ellipsoids (3.19)
     world/gmr/<frame>/mean, /envelope     GMR mean (3.22), 1-sigma covariance ellipsoids along it (3.24)
     curves/gmr/<frame>/mean, /std         the same over demo_time
     world/reproductions/<name>/hand_path  each reproduction; curves/reproductions/<name>/joint_angles
+    world/reproductions/<name>/arm/<link> the arm replaying it, as for a demonstration
     world/relearning/<job>/trial          each trial's hand path on the "trial" timeline
     curves/relearning/<job>/reward, /best_reward   the reward curve over trials
 
@@ -79,6 +83,41 @@ def _over_demo_time(rec: rr.RecordingStream, entity: str, t: np.ndarray, values:
     rec.send_columns(
         entity, indexes=[rr.TimeColumn("demo_time", duration=t)], columns=rr.Scalars.columns(scalars=values)
     )
+
+
+def draw_view_coordinates(rec: rr.RecordingStream) -> None:
+    """The world's axes: x forward, y left, z up (the robots' frame), for every 3-D view."""
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+
+
+def draw_arm(
+    rec: rr.RecordingStream,
+    owner: str,
+    name: object,
+    t: Any,
+    links: Sequence[str],
+    translations: Any,
+    quaternions: Any,
+    segments: Any,
+) -> None:
+    """The arm of a demonstration or reproduction (``owner`` "demonstrations" or "reproductions"): per link
+    a bone from its origin to the next link's and a joint ball, fixed in the link's frame, and the link's
+    pose (world) over demo_time; t (S,) [s], translations (S, L, 3) [m], quaternions (S, L, 4) xyzw."""
+    t, p, r, bones = (np.asarray(a, float) for a in (t, translations, quaternions, segments))
+    base = f"world/{owner}/{_part(name)}/arm"
+    for k, link in enumerate(links):
+        entity = f"{base}/{_part(link)}"
+        rec.send_columns(
+            entity,
+            indexes=[rr.TimeColumn("demo_time", duration=t)],
+            columns=rr.Transform3D.columns(translation=p[:, k], quaternion=r[:, k]),
+        )
+        joint = rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.012], colors=[(70, 70, 70)])
+        if np.linalg.norm(bones[k]) > 1e-6:
+            bone = rr.LineStrips3D([[[0.0, 0.0, 0.0], bones[k]]], radii=[0.008], colors=[(150, 150, 160)])
+            rec.log(entity, joint, bone, static=True)
+        else:
+            rec.log(entity, joint, static=True)
 
 
 def draw_command(rec: rr.RecordingStream, text: str) -> None:
