@@ -155,8 +155,16 @@ def test_relearning_events_stream_every_trial_then_done(api: Api) -> None:
     kinds = [b.split("\n")[0] for b in blocks]
     final = ok(api("GET", f"/api/sessions/{sid}/relearning/{job['id']}"))
     assert kinds == ["event: trial"] * len(final["trials"]) + ["event: done"]
-    indices = [json.loads(b.split("data: ", 1)[1])["index"] for b in blocks[:-1]]
+    indices = [json.loads(b.split("data: ", 1)[1].split("\n")[0])["index"] for b in blocks[:-1]]
     assert indices == list(range(len(final["trials"])))
+    ids = [line.removeprefix("id: ") for b in blocks for line in b.split("\n") if line.startswith("id: ")]
+    assert ids == [str(i) for i in indices] + ["done"]
+    assert all("\nretry: " in b for b in blocks)
+    resumed = api(
+        "GET", f"/api/sessions/{sid}/relearning/{job['id']}/events", headers={"Last-Event-ID": ids[-3]}
+    ).text
+    assert resumed.count("event: trial") == 1 and "event: done" in resumed  # only what came after
+    assert api("GET", f"/api/sessions/{sid}/relearning/nope/events").status_code == 404
     assert final["status"] == "done" and final["success"]
 
 

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import asyncio
-import json
 from collections.abc import AsyncIterator
-from typing import Any
+from typing import Annotated, Any
 
-from fastapi import APIRouter
-from fastapi.responses import StreamingResponse
+from fastapi import APIRouter, Depends, Header
+from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
 from studio.api.deps import SessionDep
@@ -16,8 +15,6 @@ from studio.api.schemas import JobPublic, RelearningIn
 from studio.session.job import Event
 
 router = APIRouter(prefix="/sessions/{session_id}/relearning", tags=["relearning"])
-KEEPALIVE = 15.0
-"""Seconds between comment lines that keep an idle event stream open through proxies."""
 
 
 @router.post("", response_model=JobPublic, status_code=202)
@@ -48,19 +45,42 @@ def cancel_job(job_id: str, session: SessionDep) -> dict[str, Any]:
     return session.cancel_job(job_id)
 
 
-def _sse(kind: str, data: dict[str, Any]) -> str:
-    return f"event: {kind}\ndata: {json.dumps(data, allow_nan=False)}\n\n"
+RETRY_MS = 2000
+"""How long a disconnected ``EventSource`` waits before it reconnects [ms] (the stream's ``retry``)."""
+
+
+async def _job_state(job_id: str, session: SessionDep) -> dict[str, Any]:
+    """The job's state, read before the stream starts: an unknown job is a 404, not a broken stream."""
+    return await run_in_threadpool(session.job, job_id)
+
+
+def _trial(trial: dict[str, Any]) -> ServerSentEvent:
+    return ServerSentEvent(event="trial", data=trial, id=str(trial["index"]), retry=RETRY_MS)
+
+
+def _resume_after(last_event_id: str | None) -> int:
+    """The last trial a reconnecting client saw (its ``Last-Event-ID``), -1 for none."""
+    return int(last_event_id) if last_event_id is not None and last_event_id.isdigit() else -1
 
 
 @router.get(
     "/{job_id}/events",
-    response_class=StreamingResponse,
-    responses={200: {"content": {"text/event-stream": {}}, "description": "trial events, then done"}},
+    response_class=EventSourceResponse,
+    responses={
+        200: {
+            "description": 'Server-Sent Events: "trial" (id: its index) per trial, then "done" (id: '
+            '"done") with the job\'s state; "retry" on each, and ": ping" comments while idle'
+        }
+    },
 )
-async def job_events(job_id: str, session: SessionDep) -> StreamingResponse:
-    """Server-Sent Events of a job: ``event: trial`` per trial (also the ones before connecting), then
-    ``event: done`` with the job's final state."""
-    await run_in_threadpool(session.job, job_id)  # 404 before the stream starts
+async def job_events(
+    job_id: str,
+    session: SessionDep,
+    state: Annotated[dict[str, Any], Depends(_job_state)],
+    last_event_id: Annotated[str | None, Header(description="resume after this trial index")] = None,
+) -> AsyncIterator[ServerSentEvent]:
+    """Server-Sent Events of a job: ``event: trial`` per trial (also the ones before connecting; after
+    ``Last-Event-ID`` on a reconnection), then ``event: done`` with the job's final state."""
     loop = asyncio.get_running_loop()
     queue: asyncio.Queue[Event] = asyncio.Queue()
 
@@ -70,30 +90,23 @@ async def job_events(job_id: str, session: SessionDep) -> StreamingResponse:
             loop.call_soon_threadsafe(queue.put_nowait, event)
 
     unsubscribe = session.subscribe(forward)
-    state = await run_in_threadpool(session.job, job_id)  # after subscribing: nothing is missed
-
-    async def stream() -> AsyncIterator[str]:
-        try:
-            sent = -1
-            for trial in state["trials"]:
+    try:
+        state = await run_in_threadpool(session.job, job_id)  # after subscribing: nothing is missed
+        sent = _resume_after(last_event_id)
+        for trial in state["trials"]:
+            if trial["index"] > sent:
                 sent = trial["index"]
-                yield _sse("trial", trial)
-            if state["status"] != "running":
-                yield _sse("done", state)
+                yield _trial(trial)
+        if state["status"] != "running":
+            yield ServerSentEvent(event="done", data=state, id="done", retry=RETRY_MS)
+            return
+        while True:
+            event = await queue.get()
+            if event.kind == "job_done":
+                yield ServerSentEvent(event="done", data=event.data, id="done", retry=RETRY_MS)
                 return
-            while True:
-                try:
-                    event = await asyncio.wait_for(queue.get(), KEEPALIVE)
-                except TimeoutError:
-                    yield ": keepalive\n\n"
-                    continue
-                if event.kind == "job_done":
-                    yield _sse("done", event.data)
-                    return
-                if event.data["index"] > sent:
-                    sent = event.data["index"]
-                    yield _sse("trial", {k: v for k, v in event.data.items() if k != "job"})
-        finally:
-            unsubscribe()
-
-    return StreamingResponse(stream(), media_type="text/event-stream", headers={"Cache-Control": "no-cache"})
+            if event.data["index"] > sent:
+                sent = event.data["index"]
+                yield _trial({k: v for k, v in event.data.items() if k != "job"})
+    finally:
+        unsubscribe()
