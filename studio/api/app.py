@@ -24,7 +24,8 @@ from threadpoolctl import threadpool_limits
 
 from studio import __version__
 from studio.api.docs import mount_docs
-from studio.api.errors import describe
+from studio.api.errors import bad_field, describe
+from studio.api.openapi import install_openapi
 from studio.api.routes import ROUTERS
 from studio.api.security import SecurityMiddleware, Settings
 from studio.exceptions import Conflict, InvalidInput, ModelError, NotFound, ResourceMissing, StudioError
@@ -32,11 +33,6 @@ from studio.session.manager import SessionManager, folder_lock
 from studio.ui import app_shell, gate
 from studio.ui.studio import StudioUI
 
-ERROR_RESPONSES: dict[int | str, dict[str, Any]] = {
-    404: {"description": "unknown session, demonstration or job"},
-    409: {"description": "conflicts with the session's state (a job or a recording is running)"},
-    422: {"description": "a field is out of range, malformed or inconsistent; detail names it"},
-}
 _STATUS: tuple[tuple[type[StudioError], int], ...] = (
     (NotFound, 404),
     (Conflict, 409),
@@ -56,7 +52,9 @@ async def _validation_error(request: Request, exc: Exception) -> JSONResponse:
         segments = request.url.path.rstrip("/").split("/")
         prefix = "/".join(segments[: len(segments) - len(template.rstrip("/").split("/")) + 1])
         operation = openapi.get("paths", {}).get(prefix + template, {}).get(request.method.lower())
-    return JSONResponse({"detail": describe(exc.errors(), operation, openapi)}, status_code=422)
+    errors = exc.errors()
+    body = {"detail": describe(errors, operation, openapi), "field": bad_field(errors, operation, openapi)}
+    return JSONResponse(body, status_code=422)
 
 
 def _studio_error(status: int) -> Callable[[Request, Exception], Awaitable[JSONResponse]]:
@@ -148,12 +146,12 @@ def create_app(
         summary="Robot programming by demonstration (Guenter, EPFL 2009): sessions, demonstrations, "
         "learning, reproduction and relearning.",
         lifespan=lifespan,
-        responses=ERROR_RESPONSES,
         docs_url=None,
         redoc_url=None,
         generate_unique_id_function=lambda route: route.name,  # operationId: create_session, train, ...
     )
     mount_docs(app)
+    install_openapi(app)
     app.state.settings = settings
     for router in ROUTERS:
         app.include_router(router, prefix="/api")

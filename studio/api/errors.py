@@ -35,6 +35,16 @@ def describe(
     return "; ".join(messages.values())
 
 
+def bad_field(
+    errors: Iterable[Mapping[str, Any]], operation: Mapping[str, Any] | None, openapi: Mapping
+) -> str:
+    """The first bad field of pydantic ``errors``, as :func:`describe` names it ("body" for the body)."""
+    first = next(iter(errors), None)
+    if first is None or first.get("type") == "json_invalid":
+        return "body"
+    return ".".join(_leaf(tuple(first.get("loc", ())), operation, openapi)[1]) or "body"
+
+
 def _leaf(
     loc: tuple[Any, ...], operation: Mapping[str, Any] | None, openapi: Mapping
 ) -> tuple[Mapping[str, Any] | None, list[str]]:
