@@ -63,6 +63,8 @@ def test_every_error_response_is_the_one_error_model(document: dict[str, Any]) -
         errors = {code: r for code, r in operation["responses"].items() if code[0] in "45"}
         assert {"400", "401", "403"} <= set(errors), (method, path)
         for code, response in errors.items():
+            if (path, code) == ("/api/health", "500"):
+                continue  # the health report, naming the missing folders
             assert response["content"]["application/json"]["schema"] == {"$ref": ERROR_REF}, (path, code)
 
 

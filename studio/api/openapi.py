@@ -6,8 +6,8 @@ Which errors a route can answer follows from what it is: every request can be re
 (400 no Host, 401 no or wrong token when the server has one, 403 a foreign Host or Origin); one with a body
 also 408 (body too slow) and 413 (too large); one on a session 404 (unknown session, or the item in its
 path), 403 (another client's) and 409 (the session's state, a damaged session); one with a body, a checked
-parameter or a command (POST, PUT, PATCH) 422; creating a session or reading health 500 when the
-installation lacks its robots.
+parameter or a command (POST, PUT, PATCH) 422; creating a session 500 when the installation lacks its
+robots (and health 500, with its report rather than an error).
 """
 
 from __future__ import annotations
@@ -29,6 +29,22 @@ ERROR_SCHEMA: dict[str, Any] = {
         },
     },
 }
+
+BROKEN_SCHEMA: dict[str, Any] = {
+    "title": "HealthBroken",
+    "type": "object",
+    "required": ["status", "version", "missing"],
+    "properties": {
+        "status": {"const": "broken"},
+        "version": {"type": "string"},
+        "missing": {
+            "type": "object",
+            "additionalProperties": {"type": "string"},
+            "description": "each missing folder, with what to do",
+        },
+    },
+}
+"""What ``GET /api/health`` answers with its 500."""
 
 ERRORS = {
     400: "the request is malformed: no Host header, a Content-Length that is not a count, a body not UTF-8",
@@ -109,6 +125,9 @@ def describe_operations(document: dict[str, Any]) -> dict[str, Any]:
                 del responses[code]
             for code in _errors(path, method, operation):
                 responses[str(code)] = {"description": ERRORS[code], "content": error}
+            if operation["operationId"] == "health":  # its 500 is the health report, naming what is missing
+                report = {"application/json": {"schema": BROKEN_SCHEMA}}
+                responses["500"] = {"description": ERRORS[500], "content": report}
             example = EXAMPLES.get(operation["operationId"])
             content = operation.get("requestBody", {}).get("content", {})
             if example is not None and "application/json" in content:
