@@ -10,6 +10,7 @@ Python. numba is imported, and the loop compiled (or read from numba's cache), o
 from __future__ import annotations
 
 import ctypes
+import functools
 import glob
 import os
 import threading
@@ -21,9 +22,11 @@ import numpy as np
 _LOCK = threading.Lock()
 _COMPILED: dict[str, object] = {}
 _SENTINELS = (0x5A3C1E07, 0x1E075A3C)
-"""Two contact counts no collision pass gives, written in turn to find ``ncon`` (:func:`ncon_view`)."""
-_SEARCHED = 1 << 22
-"""Bytes of an ``mjData`` searched for its ``ncon`` field (the struct is about 160 kB in MuJoCo 4)."""
+"""Two contact counts no collision pass gives, written in turn to find ``ncon`` (:func:`ncon_offset`)."""
+_WINDOW = 2048
+"""Bytes searched for ``ncon`` after ``solver_fwdinv``, the last array the bindings show before it (in the
+struct, the warning and timer statistics lie between them; many more fields follow, so the window stays inside
+the struct)."""
 
 
 def _library() -> ctypes.CDLL:
@@ -38,26 +41,30 @@ def _library() -> ctypes.CDLL:
     return library
 
 
-def ncon_view(data: mujoco.MjData) -> np.ndarray:
-    """A (1,) int32 view of ``data``'s contact count ``ncon`` in the C struct.
+@functools.cache
+def ncon_offset() -> int:
+    """Where ``ncon`` lies in MuJoCo's ``mjData`` struct, in bytes from its start.
 
-    The bindings give ``ncon`` as a Python int, not its address, so the struct is searched, page by page from
-    its start, for two values written in turn through ``data.ncon``; exactly one offset must hold both.
+    The bindings give ``ncon`` as a Python int, not its address. It is found once per process on a private
+    ``MjData`` of an empty model (no other thread can touch it), in a small window after ``solver_fwdinv``
+    whose address the bindings do show: exactly one offset must hold both sentinel values written in turn.
     """
-    page, base, offsets = 4096, data._address, None
+    data = mujoco.MjData(mujoco.MjModel.from_xml_string("<mujoco/>"))
+    start = data.solver_fwdinv.ctypes.data + data.solver_fwdinv.nbytes
+    window = np.ctypeslib.as_array((ctypes.c_int32 * (_WINDOW // 4)).from_address(start))
+    offsets: set[int] | None = None
     for value in _SENTINELS:
         data.ncon = value
-        hits: set[int] = set()
-        for start in range(0, _SEARCHED, page):
-            words = np.ctypeslib.as_array((ctypes.c_int32 * (page // 4)).from_address(base + start))
-            hits = {start + 4 * int(i) for i in np.flatnonzero(words == value)}
-            if hits:
-                break
+        hits = {start - data._address + 4 * int(i) for i in np.flatnonzero(window == value)}
         offsets = hits if offsets is None else offsets & hits
-    data.ncon = 0
     if offsets is None or len(offsets) != 1:
         raise RuntimeError(f"the contact count of MuJoCo {mujoco.__version__}'s mjData was not found")
-    return np.ctypeslib.as_array((ctypes.c_int32 * 1).from_address(base + offsets.pop()))
+    return offsets.pop()
+
+
+def ncon_view(data: mujoco.MjData) -> np.ndarray:
+    """A (1,) int32 view of ``data``'s contact count ``ncon`` in the C struct (:func:`ncon_offset`)."""
+    return np.ctypeslib.as_array((ctypes.c_int32 * 1).from_address(data._address + ncon_offset()))
 
 
 def _sweep_kernel() -> Callable[..., int]:
