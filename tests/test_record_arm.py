@@ -82,3 +82,21 @@ def test_the_recording_holds_the_arm_s_transforms(recorded: tuple[Path, list, li
         keep = replay_times(np.asarray(reproduction["t"]))
         expected = np.array([arm.hand_position(row) for row in q[keep]])
         np.testing.assert_allclose(hand["translation"][np.argsort(hand["demo_time"])], expected, atol=1e-5)
+
+
+def test_a_recording_rebuilt_from_an_archive_replays_the_arm_too(tmp_path: Path) -> None:
+    manager = SessionManager(Store(tmp_path / "a"), recording=False)
+    session = manager.create("hoap3", "right", task="box")
+    session.auto_demonstrate(1, seed=3)
+    archive = manager.export(session.id)
+    manager.close()
+    manager = SessionManager(Store(tmp_path / "b"), recording=True)
+    try:
+        imported = manager.import_archive(archive).id
+    finally:
+        manager.close()
+    transforms, static = read_transforms(recording_file(imported, tmp_path / "b"))
+    assert "ViewCoordinates:xyz" in static["/world"]
+    assert {e.rsplit("/", 1)[1] for e in transforms if e.startswith("/world/demonstrations/0/arm/")} == set(
+        LINKS
+    )
