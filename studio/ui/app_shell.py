@@ -25,10 +25,11 @@ an installed package, ``frontend_assets/`` in a checkout."""
 
 TITLE = "RbD Studio"
 BRAND_COLOUR = (31, 119, 180)
-CAMERA_POSITION = (0.68, -0.48, 0.66)
-"""Initial viewpoint [m], in front of the robot (x forward, y left, z up) and to its right, close enough
-that the robot and the table top fill most of the view."""
-CAMERA_LOOK_AT = (0.14, -0.04, 0.36)
+CAMERA_POSITION = (0.50, -0.32, 0.72)
+"""Initial viewpoint [m] (viser's own Reset View): studio.ui.camera's Reset view of HOAP-3's upper body,
+right arm and box, in front of the robot (x forward, y left, z up) and to its right. Each browser's camera is
+then framed on its own session's robot and objects."""
+CAMERA_LOOK_AT = (0.10, -0.02, 0.42)
 
 StudioUrl = Callable[[Request], str]
 
