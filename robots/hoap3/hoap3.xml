@@ -90,14 +90,15 @@
                 <body name="l_wrist" pos="0.0478 0 0">
                   <inertial pos="0.04 0 0" mass="0.01" fullinertia="0.0000031633 0.0000088333 0.00000783 0 0 0"/>
                   <joint name="l_wrist_yaw" class="hand_servo" axis="1 0 0" range="-1.553343 1.553343"/>
-                  <geom class="visual" type="box" size="0.045 0.018 0.025" pos="0.06 0 0" material="blue"/>
+                  <geom class="visual" type="ellipsoid" size="0.047 0.02 0.027" pos="0.06 0 0" material="blue"/>
                   <geom name="l_hand_collision" class="collision" type="box" size="0.045 0.018 0.025"
                     pos="0.06 0 0"/>
                   <site name="l_hand" pos="0.1232 0 0"/>
                   <body name="l_finger" pos="0.06 0 -0.015">
                     <inertial pos="0.02 0 -0.008" mass="0.005" fullinertia="0.0000002083 0.0000012083 0.0000010833 0 0 0"/>
                     <joint name="l_gripper" class="hand_servo" axis="0 1 0" range="-1.0297443 1.0297443"/>
-                    <geom class="visual" type="box" size="0.025 0.012 0.005" pos="0.02 0 -0.008" material="grey"/>
+                    <geom class="visual" type="capsule" size="0.0055" fromto="0 0.008 -0.008 0.045 0.008 -0.008" material="grey"/>
+                    <geom class="visual" type="capsule" size="0.0055" fromto="0 -0.008 -0.008 0.045 -0.008 -0.008" material="grey"/>
                   </body>
                 </body>
               </body>
@@ -127,14 +128,15 @@
                 <body name="r_wrist" pos="0.0478 0 0">
                   <inertial pos="0.04 0 0" mass="0.01" fullinertia="0.0000031633 0.0000088333 0.00000783 0 0 0"/>
                   <joint name="r_wrist_yaw" class="hand_servo" axis="1 0 0" range="-1.553343 1.553343"/>
-                  <geom class="visual" type="box" size="0.045 0.018 0.025" pos="0.06 0 0" material="blue"/>
+                  <geom class="visual" type="ellipsoid" size="0.047 0.02 0.027" pos="0.06 0 0" material="blue"/>
                   <geom name="r_hand_collision" class="collision" type="box" size="0.045 0.018 0.025"
                     pos="0.06 0 0"/>
                   <site name="r_hand" pos="0.1232 0 0"/>
                   <body name="r_finger" pos="0.06 0 -0.015">
                     <inertial pos="0.02 0 -0.008" mass="0.005" fullinertia="0.0000002083 0.0000012083 0.0000010833 0 0 0"/>
                     <joint name="r_gripper" class="hand_servo" axis="0 1 0" range="-1.0297443 1.0297443"/>
-                    <geom class="visual" type="box" size="0.025 0.012 0.005" pos="0.02 0 -0.008" material="grey"/>
+                    <geom class="visual" type="capsule" size="0.0055" fromto="0 0.008 -0.008 0.045 0.008 -0.008" material="grey"/>
+                    <geom class="visual" type="capsule" size="0.0055" fromto="0 -0.008 -0.008 0.045 -0.008 -0.008" material="grey"/>
                   </body>
                 </body>
               </body>
