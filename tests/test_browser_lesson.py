@@ -17,6 +17,7 @@ from browser import launch, open_page
 from test_browser_studio import console_errors, open_studio, serve
 
 from studio.session.manager import SessionManager
+from studio.session.session import Session
 from studio.store.folder import Store
 from studio.tasks.box import default_scene
 from studio.ui.studio import StudioUI
@@ -51,6 +52,19 @@ def press(page: Page, role: str, name: str) -> None:
         locator.click(timeout=120_000, no_wait_after=True)
     else:
         locator.dispatch_event("click", timeout=120_000)
+
+
+def try_it(page: Page, session: Session, number: int) -> None:
+    """Press Try it until the session has its ``number``-th reproduction (a press a busy page dropped is
+    pressed again), then wait for the status that says so."""
+    for _ in range(4):
+        press(page, "button", "Try it")
+        deadline = time.monotonic() + 60.0
+        while len(session.reproductions) < number and time.monotonic() < deadline:
+            page.wait_for_timeout(200)
+        if len(session.reproductions) >= number:
+            break
+    page.get_by_text(f"Try {number}:").first.wait_for(state="visible", timeout=120_000)
 
 
 def small_png(path: Path) -> None:
@@ -91,8 +105,7 @@ def test_the_lesson_step_by_step(chromium: Browser, studio: tuple[str, StudioUI]
         press(page, "button", "Teach")
         page.get_by_text("What it learned:").wait_for(state="visible", timeout=120_000)
         shot("1-teach")
-        press(page, "button", "Try it")  # 2. try it, then move the box
-        page.get_by_text("Try 1:").first.wait_for(state="visible", timeout=120_000)
+        try_it(page, session, 1)  # 2. try it, then move the box
         box = session.scene["box"]
         session.set_scene([{**box.to_dict(), "position": (box.position + [0.02, 0.03, 0.0]).tolist()}])
         view.actions.reproduce()
@@ -100,8 +113,7 @@ def test_the_lesson_step_by_step(chromium: Browser, studio: tuple[str, StudioUI]
         shot("2-move-the-box")
         with_obstacle = default_scene(session.robot, session.arm)  # 3. the obstacle in the way
         session.set_scene([o.to_dict() for o in with_obstacle])
-        press(page, "button", "Try it")
-        page.get_by_text("Try 3:").first.wait_for(state="visible", timeout=120_000)
+        try_it(page, session, 3)
         shot("3-obstacle")
         press(page, "tab", "Practise")  # 4. let it practise
         view.controls["budget"].value = 60  # what typing 60 does

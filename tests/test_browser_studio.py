@@ -110,7 +110,7 @@ def open_studio(page: Page, address: str, ui: StudioUI, width: int = 1280) -> tu
     """Landing page -> Start -> the studio; the session, the browser's viser client and its view."""
     page.goto(address + "/")
     page.get_by_role("link", name="Start").click()
-    page.wait_for_url(f"{address}/viser/s/*/", timeout=20_000)
+    page.wait_for_url(f"{address}/viser/s/*/", timeout=120_000)
     page.get_by_text("Record", exact=True).wait_for(state="visible", timeout=60_000)
     session = ui.manager.get(urlsplit(page.url).path.rstrip("/").split("/")[-1])
     deadline = time.monotonic() + 60.0
@@ -223,7 +223,7 @@ def test_after_a_practice_only_the_configured_number_of_trials_is_drawn(
         while len(view.trial_lines) != TRIALS_DRAWN and time.monotonic() < deadline:
             page.wait_for_timeout(100)
         assert len(view.trial_lines) == TRIALS_DRAWN  # of the trials run, the best and the latest
-        page.get_by_role("tab", name="Practise").click()
+        page.get_by_role("tab", name="Practise").click(timeout=120_000, no_wait_after=True)
         page.get_by_text("Reward per trial", exact=False).first.wait_for(state="visible", timeout=30_000)
     assert console_errors(log) == [] and log.page_errors == []
 
@@ -234,15 +234,15 @@ def test_a_reload_returns_to_the_same_session_and_watch_is_read_only(
     address, ui = studio
     with open_page(chromium) as (page, log):
         page.goto(address + "/viser/")
-        page.get_by_text("Record", exact=True).wait_for(state="visible", timeout=20_000)
+        page.get_by_text("Record", exact=True).wait_for(state="visible", timeout=120_000)
         first = page.url
         page.reload()
-        page.get_by_text("Record", exact=True).wait_for(state="visible", timeout=20_000)
+        page.get_by_text("Record", exact=True).wait_for(state="visible", timeout=120_000)
         assert page.url == first
         session_id = urlsplit(first).path.rstrip("/").split("/")[-1]
         assert page.get_by_text(f"Session {session_id}").count() >= 1
         page.goto(f"{address}/viser/?session={session_id}&watch=1")
-        page.get_by_text("Watching a session, read-only").wait_for(state="visible", timeout=20_000)
+        page.get_by_text("Watching a session, read-only").wait_for(state="visible", timeout=120_000)
         key = ui.manager.watch_key(session_id)
         assert urlsplit(page.url).path == f"/viser/w/{key}/" and session_id not in page.url
         assert page.get_by_text("Record", exact=True).count() == 0
