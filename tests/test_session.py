@@ -74,13 +74,15 @@ def toy_rollout(delay: float = 0.0) -> SimpleNamespace:
 
 
 def synthetic_demo(offset: float, samples: int = 30, order: tuple[int, ...] = (0, 1, 2, 3)) -> dict:
-    """An upload payload: the right HOAP-3 arm moving from rest by ``offset`` rad on every joint."""
+    """An upload payload: the right HOAP-3 arm moving from rest by ``offset`` rad on every joint, kept for
+    training although it does not reach the box."""
     arm = load_robot("hoap3").arm("right")
     q = np.linspace(arm.rest, np.clip(arm.rest + offset, arm.lower, arm.upper), samples)
     return {
         "t": np.linspace(0.0, 2.0, samples).tolist(),
         "joint_names": [arm.joint_names[i] for i in order],
         "joint_angles": q[:, list(order)].tolist(),
+        "keep": True,
     }
 
 
@@ -184,6 +186,24 @@ def test_kinesthetic_recording_follows_targets_and_is_on_disk_when_it_ends(manag
         s.stop_recording()
 
 
+def test_a_kinesthetic_demonstration_is_checked_against_the_task(manager: SessionManager) -> None:
+    s = manager.create()
+    goal = s.goal()  # over the box's opening (4.6)
+    verdicts = []
+    for end in (goal + np.array([-0.06, 0.0, 0.05]), goal):  # short of the box, behind and above; into it
+        s.new_start(seed=len(verdicts))
+        s.start_recording()
+        start = np.array(s.recording_state()["hand"])
+        above = end + np.array([0.0, 0.0, 0.06])
+        for k in range(45):  # over the end point, then down onto it, as a hand drag goes
+            s.set_target((start + (above - start) * min(1.0, (k + 1) / 25) if k < 25 else end).tolist())
+        verdicts.append(s.stop_recording())
+    assert [(v["check"]["reached"], v["used"]) for v in verdicts] == [(False, False), (True, True)]
+    assert verdicts[1]["check"]["smooth"] and verdicts[1]["check"]["duration"] == pytest.approx(2.25)
+    assert s.train(components=1)["demonstrations"] == [1]  # the one that missed is left out
+    assert manager.store.load_meta(s.id)["checks"]["0"]["reached"] is False  # on disk with it
+
+
 def test_upload_reorders_joints_and_computes_the_hand_path(manager: SessionManager) -> None:
     s = manager.create()
     arm = load_robot("hoap3").arm("right")
@@ -206,7 +226,8 @@ def test_upload_reorders_joints_and_computes_the_hand_path(manager: SessionManag
     s.delete_demonstration(view["index"])
     with pytest.raises(NotFound):
         s.delete_demonstration(view["index"])
-    assert manager.store.files(s.id, "demonstrations") == []
+    assert s.summary()["demonstrations"] == [] and s.summary()["deleted_demonstrations"] == [0]
+    assert manager.store.files(s.id, "demonstrations") == ["demonstrations/0.npz"]  # kept for the undo
 
 
 def test_scene_overlapping_the_robot_is_refused_and_nothing_changes(manager: SessionManager) -> None:
@@ -269,13 +290,17 @@ def test_sim_methods_go_through_the_rollout_adapter(tmp_path: Path) -> None:
     m.close()
 
 
-def test_configure_refuses_another_arm_once_demonstrated(manager: SessionManager) -> None:
+def test_configure_keeps_the_demonstrations_of_another_arm(manager: SessionManager) -> None:
     s = manager.create()
     assert s.configure(arm="left")["scene"]["objects"][0]["position"][1] > 0  # The box follows the arm.
     s.configure(arm="right")
     s.upload_demonstration(synthetic_demo(0.1))
-    with pytest.raises(Conflict):
-        s.configure(arm="left")
+    left = s.configure(arm="left")  # The right arm's demonstration stays, mirrored for the left (3.4.3).
+    assert left["demonstrations"] == [0] and left["teaching"]["mode"] == "imitation"
+    assert s.train(components=1)["teaching"] == "imitation"
+    assert s.model is not None and s.model.arm == "left"
+    right = s.configure(arm="right")["teaching"]
+    assert right["mode"] == "own" and right["trained_on"] == [0]
     assert s.configure(task=None)["scene"]["objects"] == []
 
 

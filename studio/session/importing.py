@@ -17,6 +17,7 @@ from studio.exceptions import InvalidInput
 from studio.session.data import describe_demonstration, model_arrays
 from studio.session.events import Event, record_event
 from studio.session.jobs import state_file, trials_file
+from studio.session.practice import trial_paths_file
 from studio.session.records import check_job_record, check_session_record
 from studio.session.session import Session
 from studio.session.state import TASKS
@@ -31,10 +32,13 @@ def check_archive_session(meta: dict[str, Any], members: Mapping[str, bytes]) ->
     check_session_record(meta, name)
     if meta["robot"] not in ROBOTS or meta.get("task") not in (*TASKS, None):
         raise InvalidInput(f"{name}: robot {meta['robot']!r} or task {meta.get('task')!r} is unknown")
-    required = {f"demonstrations/{k}.npz" for k in meta.get("demonstrations", [])}
+    kept = [*meta.get("demonstrations", []), *meta.get("deleted_demonstrations", [])]  # deleted: for undo
+    required = {f"demonstrations/{k}.npz" for k in kept}
     required |= {f"reproductions/{r['id']}.npz" for r in meta.get("reproductions", [])}
     required |= {state_file(j) for j in meta.get("jobs", [])}
-    optional = {trials_file(j) for j in meta.get("jobs", [])}
+    optional = {trials_file(j) for j in meta.get("jobs", [])} | {
+        trial_paths_file(j) for j in meta.get("jobs", [])
+    }
     if meta.get("model") is not None:
         required.add("model.json")
         optional.add("ds_model.json")

@@ -34,6 +34,8 @@ from studio.session.events import record_event as record_event
 _log = logging.getLogger(__name__)
 ROLLOUT_MODULE = "studio.arm.rollout"
 JOB_STATES = ("running", "done", "cancelled", "failed", "interrupted")
+PRIVATE = ("best_hand_path", "best_params")
+"""Fields of a job's state kept on disk but not in its public view."""
 
 
 class RolloutAdapter:
@@ -140,6 +142,7 @@ class RelearningJob:
             "success": False,
             "best_trial": None,
             "best_hand_path": None,
+            "best_params": None,
             "stop": options.get("stop"),
             "threshold": options.get("threshold"),
             "trials_to_reached": None,
@@ -171,8 +174,8 @@ class RelearningJob:
             return {**{k: v for k, v in self.state.items() if k != "trials"}, "trials_file": True}
 
     def public(self) -> dict[str, Any]:
-        """The state without the best trajectory."""
-        return {k: v for k, v in self.snapshot().items() if k != "best_hand_path"}
+        """The state without the best trajectory and parameters."""
+        return {k: v for k, v in self.snapshot().items() if k not in PRIVATE}
 
     def running(self) -> bool:
         return self.state["status"] == "running"
@@ -210,6 +213,7 @@ class RelearningJob:
                     best_reward=entry["reward"],
                     success=entry["success"],
                     best_hand_path=path.tolist(),
+                    best_params=np.asarray(trial.params, float).tolist(),
                 )
         self._append(entry)
         self._save(self.header())

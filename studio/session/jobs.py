@@ -17,7 +17,7 @@ import numpy as np
 
 from studio.exceptions import Conflict, InvalidInput, NotFound
 from studio.learn.improve.base import RelearningProblem
-from studio.session.job import RelearningJob
+from studio.session.job import PRIVATE, RelearningJob
 from studio.session.records import check_job_record
 from studio.sim.robot import Arm
 from studio.store.folder import Store
@@ -154,7 +154,7 @@ class SessionJobs:
         if job is not None:
             return job.public()
         if past is not None:
-            return {k: v for k, v in past.items() if k != "best_hand_path"}
+            return {k: v for k, v in past.items() if k not in PRIVATE}
         raise NotFound(f"relearning job {str(job_id)[:20]!r} not found in session {self.session_id}")
 
     def list(self) -> list[dict[str, Any]]:

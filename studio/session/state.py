@@ -34,13 +34,16 @@ from studio.session.files import (
 )
 from studio.session.job import Event, EventBus, RolloutAdapter, record_event
 from studio.session.jobs import SessionJobs
+from studio.session.practice import TrialPaths, job_state
 from studio.session.records import check_session_record
+from studio.session.teaching_summary import DEFAULT_METHOD, teaching_fields
 from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.scene import Scene, place
 from studio.sim.world import World
 from studio.store.folder import Store
 from studio.store.record import Recorder
 from studio.tasks import TASKS as TASK_REGISTRY
+from studio.tasks.lessons import get_lesson
 
 TASKS: tuple[str, ...] = tuple(TASK_REGISTRY)
 MAX_BUDGET = 10_000  # the thesis capped its runs at 10 000 trials (4.6.1)
@@ -84,11 +87,21 @@ class SessionState:
             self.model_info: dict[str, Any] | None = meta.get("model")
             self.owner: str | None = meta.get("owner")
             self.record_each_drag = meta.get("record_each_drag", True)
+            variant = meta.get("variant")
+            self.variant: str | None = (
+                None if self.task is None else get_lesson(self.task).check_variant(variant)
+            )
+            self.method: str = meta.get("method", DEFAULT_METHOD)
+            check_choice(self.method, REPRODUCTION_METHODS, "method")
+            self.checks: dict[int, dict[str, Any]] = {int(k): v for k, v in meta.get("checks", {}).items()}
+            self.practice: dict[str, Any] | None = meta.get("practice")
             if not isinstance(self.record_each_drag, bool):
                 raise TypeError(f"record_each_drag: {self.record_each_drag!r}, expected true or false")
         except (KeyError, TypeError, ValueError) as error:
             raise InvalidInput(f"{session_id}/session.json: {error}", field="session.json") from None
         self.demonstrations = load_demonstrations(store, session_id, meta.get("demonstrations", []))
+        self.deleted = load_demonstrations(store, session_id, meta.get("deleted_demonstrations", []))
+        """Demonstrations deleted in this session, kept on disk until restored (undo)."""
         self.model: TaskModel | None = None
         self.ds_model: DSModel | None = None
         if self.model_info is not None:
@@ -96,6 +109,8 @@ class SessionState:
         self.jobs = SessionJobs(store, session_id, meta.get("jobs", []))
         self._world: World | None = None
         self._imitations = Imitations()
+        self._trial_paths: dict[str, TrialPaths] = {}
+        """The running (or last) job's trial paths, before and while they are written."""
         self._recording, self._recording_since = False, 0.0
         self.recorder = Recorder(store.path_of(session_id, "recording.rrd"), session_id, enabled=recording)
         self.events.subscribe(lambda event: record_event(self.recorder, event))
@@ -116,8 +131,17 @@ class SessionState:
             "model": self.model_info,
             "jobs": self.jobs.ids(),
             "record_each_drag": self.record_each_drag,
+            "variant": self.variant,
+            "method": self.method,
+            "checks": {str(k): v for k, v in sorted(self.checks.items())},
+            "deleted_demonstrations": sorted(self.deleted),
+            "practice": self.practice,
             "owner": self.owner,
         }
+
+    def _job_state(self, job_id: str) -> dict[str, Any] | None:
+        """Job ``job_id``'s full state, with its best parameters (None if unknown)."""
+        return job_state(self.jobs, job_id)
 
     def _save(self) -> None:
         self.store.save_meta(self.id, self._meta())
@@ -171,6 +195,7 @@ class SessionState:
                 "model": self.model_info,
                 "reproductions": len(self.reproductions),
                 "record_each_drag": self.record_each_drag,
+                **teaching_fields(self._meta(), self._job_state),
                 "owner": self.owner,
             }
 

@@ -6,12 +6,13 @@ from fastapi import APIRouter, Request, Response
 
 from studio.api.deps import ManagerDep, SessionDep, SessionIdDep, SettingsDep
 from studio.api.owners import caller_owner, new_owner_key, owner_of_key, presented_key
-from studio.api.schemas import SessionCreate, SessionPublic, SessionUpdate
+from studio.api.schemas import SessionCreate, SessionUpdate
+from studio.api.teaching_schemas import TeachingSessionPublic
 
 router = APIRouter(prefix="/sessions", tags=["sessions"])
 
 
-@router.post("", response_model=SessionPublic, status_code=201)
+@router.post("", response_model=TeachingSessionPublic, status_code=201)
 def create_session(body: SessionCreate, request: Request, manager: ManagerDep) -> dict[str, Any]:
     """A new session for a robot, an arm and a task (the box task puts a box on the table). The answer's
     ``owner_key`` (the caller's ``X-Owner-Key`` if it sent one) is what commands it when the studio has a
@@ -21,7 +22,7 @@ def create_session(body: SessionCreate, request: Request, manager: ManagerDep) -
     return {**session.summary(), "owner_key": key}
 
 
-@router.get("", response_model=list[SessionPublic])
+@router.get("", response_model=list[TeachingSessionPublic])
 async def list_sessions(request: Request, manager: ManagerDep, settings: SettingsDep) -> list[dict[str, Any]]:
     """Every session, oldest first; with a token, the caller's own (those of its ``X-Owner-Key``).
     Answered from snapshots on the event loop: it waits for no command and no worker."""
@@ -32,21 +33,23 @@ async def list_sessions(request: Request, manager: ManagerDep, settings: Setting
     return [s for s in sessions if owner is not None and s.get("owner") == owner]
 
 
-@router.get("/{session_id}", response_model=SessionPublic)
+@router.get("/{session_id}", response_model=TeachingSessionPublic)
 async def read_session(session_id: SessionIdDep, manager: ManagerDep) -> dict[str, Any]:
     """The session's robot, scene, demonstrations, model and jobs (a damaged one: why it is damaged).
     Answered from the session's snapshot on the event loop: it waits for no command and no worker."""
     return manager.summary(session_id)
 
 
-@router.patch("/{session_id}", response_model=SessionPublic)
+@router.patch("/{session_id}", response_model=TeachingSessionPublic)
 def update_session(body: SessionUpdate, session: SessionDep) -> dict[str, Any]:
-    """Choose another robot, arm (only without demonstrations) or task ("none" for a free task), and
-    whether each drag of the hand in the studio records a demonstration."""
+    """Choose another robot or arm (the demonstrations stay; ``teaching`` says whether the robot learns
+    from its own or imitates another's), task ("none" for a free task) or variant, and whether each drag
+    of the hand in the studio records a demonstration."""
     summary = session.summary()
-    if (body.robot, body.arm, body.task) != (None, None, None):
+    if (body.robot, body.arm, body.task, body.variant) != (None, None, None, None):
         task = "keep" if body.task is None else None if body.task == "none" else body.task
-        summary = session.configure(body.robot, body.arm, task)
+        variant = "keep" if body.variant is None else body.variant
+        summary = session.configure(body.robot, body.arm, task, variant)
     if body.record_each_drag is not None:
         summary = session.set_record_each_drag(body.record_each_drag)
     return summary
