@@ -440,3 +440,20 @@ def test_compare_says_a_sentence_for_every_method(studio: StudioUI) -> None:
         browser.wait_until(lambda: "Compared the practice methods" in status_text(browser), timeout=120.0)
         words = status_text(browser)
         assert all(f"**{label}**:" in words for label in ("Taguchi", "NAC", "CMA-ES")), words
+
+
+def test_a_demonstration_that_missed_is_listed_as_left_out_and_can_be_kept(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        browser.wait_until(lambda: HANDLE in browser.owners)
+        hand = np.asarray(session.recording_state()["hand"])
+        away = hand + [0.0, 0.08, 0.04]  # towards the robot's middle and up: away from the box
+        browser.drag_node(HANDLE, np.linspace(hand, away, 16), rate_hz=20.0)
+        wait_for(lambda: len(session.demonstrations) == 1)
+        assert session.checks[0]["reached"] is False, session.checks[0]
+        browser.wait_until(
+            lambda: any("left out of training" in str(e.get("content")) for e in browser.gui.values())
+        )
+        browser.click_button(browser.wait_for_gui("Keep #0 anyway"))
+        wait_for(lambda: session.checks[0]["keep"] is True)
+        browser.wait_for_gui("Leave #0 out")

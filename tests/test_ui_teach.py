@@ -130,3 +130,14 @@ def test_results_are_numbered_and_contacts_said_plainly() -> None:
     words = result_words(data, "hoap3")
     assert words.startswith("Try 3: **It worked.**") and "allowed" in words
     assert "counts as a failure" in touched_words(["obstacle"]) and touched_words([]) == ""
+
+
+def test_the_sessions_own_check_is_shown_with_whether_it_trains() -> None:
+    start, goal = np.array([0.25, -0.25, 0.35]), BOX.position + [0.0, 0.0, 0.05]
+    path = np.linspace(start, goal, 100)
+    check = {"reached": False, "duration": 1.5, "speed_peaks": 1, "smooth": True, "keep": None, "words": ""}
+    verdict = judge(demo(path, box=BOX.position), "box", SCENE, check)
+    assert not verdict.computed_here and verdict.success is False and verdict.used is False
+    assert verdict.words == "missed the box · 1.5 s · smooth · left out of training"
+    kept = judge(demo(path, box=BOX.position), "box", SCENE, {**check, "keep": True})
+    assert kept.used is True and kept.kept is True and "left out" not in kept.words

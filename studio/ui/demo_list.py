@@ -40,10 +40,19 @@ class DemoList:
         The container the rows are put in.
     delete : callable or None
         ``delete(index)``, called by a row's Delete button (None: a watcher's list, without buttons).
+    keep : callable or None
+        ``keep(index, keep)``: keep a demonstration that missed for training (True), or follow its check
+        again (None).
     """
 
-    def __init__(self, gui: viser.GuiApi, folder: Any, delete: Callable[[int], None] | None) -> None:
-        self.gui, self.folder, self.delete = gui, folder, delete
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        folder: Any,
+        delete: Callable[[int], None] | None,
+        keep: Callable[[int, bool | None], None] | None = None,
+    ) -> None:
+        self.gui, self.folder, self.delete, self.keep = gui, folder, delete, keep
         self.rows: list[Any] = []
         with folder:
             self.empty = gui.add_markdown("No demonstrations yet.")
@@ -61,3 +70,9 @@ class DemoList:
                     button = self.gui.add_button(f"Delete #{index}", color="gray", hint="Remove it for good")
                     button.on_click(lambda _, k=index: self.delete(k))  # type: ignore[misc]
                     self.rows.append(button)
+                if self.keep is not None and verdict.success is False and verdict.used is not None:
+                    kept = verdict.kept is True
+                    label = f"Leave #{index} out" if kept else f"Keep #{index} anyway"
+                    toggle = self.gui.add_button(label, color="gray", hint="Whether it trains the model")
+                    toggle.on_click(lambda _, k=index, v=None if kept else True: self.keep(k, v))  # type: ignore[misc]
+                    self.rows.append(toggle)

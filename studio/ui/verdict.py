@@ -1,9 +1,10 @@
 """Each demonstration checked against the task: did it reach the goal, how long did it take, how smooth?
 
-The session's verdict is used when it gives one (a ``"verdict"`` in the demonstration's metadata, with
-``"success"``); otherwise :func:`judge` computes it here from the session's data: the task's own success test
-(``studio.tasks``) on the hand path, in the scene as it stood when the demonstration ended, and the hand's
-speed profile (a smooth reach has one or two speed peaks, a hesitant one many).
+The session's verdict is used when it gives one (``session.checks[k]`` of :mod:`studio.session.verdicts`,
+with whether the demonstration trains the model); otherwise :func:`judge` computes it here from the session's
+data: the task's own success test (``studio.tasks``) on the hand path, in the scene as it stood when the
+demonstration ended, and the hand's speed profile (a smooth reach has one or two speed peaks, a hesitant one
+many).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 
 from studio.demos.demonstration import Demonstration
 from studio.exceptions import StudioError
+from studio.session.teaching import usable
 from studio.sim.scene import Scene
 from studio.tasks import TASKS, get_task
 
@@ -38,6 +40,10 @@ class Verdict:
     peaks: int
     words: str
     computed_here: bool = True
+    used: bool | None = None
+    """Whether it trains the model (the session's answer; None when the session gave no check)."""
+    kept: bool | None = None
+    """The learner's choice: True keeps a demonstration that missed, None follows the check."""
 
 
 def speed_peaks(t: np.ndarray, hand_path: np.ndarray) -> int:
@@ -65,8 +71,16 @@ def scene_at_end(demo: Demonstration, scene: Scene) -> Scene:
     return scene
 
 
-def judge(demo: Demonstration, task: str | None, scene: Scene) -> Verdict:
-    """The verdict on ``demo`` for ``task`` (a name in ``studio.tasks.TASKS`` or None) in ``scene``."""
+def judge(demo: Demonstration, task: str | None, scene: Scene, check: Any = None) -> Verdict:
+    """The verdict on ``demo`` for ``task`` (a name in ``studio.tasks.TASKS`` or None) in ``scene``: the
+    session's ``check`` when given (``session.checks[k]``), else computed here."""
+    if isinstance(check, dict) and "reached" in check:
+        success, duration = check["reached"], float(check.get("duration", demo.duration))
+        peaks = int(check.get("speed_peaks", speed_peaks(demo.t, demo.hand_path)))
+        used = usable(check)
+        words = describe(success, duration, peaks, goal_noun(task))
+        words += "" if used else " · left out of training"
+        return Verdict(success, duration, peaks, words, False, used, check.get("keep"))
     given: Any = demo.meta.get("verdict")
     duration, peaks = float(demo.duration), speed_peaks(demo.t, demo.hand_path)
     if isinstance(given, dict) and "success" in given:

@@ -67,6 +67,7 @@ class ClientView:
         self.demo_list = DemoList(
             client.gui, self.panels.demo_folder,
             None if watch else self.guarded(lambda k: self.session.delete_demonstration(k)),
+            None if watch else self.guarded(lambda k, v: self.session.keep_demonstration(k, v)),
         )  # fmt: skip
         self.teaching = None if watch else Teaching(self)
         self.actions = Actions(self)
@@ -194,6 +195,8 @@ class ClientView:
                 self.panels.status.content = "The table changed. Press **Try it** to see what it does now."
         elif kind == "preferences_changed" and "auto_record" in self.controls:
             self.controls["auto_record"].value = data["record_each_drag"]
+        elif kind == "demonstration_kept":
+            self.draw_demonstrations()
         elif kind in ("demonstration_recorded", "demonstration_deleted"):
             if kind == "demonstration_recorded":  # the arm stands where the demonstration ended
                 self.actions.start_chosen = False
@@ -255,7 +258,8 @@ class ClientView:
         with self.session.lock:
             demos = sorted(self.session.demonstrations.items())
             task, scene = self.session.task, self.session.scene
-        judged = [(k, d, judge(d, task, scene)) for k, d in demos]
+            checks = dict(getattr(self.session, "checks", {}))
+        judged = [(k, d, judge(d, task, scene, checks.get(k))) for k, d in demos]
         shown = [(k, d) for k, d, _ in judged if len(d.hand_path) >= 2]
         overlays.draw_paths(
             self.client, [d.hand_path for _, d in shown], "/demonstrations/paths",
