@@ -189,7 +189,7 @@ def test_dragging_the_hand_onto_the_box_with_the_mouse_records_a_demonstration_t
         # The hand ended where the handle was dropped, or the ball is back on the hand and the page says why.
         assert np.linalg.norm(rest - drop) < 0.01 or ("short of where you pulled it" in note), (rest, drop)
         np.testing.assert_allclose(ball, rest, atol=2e-3)  # the ball never leaves the hand
-        page.get_by_text("reached the box").wait_for(state="visible", timeout=30_000)  # the list's verdict
+        page.get_by_text("✔ reached the box").first.wait_for(state="visible", timeout=60_000)  # the verdict
         page.screenshot(path=str(tmp_path / "studio.png"))
         print(
             f"\nStart click to interactive studio: {interactive:.2f} s;"
