@@ -457,3 +457,23 @@ def test_a_demonstration_that_missed_is_listed_as_left_out_and_can_be_kept(studi
         browser.click_button(browser.wait_for_gui("Keep #0 anyway"))
         wait_for(lambda: session.checks[0]["keep"] is True)
         browser.wait_for_gui("Leave #0 out")
+
+
+def test_a_weight_slider_reweights_the_trained_model_and_replans_an_alpha_method(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        session.auto_demonstrate(3, seed=2)
+        session.train(components=2)
+        fitted = session.model
+        browser.set_gui_value("Method", "blends posture and hand path")  # gamma-ik weighs the frames
+        browser.set_gui_value("Weight: hand path", 0.8)
+        wait_for(lambda: session.model_info["alphas"]["hand"] == pytest.approx(0.8, abs=0.02), timeout=60.0)
+        wait_for(lambda: len(session.reproductions) >= 1, timeout=90.0)  # re-planned without pressing Try it
+        assert session.reproductions[-1]["method"] == "gamma-ik"
+        assert session.model is not fitted and session.model_info["components"]  # re-weighted, not refitted
+        before = len(session.reproductions)
+        browser.set_gui_value("Method", "pulled to the box (learns by practice)")  # the DS ignores them
+        browser.set_gui_value("Weight: posture", 0.5)
+        wait_for(lambda: session.model_info["alphas"]["joints"] == pytest.approx(0.5, abs=0.02), timeout=60.0)
+        time.sleep(1.0)
+        assert len(session.reproductions) == before

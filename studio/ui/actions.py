@@ -14,6 +14,7 @@ import numpy as np
 
 from studio.exceptions import InvalidInput
 from studio.session.session import IMITATOR_METHODS
+from studio.session.teaching_summary import ALPHA_METHODS
 from studio.sim.scene import SceneObject
 from studio.ui.panels import (
     COMPONENT_OPTIONS,
@@ -174,6 +175,11 @@ class Actions:
                     slider.value = round(values[j], 3)
         finally:
             self._normalising = False
+        if self.view.watch or self.session.model is None:
+            return  # Teach uses them when it trains.
+        self.session.set_alphas(values)  # The trained model re-weighted, no refit (3.29).
+        if METHOD_LABELS[self.c["method"].value] in ALPHA_METHODS:
+            self.live.command(self.view.guarded(self.reproduce))  # Re-plan at once with the new weights.
 
     def train(self) -> None:
         c = self.c

@@ -175,6 +175,10 @@ def _learn_tab(gui: viser.GuiApi, c: dict[str, Any]) -> None:
                        hint=f"alpha_{k + 1} of the cost H (3.29); the three stay normalised")
         for k, label in enumerate(ALPHA_LABELS)
     ]  # fmt: skip
+    gui.add_markdown(
+        "The weights act at once, without teaching again, on *blends posture and hand path* and *keeps what "
+        "the demonstrations agree on*, which re-plan as you move them; the other methods ignore them."
+    )
     c["train"] = gui.add_button("Teach", icon=viser.Icon.BULB, hint="Fit GMMs and GMR (3.18-3.24)")
     c["learned"] = gui.add_markdown("")
     c["method"] = gui.add_dropdown("Method", tuple(METHOD_LABELS), hint=METHOD_HINT)
