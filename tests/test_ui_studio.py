@@ -477,3 +477,28 @@ def test_a_weight_slider_reweights_the_trained_model_and_replans_an_alpha_method
         wait_for(lambda: session.model_info["alphas"]["joints"] == pytest.approx(0.5, abs=0.02), timeout=60.0)
         time.sleep(1.0)
         assert len(session.reproductions) == before
+
+
+def test_undo_brings_a_deleted_demonstration_back_in_its_colour(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        session.auto_demonstrate(3, seed=4)
+        browser.wait_for_gui("Delete #2", timeout=30.0)
+        path = session.demonstrations[1].hand_path.copy()
+        browser.click_button("Delete #1")
+        wait_for(lambda: sorted(session.demonstrations) == [0, 2])
+        browser.click_button(browser.wait_for_gui("Undo delete #1"))
+        wait_for(lambda: sorted(session.demonstrations) == [0, 1, 2])
+        np.testing.assert_array_equal(session.demonstrations[1].hand_path, path)  # the same one, same number
+        assert session.deleted == {}
+        browser.wait_until(lambda: "Undo delete #1" not in [e.get("label") for e in browser.gui.values()])
+        assert {"Delete #0", "Delete #1", "Delete #2"} <= {e.get("label") for e in browser.gui.values()}
+        start = len(browser.messages)
+        session.delete_demonstration(0)  # the list redraws: #1 is drawn second, still in its own colour
+        message = browser.wait_for(
+            lambda m: m.get("name") == "/demonstrations/paths/path0" and m["type"] == "LineSegmentsMessage",
+            start=start,
+        )
+        colour = np.asarray(message["props"]["colors"]).reshape(-1, 3)[0]
+        assert colour.tolist() == list(overlays.demo_colour(1))
+        browser.wait_for_gui("Undo delete #0")

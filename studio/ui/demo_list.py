@@ -1,7 +1,8 @@
-"""The demonstrations as a visible list: each row in its path's colour, with its verdict and a Delete button.
+"""The demonstrations as a visible list: each row in its path's colour, with its verdict and a Delete button;
+after a deletion, an Undo button brings the last deleted demonstration back (with its number and colour).
 
-The list is rebuilt from the session whenever a demonstration is recorded or deleted; the verdict is
-:func:`studio.ui.verdict.judge`'s (the session's own when it gives one).
+The list is rebuilt from the session whenever a demonstration is recorded, deleted or restored; the verdict
+is :func:`studio.ui.verdict.judge`'s (the session's own when it gives one).
 """
 
 from __future__ import annotations
@@ -43,6 +44,8 @@ class DemoList:
     keep : callable or None
         ``keep(index, keep)``: keep a demonstration that missed for training (True), or follow its check
         again (None).
+    restore : callable or None
+        ``restore(index)``: undo the deletion of demonstration ``index`` (the session keeps the last ones).
     """
 
     def __init__(
@@ -51,19 +54,27 @@ class DemoList:
         folder: Any,
         delete: Callable[[int], None] | None,
         keep: Callable[[int, bool | None], None] | None = None,
+        restore: Callable[[int], None] | None = None,
     ) -> None:
-        self.gui, self.folder, self.delete, self.keep = gui, folder, delete, keep
+        self.gui, self.folder, self.delete, self.keep, self.restore = gui, folder, delete, keep, restore
         self.rows: list[Any] = []
         with folder:
             self.empty = gui.add_markdown("No demonstrations yet.")
 
-    def show(self, demos: list[tuple[int, Demonstration, Verdict]]) -> None:
-        """Replace the rows by one per demonstration ``(index, demonstration, verdict)``."""
+    def show(self, demos: list[tuple[int, Demonstration, Verdict]], undo: int | None = None) -> None:
+        """Replace the rows by one per demonstration ``(index, demonstration, verdict)``, after an Undo
+        button for ``undo``, the last deleted demonstration (None: nothing to undo)."""
         for handle in self.rows:
             handle.remove()
         self.rows = []
         self.empty.visible = not demos
         with self.folder:
+            if self.restore is not None and undo is not None:
+                button = self.gui.add_button(
+                    f"Undo delete #{undo}", icon=viser.Icon.ARROW_BACK_UP, hint="Bring it back, as it was"
+                )
+                button.on_click(lambda _, k=undo: self.restore(k))  # type: ignore[misc]
+                self.rows.append(button)
             for index, _, verdict in demos:
                 self.rows.append(self.gui.add_html(row_html(index, verdict)))
                 if self.delete is not None:

@@ -68,6 +68,7 @@ class ClientView:
             client.gui, self.panels.demo_folder,
             None if watch else self.guarded(lambda k: self.session.delete_demonstration(k)),
             None if watch else self.guarded(lambda k, v: self.session.keep_demonstration(k, v)),
+            None if watch else self.guarded(lambda k: self.session.restore_demonstration(k)),
         )  # fmt: skip
         self.teaching = None if watch else Teaching(self)
         self.actions = Actions(self)
@@ -259,13 +260,14 @@ class ClientView:
             demos = sorted(self.session.demonstrations.items())
             task, scene = self.session.task, self.session.scene
             checks = dict(getattr(self.session, "checks", {}))
+            deleted = list(getattr(self.session, "deleted", {}))  # in the order of deletion
         judged = [(k, d, judge(d, task, scene, checks.get(k))) for k, d in demos]
         shown = [(k, d) for k, d, _ in judged if len(d.hand_path) >= 2]
         overlays.draw_paths(
             self.client, [d.hand_path for _, d in shown], "/demonstrations/paths",
             colors=[overlays.demo_colour(k) for k, _ in shown], thickness=0.004,
         )  # fmt: skip
-        self.demo_list.show(judged)
+        self.demo_list.show(judged, deleted[-1] if deleted else None)
 
     def draw_model(self, arrays: dict[str, np.ndarray]) -> None:
         overlays.draw_model(self.client, arrays)
