@@ -251,3 +251,45 @@ def test_a_reload_returns_to_the_same_session_and_watch_is_read_only(
         assert page.request.get(f"{address}/viser/w/{'0' * 24}/").status == 404
     assert log.external_requests() == []
     assert console_errors(log) == [] and log.page_errors == []
+
+
+def test_after_a_robot_change_the_arm_and_every_object_lie_inside_the_view(
+    chromium: Browser, studio: tuple[str, StudioUI]
+) -> None:
+    address, ui = studio
+    with open_page(chromium) as (page, log):
+        session, client, view = open_studio(page, address, ui)
+        table = load_robot(session.robot).table_height
+        far = {"name": "obstacle", "kind": "obstacle", "position": [0.44, 0.3, table + 0.05],
+               "size": [0.05, 0.05, 0.1]}  # fmt: skip
+        session.set_scene([*(o.to_dict() for o in session.scene), far])  # the learner's, at the far corner
+        canvas = page.locator("canvas").first.bounding_box()
+        assert canvas is not None
+        client.camera.look_at = client.camera.look_at + np.array([0.0, 0.0, 1.0])  # the learner looked away
+        deadline = time.monotonic() + 30.0
+        while in_view(client, view.framed_points(), canvas) and time.monotonic() < deadline:
+            page.wait_for_timeout(100)
+        assert not in_view(client, view.framed_points(), canvas)
+        page.get_by_text("Robot and task", exact=True).click()
+        page.get_by_role("combobox", name="Robot", exact=True).click()
+        page.get_by_role("option", name="Robota II", exact=True).click()
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline:
+            views = ui.views(session.id)  # empty for a moment while the view is rebuilt
+            if session.robot == "robota2" and views and views[0] is not view:
+                break
+            page.wait_for_timeout(100)
+        assert session.robot == "robota2"
+        view = ui.views(session.id)[0]  # rebuilt for the new robot
+        new_table = load_robot(session.robot).table_height
+        assert abs(new_table - table) > 0.005  # another robot, another table
+        points = view.framed_points()
+        obstacle = session.scene["obstacle"]  # the learner's, re-placed on the new table
+        assert obstacle.position[2] - obstacle.half_size[2] == pytest.approx(new_table, abs=1e-6)
+        assert len(points) > 8 * len(session.scene)  # the new robot's bodies and each object's corners
+        deadline = time.monotonic() + 30.0
+        while not in_view(client, points, canvas) and time.monotonic() < deadline:
+            page.wait_for_timeout(100)
+        assert in_view(client, points, canvas), (client.camera.position, client.camera.look_at)
+        assert client.camera.position[2] > new_table  # above the new robot's table
+    assert console_errors(log) == [] and log.page_errors == []
