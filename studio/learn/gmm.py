@@ -14,7 +14,6 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.special import logsumexp
 
 from studio.exceptions import InvalidInput, ModelError, NotFittedError
 from studio.learn.em import best_of_em
@@ -200,6 +199,8 @@ class GMM(Estimator):
     # ---------------------------------------------------------------- inference
     def score_samples(self, X: ArrayLike) -> np.ndarray:
         """Log-likelihood log p(v) of each sample, (3.18), shape (n_samples,)."""
+        from scipy.special import logsumexp  # 0.3 s to import: not at the server's start-up
+
         self._check_fitted()
         X = _check_samples(X, minimum=1)
         if X.shape[1] != self.means_.shape[1]:

@@ -8,11 +8,12 @@ import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from studio.store.record import Recorder
+if TYPE_CHECKING:
+    from studio.store.record import Recorder
 
 _log = logging.getLogger(__name__)
 

@@ -41,7 +41,6 @@ from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.scene import Scene, place
 from studio.sim.world import World
 from studio.store.folder import Store
-from studio.store.record import Recorder
 from studio.tasks import TASKS as TASK_REGISTRY
 from studio.tasks.lessons import get_lesson
 
@@ -112,6 +111,8 @@ class SessionState:
         self._trial_paths: dict[str, TrialPaths] = {}
         """The running (or last) job's trial paths, before and while they are written."""
         self._recording, self._recording_since = False, 0.0
+        from studio.store.record import Recorder  # rerun (0.6 s) imported with the first session
+
         self.recorder = Recorder(store.path_of(session_id, "recording.rrd"), session_id, enabled=recording)
         self.events.subscribe(lambda event: record_event(self.recorder, event))
         self._snapshot = self._summary_now()

@@ -12,13 +12,16 @@ from __future__ import annotations
 import threading
 from functools import cache
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
-import pinocchio as pin
 
 from studio.exceptions import ResourceMissing, RobotError
 from studio.resources import resource_dir, resource_path
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 ROBOTS: tuple[str, ...] = ("hoap3", "hoap2", "robota2")
 ROBOTS_DIR = resource_path("robots")
@@ -71,6 +74,8 @@ def _load_mujoco(path: Path, field: str) -> mujoco.MjModel:
 
 
 def _load_pinocchio(path: Path) -> pin.Model:
+    import pinocchio as pin  # 0.1-0.2 s to import: with the first robot, not at the server's start-up
+
     try:
         return pin.buildModelFromMJCF(str(path))
     except (ValueError, RuntimeError, IndexError) as err:
@@ -216,6 +221,8 @@ class Arm:
     """
 
     def __init__(self, robot: Robot, side: str) -> None:
+        import pinocchio as pin
+
         prefix = SIDES[side] + "_"
         joints, extra, gripper = _ARM_JOINTS[robot.name]
         self.robot = robot.name
@@ -285,6 +292,8 @@ class Arm:
 
     def hand_position(self, q: np.ndarray) -> np.ndarray:
         """Hand-site position ``x(theta)`` in the world frame [m], ``(3,)``."""
+        import pinocchio as pin
+
         data = self.data
         pin.framesForwardKinematics(self.model, data, self._check(q))
         return data.oMf[self._frame].translation.copy()
@@ -295,6 +304,8 @@ class Arm:
 
     def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Hand position ``(3,)`` and Jacobian ``(3, n)`` in one kinematics pass."""
+        import pinocchio as pin
+
         data = self.data
         jacobian = pin.computeFrameJacobian(
             self.model, data, self._check(q), self._frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
