@@ -14,13 +14,13 @@ import numpy as np
 
 from studio.arm.ds_model import speed_policy
 from studio.arm.path import ArmPath, BeforeStep, roll
-from studio.arm.setup import ArmSetup, reached
+from studio.arm.setup import ENTRY_HEIGHT, ENTRY_MARGIN, GOAL_TOLERANCE, ArmSetup, reached
 from studio.exceptions import InvalidInput
 from studio.learn.dynamics import Context, ModulatedDS
 from studio.learn.improve.base import Rollout
 from studio.learn.improve.policy import GMRPolicy, ProfileRollouts
 from studio.learn.improve.taguchi import speed_limit_bounds
-from studio.learn.rewards import reward
+from studio.learn.rewards import reward, reward_batch
 
 SPACES: tuple[str, ...] = ("joint", "cartesian")
 TAU = 70.0
@@ -141,7 +141,9 @@ class ArmReachingProblem(ProfileRollouts):
             joints0=np.tile(s.start_joints, (n, 1)), cartesian=self.space == "cartesian",
             blocking=not self.physics, check_every=self.check_every, before_step=before_step,
         )  # fmt: skip
-        return [self.score_path(path, i) for i in range(n)]
+        if self.physics:
+            return [self.score_path(path, i) for i in range(n)]
+        return score_batch(path, self.policy.profile0, self.goal, s, self.weights, self.tolerance)
 
     def score_path(self, path: ArmPath, i: int) -> Rollout:
         """Score system ``i`` of ``path``; with ``physics``, after playing its joints on the simulated arm."""
@@ -177,12 +179,53 @@ def score(
     r = reward(t, position, velocity, first_velocity, goal, c=weights, tolerance=tolerance)
     distance = float(np.linalg.norm(hand[-1] - setup.goal_point))
     arrived = reached(hand[-1], setup.goal_point, setup.target)
-    if collided:
-        reason = f"contact {contact}"
-    elif not arrived:
-        reason = f"the hand ends {distance:.3f} m from the goal, not over the {setup.target.name}'s opening"
-    else:
-        reason = "reached"
     info = {"joint_angles": joints, "collided": collided, "contact": contact, "distance": distance,
-            "reason": reason}  # fmt: skip
+            "reason": _reason(collided, contact, arrived, distance, setup)}  # fmt: skip
     return Rollout(r, not collided and arrived, hand, info)
+
+
+def score_batch(
+    path: ArmPath,
+    first_velocity: np.ndarray,
+    goal: np.ndarray,
+    setup: ArmSetup,
+    weights: tuple[float, float, float, float],
+    tolerance: float,
+) -> list[Rollout]:
+    """:func:`score` of every system of a kinematic ``path`` (its DS states in the problem's space), the
+    rewards (4.14-4.15) and the success tests computed as arrays; equal to N calls of :func:`score` to
+    rounding."""
+    r = reward_batch(
+        path.t, path.position, path.velocity, first_velocity, goal, c=weights, tolerance=tolerance
+    )
+    ends = path.hand_path[-1]
+    distances = np.linalg.norm(ends - setup.goal_point, axis=1)
+    arrived = _reached_batch(ends, distances, setup)
+    rollouts = []
+    for i, (collided, contact) in enumerate(zip(path.collided.tolist(), path.contact, strict=True)):
+        distance, ok = float(distances[i]), bool(arrived[i])
+        info = {"joint_angles": path.joint_angles[:, i], "collided": collided, "contact": contact,
+                "distance": distance, "reason": _reason(collided, contact, ok, distance, setup)}  # fmt: skip
+        rollouts.append(Rollout(float(r[i]), not collided and ok, path.hand_path[:, i], info))
+    return rollouts
+
+
+def _reached_batch(ends: np.ndarray, distances: np.ndarray, setup: ArmSetup) -> np.ndarray:
+    """:func:`~studio.arm.setup.reached` of N final hand positions (N, 3), their ``distances`` (N,) to the
+    goal point given."""
+    target = setup.target
+    if target is not None and target.kind == "box":
+        half = target.half_size
+        rim = target.position[2] + half[2]
+        inside = np.all(np.abs(ends[:, :2] - target.position[:2]) <= half[:2] - ENTRY_MARGIN, axis=1)
+        return inside & (rim < ends[:, 2]) & (ends[:, 2] < rim + ENTRY_HEIGHT)
+    return distances < GOAL_TOLERANCE
+
+
+def _reason(collided: bool, contact: str | None, arrived: bool, distance: float, setup: ArmSetup) -> str:
+    """Why a rollout failed, or "reached"."""
+    if collided:
+        return f"contact {contact}"
+    if not arrived:
+        return f"the hand ends {distance:.3f} m from the goal, not over the {setup.target.name}'s opening"
+    return "reached"
