@@ -10,6 +10,7 @@ from studio.arm.reaching import _reached_batch, score_batch
 from studio.arm.rollout import relearning_problem
 from studio.arm.setup import reached
 from studio.learn.dynamics import Context, ModulatedDS
+from studio.learn.improve.policy import GMRPolicy
 from studio.learn.rewards import reward, reward_batch
 from studio.tasks.box import default_scene, demonstrate
 
@@ -76,3 +77,18 @@ def test_the_batched_success_test_equals_reached(model) -> None:
     batch = _reached_batch(ends, distances, s)
     alone = [reached(end, s.goal_point, box) for end in ends]
     assert batch.tolist() == alone and 0 < sum(alone) < len(alone)
+
+
+def test_the_profiles_of_a_population_equal_the_sum_over_components() -> None:
+    rng = np.random.default_rng(4)
+    responsibilities, means0, profile0 = (
+        rng.random((300, 5)),
+        rng.normal(size=(5, 4)),
+        rng.normal(size=(300, 4)),
+    )
+    policy = GMRPolicy(profile0, responsibilities, means0, np.tile(np.eye(4), (300, 1, 1)))
+    params = rng.normal(size=(55, 20))
+    shift = params.reshape(55, 5, 4) - means0
+    expected = profile0[:, None, :] + (responsibilities[:, None, :, None] * shift[None]).sum(axis=2)  # (4.12)
+    np.testing.assert_allclose(policy.profile(params), expected, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(policy.profile(params[7]), expected[:, 7], rtol=0, atol=1e-12)
