@@ -11,17 +11,24 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import logging
 import os
 import shutil
 import socket
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
 from studio.api.security import Settings
 from studio.exceptions import StudioError
 from studio.session.manager import default_root, folder_lock, recording_file
+
+WARM_DELAY = 0.5
+"""Seconds between the server's start and the warm-up of the compiled kernels (the first request first)."""
+_log = logging.getLogger(__name__)
 
 
 def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -158,10 +165,43 @@ def serve(settings: Settings, *, log_level: str = "warning", access_log: bool = 
         http=header_timeout_protocol(settings.header_timeout),
         timeout_keep_alive=5,
     )
+    server = uvicorn.Server(config)
+    threading.Thread(target=warm_kernels, args=(server,), name="warm-kernels", daemon=True).start()
     try:
-        uvicorn.Server(config).run(sockets=[sock])
+        server.run(sockets=[sock])
     finally:
         lock.release()
+
+
+def warm_kernels(server: object | None = None) -> float:
+    """Load numba's compiled kernels (the DS step loop, the collision sweep, DTW) from its disk cache, or
+    compile them, on tiny inputs, so that the first rollout does not pay the 1-2 s: :data:`WARM_DELAY`
+    after ``server`` (a ``uvicorn.Server``) has started. A failure is logged, never raised. Returns the
+    seconds the warm-up took."""
+    while server is not None and not getattr(server, "started", True):
+        if getattr(server, "should_exit", False):
+            return 0.0
+        time.sleep(0.05)
+    time.sleep(WARM_DELAY if server is not None else 0.0)
+    begin = time.perf_counter()
+    try:
+        import numpy as np
+
+        from studio.learn.align import dtw_path
+        from studio.learn.dynamics import ModulatedDS
+        from studio.sim.arm_collision import ArmCollision
+        from studio.sim.world import World
+        from studio.tasks.box import default_scene
+
+        lower, upper = -np.ones(2), np.ones(2)
+        ds = ModulatedDS(np.zeros((3, 1, 2)), 0.01, lower=lower, upper=upper)
+        ds.run(ds.initial_state(np.zeros((1, 2))), np.full(2, 0.5), 4)
+        world = World("hoap3", "right", default_scene("hoap3", "right"))
+        ArmCollision(world).sweep(np.tile(world.arm.rest, (2, 1)), np.ones(2, bool))
+        dtw_path(np.zeros((3, 2)), np.ones((4, 2)))
+    except Exception:
+        _log.exception("warming the compiled kernels failed; they compile on first use")
+    return time.perf_counter() - begin
 
 
 def serve_command(args: argparse.Namespace) -> int:
