@@ -7,6 +7,10 @@ contention: a trivial endpoint answers in about 1 ms) and with 10 sessions drive
 as threads of this process, on the same cores as the server; the load average printed first tells whether
 other work shared them.
 
+The floor: a bare FastAPI app on the same uvicorn settings (h11, one process) answering ``/api/health``,
+loaded by the same 10 clients in the same run beside the studio's ``/api/health``; the ratio of the two
+rates is what the studio's own request path (security middleware, routing, encoding) costs.
+
 Bounded: ``--seconds`` of load (default 10), ``--requests`` per client at most (default 300); loopback only.
 
     .venv/bin/python benchmarks/bench_api.py [--seconds 10] [--clients 10]
@@ -49,6 +53,54 @@ def start_server(sessions: Path, port: int) -> tuple[subprocess.Popen, float]:
             time.sleep(0.01)
     server.kill()
     raise SystemExit(f"server did not start: {server.stderr.read().decode()[-2000:]}")
+
+
+FLOOR_APP = """
+import sys, uvicorn
+from fastapi import FastAPI
+app = FastAPI()
+@app.get("/api/health")
+def health():
+    return {"status": "ok", "version": "0.1.0"}
+uvicorn.run(app, host="127.0.0.1", port=int(sys.argv[1]), log_level="warning", timeout_keep_alive=5)
+"""
+
+
+def start_floor(port: int) -> subprocess.Popen:
+    """The bare FastAPI app of the floor, answering ``/api/health`` on ``port``."""
+    server = subprocess.Popen([sys.executable, "-c", FLOOR_APP, str(port)], stderr=subprocess.PIPE)
+    for _ in range(600):
+        try:
+            if httpx.get(f"http://{HOST}:{port}/api/health", timeout=1).status_code == 200:
+                return server
+        except httpx.HTTPError:
+            time.sleep(0.05)
+    server.kill()
+    raise SystemExit(f"floor app did not start: {server.stderr.read().decode()[-2000:]}")
+
+
+def health_load(base: str, clients: int, seconds: float, requests: int) -> tuple[float, float]:
+    """``clients`` threads asking ``GET /api/health`` for ``seconds``: (requests/s, p95 [ms])."""
+    latencies: list[list[float]] = [[] for _ in range(clients)]
+
+    def one(out: list[float]) -> None:
+        with httpx.Client(base_url=base, timeout=30) as c:
+            end = time.perf_counter() + seconds
+            for _ in range(requests):
+                if time.perf_counter() > end:
+                    break
+                begin = time.perf_counter()
+                assert c.get("/api/health").status_code == 200
+                out.append(time.perf_counter() - begin)
+
+    threads = [threading.Thread(target=one, args=(out,)) for out in latencies]
+    begin = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    every = np.concatenate([np.array(out) for out in latencies])
+    return len(every) / (time.perf_counter() - begin), float(np.percentile(every, 95) * 1000)
 
 
 def client_load(base: str, session: str, seconds: float, requests: int, out: dict[str, list[float]]) -> None:
@@ -150,6 +202,21 @@ def main() -> None:
             rate = count / wall
             print(f"{args.clients} concurrent clients, {count} requests in {wall:.1f} s ({rate:.0f} req/s)")
             report(merged)
+            floor_port = free_port()
+            floor = start_floor(floor_port)
+            try:
+                ours = health_load(base, args.clients, args.seconds / 2, args.requests)
+                floor_base = f"http://{HOST}:{floor_port}"
+                bare = health_load(floor_base, args.clients, args.seconds / 2, args.requests)
+            finally:
+                floor.terminate()
+                floor.wait(30)
+            print(
+                f"GET /api/health from {args.clients} clients: studio {ours[0]:.0f} req/s, "
+                f"p95 {ours[1]:.1f} ms | "
+                f"floor, a bare FastAPI app: {bare[0]:.0f} req/s, p95 {bare[1]:.1f} ms; "
+                f"ratio {bare[0] / ours[0]:.2f}x"
+            )
             for components in (3, "auto"):
                 times = round_trip(base, components)
                 steps = ", ".join(f"{k} {v:.2f} s" for k, v in times.items() if k not in ("total", "success"))

@@ -73,6 +73,10 @@ class SecurityMiddleware:
         if self.settings.token is not None and query.get("token") and _is_page(scope):
             await _redirect_without_token(scope, send, self.settings.token)
             return
+        if "content-length" not in headers and "transfer-encoding" not in headers:
+            # No body (RFC 9112 6.3): nothing to read, cap or wait for.
+            await self.app(scope, receive, self._with_token_cookie(send, query))
+            return
         limit = self.settings.max_body_bytes
         if scope.get("path") in self.settings.upload_paths:
             limit = self.settings.max_upload_bytes
@@ -91,9 +95,13 @@ class SecurityMiddleware:
         if bad_text is not None:
             await _refuse(scope, receive, send, 400, bad_text)
             return
+        await self.app(scope, _replay(body, receive), self._with_token_cookie(send, query))
+
+    def _with_token_cookie(self, send: Send, query: dict[str, list[str]]) -> Send:
+        """``send`` setting the token cookie when the request carried the token in its query."""
         if self.settings.token is not None and query.get("token"):
-            send = _with_cookie(send, self.settings.token)
-        await self.app(scope, _replay(body, receive), send)
+            return _with_cookie(send, self.settings.token)
+        return send
 
     def _refusal(self, headers: dict[str, str], query: dict[str, list[str]]) -> tuple[int, str] | None:
         host = headers.get("host")
