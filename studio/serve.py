@@ -4,7 +4,8 @@ The studio listens on 127.0.0.1 by default; another ``--host`` prints a warning 
 given as ``--token`` or, kept out of the process list, in ``$STUDIO_TOKEN``
 (:class:`~studio.api.security.Settings` refuses it otherwise). One server per sessions folder: a second
 ``studio serve`` on the same folder says which process holds it and exits with status 2. A request whose
-headers do not all arrive within ``header_timeout`` seconds is dropped (uvicorn has no such limit).
+headers do not all arrive within ``header_timeout`` seconds is dropped (uvicorn has no such limit). Once
+the server answers, a background thread loads numba's compiled kernels (:func:`warm_kernels`).
 """
 
 from __future__ import annotations
