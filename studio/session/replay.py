@@ -9,8 +9,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-import pinocchio as pin
-from scipy.spatial.transform import Rotation
 
 from studio.sim.robot import Arm, load_robot
 
@@ -43,6 +41,9 @@ def arm_motion(arm: Arm, t: np.ndarray, joint_angles: np.ndarray) -> dict[str, n
         link, then ``hand``); ``translations`` (S, L, 3) [m] and ``quaternions`` (S, L, 4) (x, y, z, w);
         ``segments`` (L, 3): each link's bone, from its origin to the next link's, in its own frame.
     """
+    import pinocchio as pin  # imported on first use: the server starts without it
+    from scipy.spatial.transform import Rotation
+
     keep = replay_times(t)
     q = np.asarray(joint_angles, float).reshape(len(t), -1)[keep]
     model, data = arm.model, arm.data
