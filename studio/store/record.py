@@ -213,10 +213,16 @@ class Recorder:
             release()
 
     def _open(self, recording_id: str, application_id: str) -> rr.RecordingStream | None:
-        """Start the file; the content of an earlier file of this session is moved aside and carried in."""
+        """Start the file; the content of an earlier file of this session is moved aside and carried in.
+
+        The earlier file is dropped once the new one is flushed with it: an earlier file still aside means a
+        carry was cut off (a crash), so the file beside it holds only a part of it and is dropped instead.
+        """
         previous = self.path.with_name(f"{self.path.stem}.previous.rrd")
         try:
-            if self.path.is_file() and self.path.stat().st_size > 0:
+            if previous.is_file():
+                self.path.unlink(missing_ok=True)
+            elif self.path.is_file() and self.path.stat().st_size > 0:
                 os.replace(self.path, previous)
             rec = rr.RecordingStream(application_id, recording_id=recording_id)
             rerun_bindings.save(  # the earlier file brings its blueprint: one blueprint per file
@@ -228,6 +234,8 @@ class Recorder:
             if previous.is_file():
                 rec.log_file_from_path(previous)
             draw_view_coordinates(rec)
+            if previous.is_file() and self._flush(rec):  # the flush waits for the carry
+                previous.unlink()
             self._carried = True
             return rec
         except Exception:
