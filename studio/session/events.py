@@ -9,12 +9,14 @@ import time
 import weakref
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from studio.session.replay import arm_motion, matching_arm
-from studio.store.record import Recorder
+
+if TYPE_CHECKING:
+    from studio.store.record import Recorder
 
 _log = logging.getLogger(__name__)
 
