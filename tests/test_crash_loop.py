@@ -108,7 +108,8 @@ def test_acknowledged_changes_survive_three_kills(tmp_path: Path) -> None:
         server.wait(WAIT)
     assert len(acknowledged["demonstrations"]) >= 3
     assert set(acknowledged["demonstrations"]) <= demos
-    assert model.status_code == (200 if acknowledged["models"] else 404)
+    if acknowledged["models"]:  # a training whose answer the kill cut off may be on disk too
+        assert model.status_code == 200
     path = tmp_path / sid / "recording.rrd"
     recorded, boxes = set(), []
     for chunk in RrdReader(path).stream():
