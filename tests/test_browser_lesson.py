@@ -7,6 +7,7 @@ folder. The session uses the real reproduction and relearning (studio.arm.rollou
 from __future__ import annotations
 
 import os
+import re
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -64,7 +65,9 @@ def try_it(page: Page, session: Session, number: int) -> None:
             page.wait_for_timeout(200)
         if len(session.reproductions) >= number:
             break
-    page.get_by_text(f"Try {number}:").first.wait_for(state="visible", timeout=120_000)
+    # A dropped press pressed again may have been taken after all: the status then counts past ``number``.
+    later = "|".join(str(n) for n in range(number, number + 5))
+    page.get_by_text(re.compile(rf"Try ({later}):")).first.wait_for(state="visible", timeout=120_000)
 
 
 def small_png(path: Path) -> None:
