@@ -1,4 +1,4 @@
-"""Request and response bodies of the HTTP API (pydantic v2), per ../shared/specs/api.md.
+"""Request and response bodies of the HTTP API (pydantic v2), described in docs/api.md.
 
 Requests forbid unknown fields and non-finite numbers, range-check every number and cap every array, so a
 bad body is refused (422, naming the field) before it reaches a session. Units: SI, radians, world frame.

@@ -65,7 +65,7 @@ def check_data_dir(data_dir: str | Path) -> Path:
     if not path.is_dir():
         raise InvalidInput(
             f"data_dir {str(path)!r} is not a folder: give the folder holding the LASA .mat files "
-            "(e.g. ../shared/datasets/lasa)",
+            "(the LASA handwriting dataset, downloaded from its authors; it is not shipped here)",
             field="data_dir",
         )
     if not any((path / f"{name}.mat").is_file() for name in SHAPES):

@@ -36,7 +36,7 @@ SEDS_PUBLISHED: dict[tuple[str, str], float] = {
     ("dir_err", "train"): 0.066, ("dir_err", "test"): 0.099,
     ("dtw", "train"): 2782.0, ("dtw", "test"): 3954.0,
 }  # fmt: skip
-"""SEDS on the 26 single-pattern shapes, means of 10 runs (../shared/specs/algorithms.md)."""
+"""SEDS on the 26 single-pattern shapes, means of 10 runs (as published with SEDS; docs/algorithms.md)."""
 
 SAMPLE_STEP = 2  # ds-opt's sub-sampling of LASA
 TRAIN, TEST = range(4), range(4, 7)  # ds-opt's split: demos 1-4 train, 5-7 test

@@ -1,4 +1,4 @@
-"""One router per resource of ../shared/specs/api.md, gathered in :data:`ROUTERS` (order matters: fixed
+"""One router per resource of the HTTP API (docs/api.md), gathered in :data:`ROUTERS` (order matters: fixed
 paths such as ``/sessions/import`` come before ``/sessions/{session_id}``)."""
 
 from studio.api.routes import (
