@@ -12,13 +12,14 @@ import inspect
 import json
 import os
 import tempfile
+from abc import ABC, abstractmethod
 from pathlib import Path
 from typing import Any, Self
 
 from studio.exceptions import InvalidInput
 
 
-class Estimator:
+class Estimator(ABC):
     """Base of the studio's estimators: parameters are the keyword arguments of ``__init__``, stored as
     given; fitted attributes end with ``_``."""
 
@@ -63,12 +64,14 @@ class Estimator:
         )
 
     # --- JSON files ---------------------------------------------------------------------------------------
-    def to_dict(self) -> dict[str, Any]:  # pragma: no cover - every subclass defines it
-        raise NotImplementedError
+    @abstractmethod
+    def to_dict(self) -> dict[str, Any]:
+        """The fitted model as JSON-safe data (each estimator defines it)."""
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Self:  # pragma: no cover - every subclass defines it
-        raise NotImplementedError
+    @abstractmethod
+    def from_dict(cls, data: dict[str, Any]) -> Self:
+        """The model :meth:`to_dict` gave (each estimator defines it)."""
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the fitted model to ``path`` as JSON (replaced atomically); returns the path."""
