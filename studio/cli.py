@@ -10,7 +10,6 @@ import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
 from studio import __version__
 from studio.exceptions import StudioError
@@ -167,26 +166,10 @@ def _add_experiment(sub: argparse._SubParsersAction) -> None:
 
 def _bench_lasa(args: argparse.Namespace) -> int:
     """Run the LASA handwriting benchmark, with a bar of the shapes done."""
-    from studio.lab.lasa_bench import markdown_table, run_lasa_benchmark
+    from studio.lab.lasa_bench import main_lasa
 
     with _Overall("LASA", "shape") as bar:
-
-        def progress(done: int, total: int, info: dict[str, Any]) -> None:
-            bar.show(done, total, info["shape"])
-
-        results = run_lasa_benchmark(
-            args.data,
-            args.out,
-            shapes=args.shapes.split(",") if args.shapes else None,
-            methods=args.methods.split(",") if args.methods else None,
-            workers=args.workers,
-            seed=args.seed,
-            on_progress=progress,
-        )
-    print(markdown_table(results.summary, "26 single"))
-    written = ", ".join(str(p) for p in results.files.values())
-    print(f"wall time {results.wall_time_s:.1f} s; seed {results.seed}; written: {written}")
-    return 0
+        return main_lasa(args, lambda done, total, info: bar.show(done, total, info["shape"]))
 
 
 def _add_bench(sub: argparse._SubParsersAction) -> None:

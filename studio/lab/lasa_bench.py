@@ -262,11 +262,11 @@ def _write(
     return files
 
 
-def main_lasa(args: Namespace) -> int:
+def main_lasa(args: Namespace, on_progress: ProgressCallback | None = None) -> int:
     """``studio bench lasa``: run the benchmark from parsed arguments, print the tables; exit status 0.
 
     ``args`` has ``data`` (folder), ``out`` (folder), ``shapes`` and ``methods`` (comma-separated or None),
-    ``workers`` (int) and ``seed`` (int).
+    ``workers`` (int) and ``seed`` (int); ``on_progress(done, total, info)`` defaults to a line per shape.
     """
     import sys
 
@@ -280,7 +280,7 @@ def main_lasa(args: Namespace) -> int:
         methods=args.methods.split(",") if args.methods else None,
         workers=args.workers,
         seed=args.seed,
-        on_progress=progress,
+        on_progress=on_progress or progress,
     )
     print(markdown_table(results.summary, "26 single"))
     print(f"wall time {results.wall_time_s:.1f} s; seed {results.seed}; written: "
