@@ -108,15 +108,33 @@ def test_loopback_scripts_need_no_key(local: App) -> None:
     assert local("DELETE", f"/api/sessions/{sid}").status_code == 204
 
 
-@pytest.mark.parametrize("site", ["cross-site", "same-site"])
-def test_a_foreign_page_creates_no_session(local: App, site: str) -> None:
-    response = local("GET", "/viser/", headers={"sec-fetch-site": site, "sec-fetch-dest": "image"})
-    assert response.status_code == 303 and response.headers["location"] == "/"
+@pytest.mark.parametrize("site", [None, "none", "same-origin", "same-site", "cross-site"])
+def test_no_get_creates_a_session(local: App, site: str | None) -> None:
+    headers = {} if site is None else {"sec-fetch-site": site, "sec-fetch-dest": "document"}
+    for dest in ("document", "image", "iframe"):
+        response = local("GET", "/viser/", headers={**headers, "sec-fetch-dest": dest} if site else headers)
+        if site in ("cross-site", "same-site"):
+            assert response.status_code == 303 and response.headers["location"] == "/"
+        else:  # the page that asks for a session by POST; it makes none itself
+            assert response.status_code == 200 and b'fetch("/viser/", {method: "POST"' in response.content
+            assert "set-cookie" not in response.headers
     assert local("GET", "/api/sessions").json() == []
-    own = local("GET", "/viser/", headers={"sec-fetch-site": "same-origin"})
-    assert own.status_code == 303 and own.headers["location"].startswith("/viser/s/")
+    assert local("GET", "/viser", headers=headers).status_code in (200, 303)
+    assert local("GET", "/api/sessions").json() == []
+
+
+def test_the_start_page_posts_for_a_session_from_its_own_origin(local: App) -> None:
+    assert local("POST", "/viser/").status_code == 403  # no Origin: not the studio's page
+    assert local("POST", "/viser/", headers={"origin": "http://evil.test"}).status_code == 403
+    assert local("GET", "/api/sessions").json() == []
+    own = local("POST", "/viser/", headers={"origin": BASE, "accept": "application/json"})
+    assert own.status_code == 201 and own.json()["url"].startswith("/viser/s/")
     assert "studio_owner=" in own.headers["set-cookie"] and "HttpOnly" in own.headers["set-cookie"]
-    assert len(local("GET", "/api/sessions").json()) == 1
+    form = local("POST", "/viser/", headers={"origin": BASE})  # the page's form, without scripts
+    assert form.status_code == 303 and form.headers["location"].startswith("/viser/s/")
+    assert len(local("GET", "/api/sessions").json()) == 2
+    page = local("GET", own.json()["url"])
+    assert page.status_code == 200 and b"<html" in page.content[:500].lower()
 
 
 def test_pages_may_be_framed_only_by_the_studio(local: App) -> None:

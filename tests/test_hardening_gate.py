@@ -46,7 +46,7 @@ def browser(app: SecurityMiddleware) -> TestClient:
 def test_a_browser_reaches_only_its_own_sessions(guarded: tuple[SecurityMiddleware, StudioUI]) -> None:
     app, ui = guarded
     alice, bob = browser(app), browser(app)
-    start = alice.get("/viser/", headers={"sec-fetch-site": "same-origin"}, follow_redirects=False)
+    start = alice.post("/viser/", headers={"origin": BASE}, follow_redirects=False)
     assert start.status_code == 303
     page = start.headers["location"]
     session_id = page.split("/")[3]
@@ -62,7 +62,7 @@ def test_a_browser_reaches_only_its_own_sessions(guarded: tuple[SecurityMiddlewa
             with client.websocket_connect(url, subprotocols=[gate.SUBPROTOCOL], headers=own_origin) as ws:
                 ws.receive_bytes()
     sessions_before = len(ui.manager.list())
-    again = alice.get("/viser/", headers={"sec-fetch-site": "same-origin"}, follow_redirects=False)
+    again = alice.post("/viser/", headers={"origin": BASE}, follow_redirects=False)
     assert "set-cookie" not in again.headers  # the browser keeps its key for every session it makes
     assert ui.manager.owner(again.headers["location"].split("/")[3]) == ui.manager.owner(session_id)
     assert len(ui.manager.list()) == sessions_before + 1

@@ -269,7 +269,7 @@ def test_the_gate_serves_the_studio_behind_the_token_and_origin(manager: Session
         assert client.get("/viser/", follow_redirects=False).status_code == 401
         first = client.get("/viser/?token=secret-token", follow_redirects=False)
         assert first.status_code == 303 and first.headers["location"] == "/viser/"  # the token leaves the URL
-        start = client.get("/viser/", follow_redirects=False)  # the cookie set by ?token= carries on
+        start = client.post("/viser/", headers={"origin": "http://127.0.0.1:8000"}, follow_redirects=False)
         assert start.status_code == 303 and start.headers["location"].startswith("/viser/s/")
         session_id = start.headers["location"].split("/")[3]
         page = client.get(start.headers["location"])

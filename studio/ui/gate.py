@@ -3,11 +3,13 @@
 Viser 1.1.1 has no authentication, does not check ``Origin`` and offers no hook before a websocket is
 accepted. So viser listens on an internal loopback port, and the studio's public address serves it:
 
-- ``GET /viser/`` from the studio's own pages (the Start button, ``Sec-Fetch-Site: same-origin``) or typed in
-  the address bar (``none``) creates a session and redirects to ``/viser/s/<id>/`` (the id in the URL: a
-  reload returns to the same session), keeping the owner key in the ``studio_owner`` cookie
-  (:mod:`studio.api.owners`); from another site's page (an ``<img>``, a link: ``cross-site``, ``same-site``)
-  it creates nothing and redirects to the landing page. ``/viser/?session=<id>[&watch=1]`` redirects to
+- no GET creates anything. ``GET /viser/`` (the Start button, or typed in the address bar) answers a small
+  page whose script sends ``POST /viser/`` from the studio's own origin (the ``Origin`` header is required
+  and checked); that POST creates the session, keeps the owner key in the ``studio_owner`` cookie
+  (:mod:`studio.api.owners`) and gives ``/viser/s/<id>/`` (the id in the URL: a reload returns to the same
+  session), which the page then replaces itself with. From another site's page (an ``<img>``, a link:
+  ``Sec-Fetch-Site`` ``cross-site`` or ``same-site``) ``GET /viser/`` redirects to the landing page; an
+  ``<img>`` or curl runs no script, so nothing is made. ``/viser/?session=<id>[&watch=1]`` redirects to
   ``/viser/s/<id>/`` or to the read-only ``/viser/w/<key>/``, whose key does not reveal the id
   (:meth:`studio.session.manager.SessionManager.watch_key`); these pages are viser's own ``index.html``;
 - the page's websocket (``ws://<host>/viser/s/<id>``, ``.../w/<key>``: viser's client derives it from the
@@ -37,7 +39,7 @@ from urllib.parse import urlsplit
 import viser
 import websockets.asyncio.client
 from fastapi import APIRouter, HTTPException, Request, WebSocket, WebSocketDisconnect
-from fastapi.responses import RedirectResponse, Response
+from fastapi.responses import JSONResponse, RedirectResponse, Response
 
 from studio.api.owners import is_owner, new_owner_key, owner_cookie, owner_of_key, presented_key
 from studio.api.security import is_loopback
@@ -105,9 +107,22 @@ def binding(path: str, secret: str) -> tuple[str | None, str]:
     return None, "own"
 
 
-CREATING_SITES = (None, "same-origin", "none")
-"""``Sec-Fetch-Site`` values of a ``GET /viser/`` that may create a session: the studio's own page, the
-address bar, or a client that sends no fetch metadata (not a browser)."""
+OWN_SITES = (None, "same-origin", "none")
+"""``Sec-Fetch-Site`` values of a ``GET /viser/`` answered with the page that starts a session: the studio's
+own page, the address bar, or a client that sends no fetch metadata."""
+START_PAGE = b"""<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>RbD Studio</title></head>
+<body><form method="post" action="/viser/"><p>Starting a new session&hellip;</p>
+<noscript><button type="submit">Start a session</button></noscript></form>
+<script>
+fetch("/viser/", {method: "POST", credentials: "same-origin", headers: {accept: "application/json"}})
+  .then((r) => r.ok ? r.json() : Promise.reject(r.status))
+  .then((answer) => location.replace(answer.url))
+  .catch((why) => { document.querySelector("p").textContent = "Could not start a session (" + why + ")."; });
+</script></body></html>
+"""
+"""What ``GET /viser/`` answers: its script (or, without scripts, its form) POSTs ``/viser/``, which
+creates the session, then replaces the page with the session's address (Back does not make another)."""
 
 
 def studio_url(request: Request) -> str:
@@ -144,19 +159,12 @@ def router(get_ui: Callable[[], Any]) -> APIRouter:
 
     @routes.get(PREFIX)
     @routes.get(f"{PREFIX}/")
-    def start(request: Request, session: str | None = None, watch: bool = False) -> RedirectResponse:
+    def start(request: Request, session: str | None = None, watch: bool = False) -> Response:
         ui = get_ui()
-        if session is None:  # a new learner: a new session (watching needs a session to watch)
-            if request.headers.get("sec-fetch-site") not in CREATING_SITES:
-                return RedirectResponse("/", status_code=303)  # another site's page: nothing is made
-            key = presented_key(request.headers, request.cookies)
-            fresh = key is None
-            key = key or new_owner_key()
-            session = ui.manager.create(owner=owner_of_key(key)).id
-            response = RedirectResponse(f"{PREFIX}/s/{session}/", status_code=303)
-            if fresh:
-                response.headers.append("set-cookie", owner_cookie(key))
-            return response
+        if session is None:  # a new learner: the page that POSTs for a session (watching needs one)
+            if request.headers.get("sec-fetch-site") not in OWN_SITES:
+                return RedirectResponse("/", status_code=303)  # another site's page: go to the landing page
+            return Response(START_PAGE, media_type="text/html", headers={"cache-control": "no-store"})
         try:
             ui.manager.owner(session)
         except NotFound as error:
@@ -165,6 +173,24 @@ def router(get_ui: Callable[[], Any]) -> APIRouter:
             raise HTTPException(403, detail=f"session {session} belongs to another browser")
         target = f"w/{ui.manager.watch_key(session)}/" if watch else f"s/{session}/"
         return RedirectResponse(f"{PREFIX}/{target}", status_code=303)
+
+    @routes.post(PREFIX)
+    @routes.post(f"{PREFIX}/")
+    def create(request: Request) -> Response:
+        """A new session for this browser: ``{"url": ...}`` (201) to a script asking for JSON, else 303."""
+        if request.headers.get("origin") is None:  # the middleware refuses another site's Origin
+            raise HTTPException(403, detail="POST /viser/: only the studio's own page (Origin) starts one")
+        key = presented_key(request.headers, request.cookies)
+        fresh = key is None
+        key = key or new_owner_key()
+        url = f"{PREFIX}/s/{get_ui().manager.create(owner=owner_of_key(key)).id}/"
+        if "application/json" in request.headers.get("accept", ""):
+            response: Response = JSONResponse({"url": url}, status_code=201)
+        else:
+            response = RedirectResponse(url, status_code=303)
+        if fresh:
+            response.headers.append("set-cookie", owner_cookie(key))
+        return response
 
     @routes.get(PREFIX + "/s/{session}/")
     @routes.get(PREFIX + "/s/{session}/watch/")
