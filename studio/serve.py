@@ -2,7 +2,8 @@
 
 The studio listens on 127.0.0.1 by default; another ``--host`` prints a warning and requires a token,
 given as ``--token`` or, kept out of the process list, in ``$STUDIO_TOKEN``
-(:class:`~studio.api.security.Settings` refuses it otherwise). One server per sessions folder: a second
+(:class:`~studio.api.security.Settings` refuses it otherwise); the administrator's own credential comes
+from ``$STUDIO_ADMIN_TOKEN`` (or ``--admin-token``). One server per sessions folder: a second
 ``studio serve`` on the same folder says which process holds it and exits with status 2. A request whose
 headers do not all arrive within ``header_timeout`` seconds is dropped (uvicorn has no such limit). Once
 the server answers, a background thread loads numba's compiled kernels (:func:`warm_kernels`).
@@ -33,7 +34,7 @@ _log = logging.getLogger(__name__)
 
 
 def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Add ``--port --viser-port --sessions --host --token`` and make ``serve`` the parser's handler."""
+    """Add ``--port --viser-port --sessions --host --token --admin-token``; ``serve`` handles the parser."""
     parser.add_argument("--port", type=int, default=8000, help="port of the API (default 8000; 0 = free)")
     parser.add_argument(
         "--viser-port",
@@ -53,6 +54,12 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
         "--token",
         default=None,
         help="bearer token every request must carry (default $STUDIO_TOKEN, which keeps it out of ps)",
+    )
+    parser.add_argument(
+        "--admin-token",
+        default=None,
+        help="the administrator's credential for /admin and /api/admin/ (default $STUDIO_ADMIN_TOKEN, "
+        "which keeps it out of ps; not the students' --token)",
     )
     parser.add_argument(
         "--access-log", action="store_true", help="print one line per HTTP request (uvicorn's access log)"
@@ -77,6 +84,7 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         viser_port=args.viser_port,
         sessions=args.sessions if args.sessions is not None else default_root(),
         token=args.token if args.token is not None else os.environ.get("STUDIO_TOKEN") or None,
+        admin_token=args.admin_token or os.environ.get("STUDIO_ADMIN_TOKEN") or None,
     )
 
 

@@ -65,6 +65,9 @@ class Settings:
     header_timeout : float, default 10
         Longest wait for a request's headers once it has begun [s] (the connection is closed after it;
         :mod:`studio.serve` applies it).
+    admin_token : str or None
+        The administrator's own credential for ``/api/admin/`` (``X-Admin-Token``; at least 16 characters,
+        not the ``token`` every student holds). None: no admin view.
     """
 
     host: str = "127.0.0.1"
@@ -78,6 +81,7 @@ class Settings:
     allowed_hosts: tuple[str, ...] = ()
     body_timeout: float = 30.0
     header_timeout: float = 10.0
+    admin_token: str | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.host, str) or re.search(r"[\s/]", self.host):
@@ -94,6 +98,16 @@ class Settings:
                 f"host {self.host!r} is not loopback: give --token so that only people with the token "
                 'can drive the studio (for instance --token "$(openssl rand -hex 16)")',
                 field="token",
+            )
+        if self.admin_token is not None and (
+            not isinstance(self.admin_token, str)
+            or not re.fullmatch(r"\S{16,}", self.admin_token)
+            or self.admin_token == self.token
+        ):
+            raise InvalidInput(
+                "admin_token ($STUDIO_ADMIN_TOKEN) must be at least 16 characters without spaces, "
+                "and not the token the students hold",
+                field="admin_token",
             )
         for name in ("body_timeout", "header_timeout"):
             value = getattr(self, name)

@@ -180,6 +180,20 @@ class SessionManager:
             assert entry.session is not None
             return entry.session
 
+    def usage(self) -> list[tuple[dict[str, Any], bool, float | None]]:
+        """Each session's (summary, open now, last used [s since the epoch], None if unused since start)."""
+        wall, now = time.time(), time.monotonic()
+        with self._lock:
+            entries = list(self._entries.values())
+        return [
+            (
+                e.summary if e.session is None else e.session.summary(),
+                e.session is not None,
+                wall - (now - e.used) if e.used else None,
+            )
+            for e in entries
+        ]
+
     def open_count(self) -> int:
         """How many sessions are open now."""
         with self._lock:

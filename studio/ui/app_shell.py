@@ -80,8 +80,8 @@ def _asset(name: str) -> FileResponse:
 
 def landing_router(studio_url: StudioUrl) -> APIRouter:
     """Routes of the landing page, to include in the API app: ``/`` (the page), ``/lesson`` (the guided
-    lesson for educators), ``/assets/{name}`` (its files), ``/studio`` (a redirect to the 3-D studio) and
-    ``GET /api/studio-url`` (the same address as JSON, for scripts).
+    lesson for educators), ``/admin`` (the administrator's page), ``/assets/{name}`` (its files),
+    ``/studio`` (a redirect to the 3-D studio) and ``GET /api/studio-url`` (the same address as JSON).
 
     Parameters
     ----------
@@ -93,6 +93,10 @@ def landing_router(studio_url: StudioUrl) -> APIRouter:
     @router.get("/", include_in_schema=False)
     def landing() -> FileResponse:
         return _asset("index.html")
+
+    @router.get("/admin", include_in_schema=False)
+    def admin() -> FileResponse:
+        return _asset("admin.html")
 
     @router.get("/lesson", include_in_schema=False)
     def lesson() -> FileResponse:

@@ -2,6 +2,7 @@
 paths such as ``/sessions/import`` come before ``/sessions/{session_id}``)."""
 
 from studio.api.routes import (
+    admin,
     archive,
     demonstrations,
     health,
@@ -18,6 +19,7 @@ from studio.api.routes import (
 
 ROUTERS = (
     health.router,
+    admin.router,
     robots.router,
     tasks.router,
     archive.router,
