@@ -105,7 +105,8 @@ class SetupCommands(SessionState):
             return self.summary()
 
     def set_scene(self, objects: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-        """Replace the objects on the table (validated and snapped by :mod:`studio.sim.scene`)."""
+        """Replace the objects on the table (validated and snapped by :mod:`studio.sim.scene`). A scene equal
+        to the current one once snapped writes nothing and records nothing: it is on disk already."""
         with self._lock:
             self._idle("changing the scene")
             if not isinstance(objects, Sequence) or len(objects) > 32:
@@ -123,7 +124,10 @@ class SetupCommands(SessionState):
                 world.rearrange(scene)  # Only positions changed: no recompilation (PUT scene stays fast).
             else:
                 world = World(self.robot, self.arm, scene)
+            unchanged = world.scene.to_dict() == self.scene.to_dict()
             self.scene, self._world = world.scene, world
+            if unchanged:
+                return self.scene_view()
             if self.practice is not None and not same_scene(self.practice["scene"], self.scene.to_dict()):
                 self.practice = None  # the practice was for the table as it was
             self._save()

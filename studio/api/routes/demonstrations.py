@@ -7,6 +7,7 @@ from typing import Any
 from fastapi import APIRouter, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
+from studio.api.answers import without_waiting
 from studio.api.deps import SessionDep
 from studio.api.schemas import AutoDemonstrationsIn, DemonstrationIn
 from studio.api.teaching_schemas import CheckedDemonstrationPublic, DemonstrationUpdate
@@ -92,9 +93,9 @@ def _import_all(session: Session, demos: list[Demonstration], keep: bool | None)
 
 
 @router.get("", response_model=list[CheckedDemonstrationPublic])
-def list_demonstrations(session: SessionDep) -> list[dict[str, Any]]:
+async def list_demonstrations(session: SessionDep) -> list[dict[str, Any]]:
     """Every demonstration with its hand path."""
-    return session.list_demonstrations()
+    return await without_waiting(session, session.list_demonstrations)
 
 
 @router.get("/{k}.csv", response_class=Response, responses=_CSV)

@@ -10,6 +10,7 @@ from fastapi import APIRouter, Depends, Header
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
+from studio.api.answers import without_waiting
 from studio.api.deps import SessionDep
 from studio.api.schemas import JobPublic, RelearningIn
 from studio.session.job import Event
@@ -28,9 +29,9 @@ def start_relearning(body: RelearningIn, session: SessionDep) -> dict[str, Any]:
 
 
 @router.get("", response_model=list[JobPublic])
-def list_jobs(session: SessionDep) -> list[dict[str, Any]]:
+async def list_jobs(session: SessionDep) -> list[dict[str, Any]]:
     """Every relearning job of the session."""
-    return session.list_jobs()
+    return await without_waiting(session, session.list_jobs)
 
 
 @router.get("/{job_id}", response_model=JobPublic)

@@ -3,7 +3,8 @@
 from functools import cache
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Response
+from pydantic import TypeAdapter
 
 from studio.api.schemas import RobotPublic
 from studio.sim.robot import ROBOTS, load_robot
@@ -12,9 +13,16 @@ router = APIRouter(tags=["robots"])
 
 
 @router.get("/robots", response_model=list[RobotPublic])
-async def list_robots() -> list[dict[str, Any]]:
+async def list_robots() -> Response:
     """Every robot with its arms' joints, limits [rad, rad/s], shoulder and table [m]."""
-    return _robots()
+    return Response(_answer(), media_type="application/json")
+
+
+@cache
+def _answer() -> bytes:
+    """The answer, validated by its model and serialized once: the robots do not change while serving."""
+    adapter = TypeAdapter(list[RobotPublic])
+    return adapter.dump_json(adapter.validate_python(_robots()))
 
 
 @cache

@@ -2,8 +2,9 @@
 
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Response
 
+from studio.api.answers import json_answer
 from studio.api.deps import SessionDep
 from studio.api.schemas import SceneIn, ScenePublic
 
@@ -11,9 +12,9 @@ router = APIRouter(prefix="/sessions/{session_id}/scene", tags=["scene"])
 
 
 @router.get("", response_model=ScenePublic)
-def read_scene(session: SessionDep) -> dict[str, Any]:
-    """The objects on the table."""
-    return session.scene_view()
+async def read_scene(session: SessionDep) -> Response:
+    """The objects on the table (read without the session's lock: the scene is replaced whole)."""
+    return json_answer(session.scene_view())
 
 
 @router.put("", response_model=ScenePublic)
