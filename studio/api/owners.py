@@ -1,6 +1,6 @@
 """Owners of sessions: the key a client gets when it creates a session, and who may read or command one.
 
-Creating a session (``POST /api/sessions``, an import, or the browser's ``GET /viser/`` from the studio's
+Creating a session (``POST /api/sessions``, an import, or the browser's ``POST /viser/`` from the studio's
 own page) answers an owner key: the ``owner_key`` field, and for a browser the ``studio_owner`` cookie. A
 client sends it back as the ``X-Owner-Key`` header (or the cookie); a client that already has a key keeps
 it for every session it creates, so one key owns all of a learner's sessions. ``session.json`` holds only a
