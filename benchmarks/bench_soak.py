@@ -112,13 +112,15 @@ def main() -> None:
         for minute in range(1, int(round(args.minutes)) + 1):
             time.sleep(max(0.0, started + 60 * minute - time.monotonic()))
             rows.append(process_figures(server.pid))
-            health = httpx.get(
-                f"{base}/api/admin/health", headers={"x-admin-token": ADMIN}, timeout=60
-            ).json()
+            try:  # the server may be slow to answer under load: the /proc figures do not need it
+                health = httpx.get(f"{base}/api/admin/health", headers={"x-admin-token": ADMIN}, timeout=120)
+                opened = str(health.json()["open_sessions"])
+            except httpx.HTTPError:
+                opened = "-"
             rss, threads, fds = rows[-1]
             print(
                 f"{minute:6d}  {done['cycles']:6d}  {sum(errors.values()):6d}  {rss:8.0f}  {threads:7d}  "
-                f"{fds:3d}  {health['open_sessions']:4d}  {os.getloadavg()[0]:4.1f}",
+                f"{fds:3d}  {opened:>4s}  {os.getloadavg()[0]:4.1f}",
                 flush=True,
             )
         stop.set()
@@ -141,7 +143,11 @@ def main() -> None:
     finally:
         stop.set()
         server.terminate()
-        server.wait(60)
+        try:
+            server.wait(120)  # uvicorn lets the requests in flight finish
+        except subprocess.TimeoutExpired:
+            server.kill()
+            server.wait(30)
         shutil.rmtree(folder, ignore_errors=True)
 
 
