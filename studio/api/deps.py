@@ -33,20 +33,20 @@ ManagerDep = Annotated[SessionManager, Depends(get_manager)]
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 
 
-async def get_session_id(
-    session_id: str, request: Request, manager: ManagerDep, settings: SettingsDep
-) -> str:
-    """The id in the path, of a session the caller may have (404 unknown, 403 another client's)."""
-    check_access(settings, manager, session_id, request.method, request.headers, request.cookies)
+async def get_session_id(session_id: str, request: Request) -> str:
+    """The id in the path, of a session the caller may have (404 unknown, 403 another client's). It reads
+    the app state itself: each sub-dependency costs FastAPI a resolution step on every request."""
+    state = request.app.state
+    check_access(state.settings, state.manager, session_id, request.method, request.headers, request.cookies)
     return session_id
 
 
 SessionIdDep = Annotated[str, Depends(get_session_id)]
 
 
-async def get_session(session_id: SessionIdDep, manager: ManagerDep) -> Session:
+async def get_session(session_id: SessionIdDep, request: Request) -> Session:
     """The session named in the path, opened (404 unknown, 403 another client's, 409 damaged)."""
-    return manager.get(session_id)
+    return request.app.state.manager.get(session_id)
 
 
 SessionDep = Annotated[Session, Depends(get_session)]
