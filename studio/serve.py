@@ -108,11 +108,22 @@ def listening_socket(settings: Settings) -> socket.socket:
 
 
 def header_timeout_protocol(timeout: float) -> type:
-    """uvicorn's h11 protocol, closing a connection whose request headers take over ``timeout`` seconds
-    (counted from the request's first byte; an idle keep-alive connection is uvicorn's to close)."""
-    import uvicorn.protocols.http.h11_impl as h11_impl
+    """uvicorn's HTTP protocol, closing a connection whose request headers take over ``timeout`` seconds
+    (counted from the request's first byte; an idle keep-alive connection is uvicorn's to close).
 
-    class HeaderTimeoutProtocol(h11_impl.H11Protocol):
+    Built on uvicorn's httptools protocol (the C parser: about a third less CPU per request than h11's pure
+    Python one) when ``httptools`` is installed, else on h11's.
+    """
+    try:
+        import uvicorn.protocols.http.httptools_impl as httptools_impl
+
+        base: type = httptools_impl.HttpToolsProtocol
+    except ImportError:
+        import uvicorn.protocols.http.h11_impl as h11_impl
+
+        base = h11_impl.H11Protocol
+
+    class HeaderTimeoutProtocol(base):  # type: ignore[misc, valid-type]
         _header_timer: asyncio.TimerHandle | None = None
 
         def data_received(self, data: bytes) -> None:
@@ -121,10 +132,18 @@ def header_timeout_protocol(timeout: float) -> type:
                 self._header_timer = self.loop.call_later(timeout, self._headers_late)
             super().data_received(data)
 
-        def handle_events(self) -> None:
+        def handle_events(self) -> None:  # h11: the headers are in once a new cycle exists
             cycle = self.cycle
             super().handle_events()
-            if self.cycle is not cycle and self._header_timer is not None:  # the headers are in
+            if self.cycle is not cycle:
+                self._headers_in()
+
+        def on_headers_complete(self) -> None:  # httptools' parser callback
+            super().on_headers_complete()
+            self._headers_in()
+
+        def _headers_in(self) -> None:
+            if self._header_timer is not None:
                 self._header_timer.cancel()
                 self._header_timer = None
 
@@ -134,9 +153,7 @@ def header_timeout_protocol(timeout: float) -> type:
                 self.transport.close()
 
         def connection_lost(self, exc: Exception | None) -> None:
-            if self._header_timer is not None:
-                self._header_timer.cancel()
-                self._header_timer = None
+            self._headers_in()
             super().connection_lost(exc)
 
     return HeaderTimeoutProtocol
