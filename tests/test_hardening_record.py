@@ -82,3 +82,42 @@ def test_neither_snapshots_nor_reopening_make_the_file_grow(tmp_path: Path) -> N
             recorder.log_command("last")
         sizes.append(path.stat().st_size)
     assert sizes[1] < 1.2 * sizes[0], sizes
+
+
+CONCURRENT_SNAPSHOTS = """
+import os, sys, tempfile, threading
+from pathlib import Path
+import numpy as np
+from studio.store.record import Recorder
+root, stuck = Path(tempfile.mkdtemp()), []
+def learner(k):
+    for round_ in range(6):
+        with Recorder(root / f"{k}-{round_}.rrd", f"{k:06d}{round_:06d}") as recorder:
+            for j in range(3):
+                t, mean, covariance = np.linspace(0, 1, 50), np.zeros((50, 3)), np.tile(np.eye(3), (50, 1, 1))
+                recorder.log_gmr("hand", t, mean, covariance)
+                recorder.log_command(f"command {j}")
+                if recorder.snapshot(timeout=60) is None:
+                    stuck.append(k)
+threads = [threading.Thread(target=learner, args=(k,), daemon=True) for k in range(8)]
+for thread in threads:
+    thread.start()
+for thread in threads:
+    thread.join(120)
+print(sum(t.is_alive() for t in threads), len(stuck), flush=True)
+os._exit(0)
+"""
+
+
+def test_concurrent_snapshots_of_many_sessions_do_not_deadlock() -> None:
+    """8 sessions recording, downloading and closing at once (the classroom soak hung on this: Rerun 0.41's
+    sweep of orphaned streams deadlocked against a stream being created or dropped in another thread)."""
+    root = Path(__file__).resolve().parents[1]
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    try:
+        run = subprocess.run(
+            [sys.executable, "-c", CONCURRENT_SNAPSHOTS], capture_output=True, text=True, env=env, timeout=240
+        )
+    except subprocess.TimeoutExpired:
+        pytest.fail("the recorders deadlocked: no answer within 240 s (without the fix: hung every run)")
+    assert run.stdout.split() == ["0", "0"], run.stderr[-2000:]  # no thread left, no snapshot timed out

@@ -40,7 +40,7 @@ from studio.store.record_entities import (
     draw_trial,
     draw_view_coordinates,
 )
-from studio.store.record_streams import BLUEPRINTS, release
+from studio.store.record_streams import BLUEPRINTS, LIFECYCLE, release
 
 _log = logging.getLogger(__name__)
 _STOP = object()
@@ -208,9 +208,10 @@ class Recorder:
             except Exception:
                 _log.exception("Rerun: %s failed", write.__name__)
         if rec is not None:
-            self._finish(rec)
-            rec = None
-            release()
+            with LIFECYCLE:  # the stream's end and the sweep that frees it, one process-wide at a time
+                self._finish(rec)
+                rec = None
+                release()
 
     def _open(self, recording_id: str, application_id: str) -> rr.RecordingStream | None:
         """Start the file; the content of an earlier file of this session is moved aside and carried in.
@@ -219,6 +220,10 @@ class Recorder:
         carry was cut off (a crash), so the file beside it holds only a part of it and is dropped instead.
         """
         previous = self.path.with_name(f"{self.path.stem}.previous.rrd")
+        with LIFECYCLE:
+            return self._start(previous, recording_id, application_id)
+
+    def _start(self, previous: Path, recording_id: str, application_id: str) -> rr.RecordingStream | None:
         try:
             if previous.is_file():
                 self.path.unlink(missing_ok=True)
@@ -246,6 +251,10 @@ class Recorder:
     def _copy(self, recording_id: str, application_id: str) -> bytes | None:
         """A complete .rrd (footer included) of the flushed file, made by a stream of its own that is freed
         after: the file being written is left as it is."""
+        with LIFECYCLE:
+            return self._copied(recording_id, application_id)
+
+    def _copied(self, recording_id: str, application_id: str) -> bytes | None:
         copy = self.path.with_name(f".tmp-{self.path.stem}-download.rrd")  # a crash leaves a leftover
         stream: rr.RecordingStream | None = None
         try:

@@ -13,6 +13,12 @@ import rerun_bindings
 
 from studio.store.record_entities import default_blueprint
 
+LIFECYCLE = threading.RLock()
+"""Held around every start, copy, end and sweep of a Rerun stream in this process. Rerun 0.41's sweep of
+orphaned streams, the creation of a stream and the flush a dropped stream makes can deadlock when two threads
+run them at once (seen in the classroom soak: concurrent downloads of several sessions' recordings hung the
+server; ``tests/test_hardening_record.py`` reproduces it), so they run one at a time."""
+
 
 def release() -> None:
     """Free the native threads and buffers of every :class:`rerun.RecordingStream` no longer referenced.
@@ -21,7 +27,8 @@ def release() -> None:
     buffers until this sweep, which ``rr.init`` also runs; without it every recorder closed (or every
     snapshot, copied by a stream of its own) left its threads and ~4 MB behind. Drop the reference first.
     """
-    rerun_bindings.flush_and_cleanup_orphaned_recordings()
+    with LIFECYCLE:
+        rerun_bindings.flush_and_cleanup_orphaned_recordings()
 
 
 class Blueprints:
@@ -38,7 +45,7 @@ class Blueprints:
 
     def storage(self, application_id: str) -> Any:
         """A memory sink holding the default blueprint, for one ``rerun_bindings.save``."""
-        with self._lock:
+        with self._lock, LIFECYCLE:
             stream = self._streams.get(application_id)
             if stream is None:
                 native = rerun_bindings.new_blueprint(
