@@ -104,6 +104,12 @@ class SetupCommands(SessionState):
                 self._emit("preferences_changed", {"record_each_drag": on})
             return self.summary()
 
+    def has_scene(self, objects: Sequence[Mapping[str, Any]]) -> bool:
+        """True if ``objects`` is the scene on the table now, exactly as :meth:`scene_view` gives it, and no
+        demonstration is being recorded: putting it again changes nothing (not even the arm's posture)."""
+        with self._lock:
+            return not self._recording and [dict(o) for o in objects] == self.scene_view()["objects"]
+
     def set_scene(self, objects: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         """Replace the objects on the table (validated and snapped by :mod:`studio.sim.scene`). A scene equal
         to the current one once snapped writes nothing and records nothing: it is on disk already."""
