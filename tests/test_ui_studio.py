@@ -150,7 +150,7 @@ def test_record_stop_slider_dropdown_and_relearn(studio: StudioUI) -> None:
         browser.wait_for(lambda m: m.get("name") == "/plan/live", start=start)  # the plan followed the box
         wait_for(lambda: len(session.reproductions) == 1)  # on release: stored and reproduced
         assert session.scene["box"].position[:2] == pytest.approx(box[:2] + [0.03, -0.03], abs=1e-6)
-        assert session.reproductions[0]["method"] == "ds"  # the default: the system practice relearns
+        assert session.reproductions[0]["method"] == "gamma-ik"  # the default weighs the views (3.29)
 
         browser.set_gui_value("Trials", 40)
         browser.click_button("Let it practise")
@@ -465,12 +465,20 @@ def test_a_weight_slider_reweights_the_trained_model_and_replans_an_alpha_method
         session.auto_demonstrate(3, seed=2)
         session.train(components=2)
         fitted = session.model
-        browser.set_gui_value("Method", "blends posture and hand path")  # gamma-ik weighs the frames
+        method = browser.gui_uuid("Method")  # the default weighs the frames: gamma-ik (3.33-3.40)
+        assert browser.gui[method]["value"] == "blends posture and hand path"
         browser.set_gui_value("Weight: hand path", 0.8)
         wait_for(lambda: session.model_info["alphas"]["hand"] == pytest.approx(0.8, abs=0.02), timeout=60.0)
         wait_for(lambda: len(session.reproductions) >= 1, timeout=90.0)  # re-planned without pressing Try it
         assert session.reproductions[-1]["method"] == "gamma-ik"
         assert session.model is not fitted and session.model_info["components"]  # re-weighted, not refitted
+        first = np.asarray(session.reproduction(session.reproductions[-1]["id"])["hand_path"])
+        browser.wait_until(lambda: "the taught model**, weighted" in status_text(browser), timeout=30.0)
+        browser.set_gui_value("Weight: posture", 0.8)  # the plan changes with the weights
+        wait_for(lambda: len(session.reproductions) >= 2, timeout=90.0)
+        second = np.asarray(session.reproduction(session.reproductions[-1]["id"])["hand_path"])
+        assert session.model_info["alphas"]["joints"] == pytest.approx(0.8, abs=0.02)
+        assert np.max(np.linalg.norm(first - second, axis=1)) > 1e-3  # [m]
         before = len(session.reproductions)
         browser.set_gui_value("Method", "pulled to the box (learns by practice)")  # the DS ignores them
         browser.set_gui_value("Weight: posture", 0.5)
@@ -502,3 +510,23 @@ def test_undo_brings_a_deleted_demonstration_back_in_its_colour(studio: StudioUI
         colour = np.asarray(message["props"]["colors"]).reshape(-1, 3)[0]
         assert colour.tolist() == list(overlays.demo_colour(1))
         browser.wait_for_gui("Undo delete #0")
+
+
+def test_a_restored_demonstration_leaves_the_chosen_start(studio: StudioUI) -> None:
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        view = studio.lives[session.id].views[0]
+        kinds: list[str] = []
+        session.subscribe(lambda event: kinds.append(event.kind))
+        session.auto_demonstrate(2, seed=3)
+        browser.wait_for_gui("Delete #1", timeout=30.0)
+        browser.click_button("New start")
+        wait_for(lambda: view.actions.start_chosen)
+        chosen = session.recording_state()["joint_angles"]
+        browser.click_button("Delete #1")
+        browser.click_button(browser.wait_for_gui("Undo delete #1"))
+        wait_for(lambda: sorted(session.demonstrations) == [0, 1])
+        browser.wait_until(lambda: "Undo delete #1" not in [e.get("label") for e in browser.gui.values()])
+        assert kinds[-2:] == ["demonstration_deleted", "demonstration_restored"]
+        assert view.actions.start_chosen  # an Undo moves nothing: Try it starts where the learner put the arm
+        np.testing.assert_allclose(view.actions.start()["joint_angles"], chosen)

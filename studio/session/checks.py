@@ -2,13 +2,25 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
-from studio.exceptions import InvalidInput
+from studio.exceptions import InvalidInput, StudioError
+from studio.sim.contacts import part_words
 from studio.sim.robot import Arm
+from studio.sim.scene import Scene, body_name
+
+KIND_WORDS = {
+    "box": "the box",
+    "obstacle": "the obstacle",
+    "dot": "the dot",
+    "forbidden": "the forbidden zone",
+}
+"""An object's kind as the learner calls it."""
+_AT_START = re.compile(r"touches (\S+) at the start posture")
 
 
 def check_choice(value: object, options: Sequence[object], name: str) -> None:
@@ -61,3 +73,37 @@ def start_angles(start: Mapping[str, Any] | None, arm: Arm) -> np.ndarray | None
             field="start.joint_angles",
         )
     return q
+
+
+def contact_words(touching: str, scene: Scene) -> tuple[str, str]:
+    """A contact ``"<arm geom>/<other geom>"`` in the learner's words: what is touched ("the obstacle
+    'wall'", "the table", "the robot's chest") and the arm's part ("right hand")."""
+    mine, _, other = touching.partition("/")
+    part = part_words(mine.removesuffix("_collision"))
+    thing = next(
+        (f"{KIND_WORDS.get(o.kind, 'the ' + o.kind)} {o.name!r}" for o in scene
+         if other.startswith(f"{body_name(o.name)}_")),
+        None,
+    )  # fmt: skip
+    if thing is None:
+        thing = "the table" if other.startswith(("table", "floor")) else f"the robot's {part_words(other)}"
+    return thing, part
+
+
+def start_refusal(touching: str, scene: Scene) -> InvalidInput:
+    """The refusal of a start posture at which the arm touches something (``touching``: a contact of
+    :func:`contact_words`), in plain words that say what to do."""
+    thing, part = contact_words(touching, scene)
+    move = "move it, or start elsewhere" if "'" in thing else "start elsewhere"
+    return InvalidInput(
+        f"start: {thing} is where the {part} starts: {move} (New start in the studio, another "
+        "start.joint_angles in the API)",
+        field="start",
+    )
+
+
+def plain_start_error(error: StudioError, scene: Scene) -> StudioError:
+    """``error`` in plain words when it is the simulation's refusal of a start posture in contact
+    (``"the arm touches <arm geom>/<other geom> at the start posture"``), else ``error`` itself."""
+    found = _AT_START.search(str(error))
+    return error if found is None else start_refusal(found.group(1), scene)

@@ -208,8 +208,8 @@ class DemonstrationCommands(SessionState):
             self._save()
             view = self._view(k, arrays=False)
             demo = self.demonstrations[k]
-            self._emit(
-                "demonstration_recorded",
+            self._emit(  # its own event: nothing moved, the arm stands where it stood
+                "demonstration_restored",
                 {key: view[key] for key in ("index", "samples", "duration", "source", "joint_names")},
                 {"t": demo.t, "joint_angles": demo.joint_angles, "hand_path": demo.hand_path},
             )

@@ -29,6 +29,7 @@ class Event:
     ----------
     kind : str
         ``session_configured``, ``scene_changed``, ``demonstration_recorded``, ``demonstration_deleted``,
+        ``demonstration_restored`` (an undone deletion: the same payload as a recording, nothing moved),
         ``recording_started``, ``model_trained``, ``reproduction``, ``job_started``, ``trial``, ``job_done``.
     session : str
         Session id.
@@ -121,7 +122,7 @@ def record_event(recorder: Recorder, event: Event) -> None:
         _ROBOTS[recorder] = data["robot"]
     elif event.kind == "scene_changed":
         recorder.log_scene(data["objects"])
-    elif event.kind == "demonstration_recorded":
+    elif event.kind in ("demonstration_recorded", "demonstration_restored"):  # drawn again when restored
         recorder.log_demonstration(
             data["index"], arrays["t"], data["joint_names"], arrays["joint_angles"], arrays["hand_path"]
         )

@@ -59,7 +59,7 @@ class RelearningCommands(SessionState):
             if self.model is None:
                 raise ModelError("relearning: train a model first (Teach in the studio, POST .../model)")
             arm = load_robot(self.robot).arm(self.arm)
-            q0 = start_angles(start, arm)
+            q0 = self._clear_start(start_angles(start, arm))
             kwargs = self._rollout_inputs()
             paths = TrialPaths(self.store, self.id, lambda kind, data, arrays: self._emit(kind, data, arrays))
             job = self.jobs.start(

@@ -7,12 +7,16 @@ One group of :class:`~studio.session.session.Session`'s commands, on the shared 
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Mapping
 from typing import Any
 
-from studio.exceptions import InvalidInput, ModelError, NotFound
+import numpy as np
+
+from studio.arm.ds_model import as_ds_model
+from studio.exceptions import InvalidInput, ModelError, NotFound, StudioError
 from studio.learn.reproduce import reproduce
-from studio.session.checks import check_choice, start_angles
+from studio.session.checks import check_choice, plain_start_error, start_angles, start_refusal
 from studio.session.data import (
     evaluate,
     reproduction_record,
@@ -38,9 +42,15 @@ from studio.session.state import (
     SessionState,
 )
 from studio.session.teaching import training_set
+from studio.sim.arm_collision import borrowed_world
 from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.world import World
 from studio.tasks.lessons import get_lesson
+
+START_TRIES = 60
+"""Postures tried near the demonstrations' start when it lies in a learner's object (:meth:`_clear_start`)."""
+START_NUDGE = 0.1
+"""Standard deviation of the first nudge of the demonstrations' start [rad]; it grows with each try."""
 
 
 class ReproductionCommands(SessionState):
@@ -77,6 +87,8 @@ class ReproductionCommands(SessionState):
             robot = imitator or self.robot
             arm = load_robot(robot).arm(self.arm)
             q0 = start_angles(start, arm)
+            if imitator is None:
+                q0 = self._clear_start(q0)
             model, scene = self.model, self.scene
             if imitator is not None:
                 demonstrator = load_robot(self.robot).arm(self.arm)
@@ -86,16 +98,20 @@ class ReproductionCommands(SessionState):
             played = TAUGHT
             if imitator is None and method == PRACTISED_METHOD:
                 played = playing(self.practice, self._job_state, situation(self.scene, q0, self.model_info))
-            if played != TAUGHT:  # the practice's best trial, replayed on its own problem
-                problem = self.rollout.relearning_problem(**self._rollout_inputs(), start=q0, seed=0)
-                result = replay(problem, best_parameters(self.practice, self._job_state))
-            elif method in SIM_METHODS:
-                result = self.rollout.reproduce_ds(**self._rollout_inputs(), method=method, start=q0, seed=0)
-            else:
-                objects = {o.name: o.position for o in scene}
-                result = reproduce(
-                    model, {self.arm: arm}, None if q0 is None else {self.arm: q0}, objects, method
-                )
+            try:
+                if played != TAUGHT:  # the practice's best trial, replayed on its own problem
+                    problem = self.rollout.relearning_problem(**self._rollout_inputs(), start=q0, seed=0)
+                    result = replay(problem, best_parameters(self.practice, self._job_state))
+                elif method in SIM_METHODS:
+                    inputs = self._rollout_inputs()
+                    result = self.rollout.reproduce_ds(**inputs, method=method, start=q0, seed=0)
+                else:
+                    objects = {o.name: o.position for o in scene}
+                    result = reproduce(
+                        model, {self.arm: arm}, None if q0 is None else {self.arm: q0}, objects, method
+                    )
+            except InvalidInput as error:  # a start in contact, said in the learner's words
+                raise plain_start_error(error, self.scene) from error
             world = self.world() if imitator is None else World(robot, self.arm, scene)
             judge = None if self.task is None else get_lesson(self.task).judge
             outcome = evaluate(world, result, task_goal(self.task, scene, model), judge)
@@ -119,6 +135,54 @@ class ReproductionCommands(SessionState):
             }
             self._emit("reproduction", {**view, "joint_names": full["joint_names"]}, arrays)
             return full
+
+    def practised_from(self, start: Mapping[str, Any] | None = None) -> str:
+        """Which model the demonstrator's "ds" plays from ``start`` (as :meth:`reproduce` takes it) in the
+        scene now: "practised: <method>, job <id>" while a successful practice holds there, else "taught"
+        (also when that start is refused)."""
+        with self._lock:
+            if self.model is None:
+                return TAUGHT
+            try:
+                q0 = self._clear_start(start_angles(start, load_robot(self.robot).arm(self.arm)))
+            except InvalidInput:
+                return TAUGHT
+            return playing(self.practice, self._job_state, situation(self.scene, q0, self.model_info))
+
+    def _clear_start(self, q0: np.ndarray | None) -> np.ndarray | None:
+        """Where the demonstrator starts, clear of the table and the learner's objects.
+
+        ``q0`` (the learner's start) when the arm touches nothing there, else the refusal in plain words
+        (:func:`~studio.session.checks.start_refusal`). For None: None while the demonstrations' start (the
+        DS's, 4.3) is clear; when it is not, the nearest clear demonstration's first posture, else that start
+        nudged (seeded, so the same situation gives the same start, and a kept practice still holds).
+        """
+        with borrowed_world(self.robot, self.arm, self.scene) as (world, collision):
+            if q0 is not None:
+                touching = collision.contact_at(q0)
+                if touching is not None:
+                    raise start_refusal(touching, self.scene)
+                return q0
+            inputs, arm = self._rollout_inputs(), world.arm
+            try:
+                ds = as_ds_model(inputs["model"], inputs["demonstrations"], self.task or "box")
+            except StudioError:
+                return None  # no DS start to check: the method's own start
+            default = np.clip(ds.start_posture, arm.lower, arm.upper)
+            touching = collision.contact_at(default)
+            if touching is None:
+                return None
+            firsts = [np.clip(d.joint_angles[0], arm.lower, arm.upper) for d in inputs["demonstrations"]]
+            firsts.sort(key=lambda q: float(np.linalg.norm(q - default)))
+            rng = np.random.default_rng(0)
+            nudged = (
+                np.clip(default + rng.normal(0.0, START_NUDGE * (1 + k / 10), arm.n), arm.lower, arm.upper)
+                for k in range(START_TRIES)
+            )
+            for q in itertools.chain(firsts, nudged):
+                if collision.contact_at(q) is None:
+                    return np.asarray(q, float)
+            raise start_refusal(touching, self.scene)
 
     def list_reproductions(self) -> list[dict[str, Any]]:
         """The kept reproductions (the last :data:`MAX_REPRODUCTIONS`), oldest first, without their arrays."""

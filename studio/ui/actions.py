@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from studio.exceptions import InvalidInput
+from studio.session.practice import PRACTISED_METHOD, TAUGHT
 from studio.session.session import IMITATOR_METHODS
 from studio.session.teaching_summary import ALPHA_METHODS
 from studio.sim.scene import SceneObject
@@ -28,7 +29,7 @@ from studio.ui.panels import (
     plural,
     relative_weights,
 )
-from studio.ui.wording import label_of, result_words
+from studio.ui.wording import label_of, played_words, result_words
 
 
 class Actions:
@@ -70,6 +71,12 @@ class Actions:
         for k, slider in enumerate(c["alphas"]):
             slider.on_update(g(lambda _, k=k: self.alpha_moved(k)))
         c["train"].on_click(g(lambda _: self.train()))
+        if self.session.method in METHOD_LABELS.values():  # the method as the session last used it
+            c["method"].value = label_of(METHOD_LABELS, self.session.method)
+        self.live.plan_method = METHOD_LABELS[c["method"].value]
+        c["method"].on_update(
+            g(lambda _: setattr(self.live, "plan_method", METHOD_LABELS[c["method"].value]))
+        )
         c["try"].on_click(lambda _: self.live.command(g(self.reproduce)))
         c["export"].on_click(g(lambda _: self.export()))
         c["import"].on_upload(g(lambda _: self.import_session()))
@@ -178,8 +185,8 @@ class Actions:
         if self.view.watch or self.session.model is None:
             return  # Teach uses them when it trains.
         self.session.set_alphas(values)  # The trained model re-weighted, no refit (3.29).
-        if METHOD_LABELS[self.c["method"].value] in ALPHA_METHODS:
-            self.live.command(self.view.guarded(self.reproduce))  # Re-plan at once with the new weights.
+        if METHOD_LABELS[self.c["method"].value] in ALPHA_METHODS:  # Re-plan at once with the new weights,
+            self.live.command(self.view.guarded(lambda: self.reproduce(weighted=True)))  # not the practice.
 
     def train(self) -> None:
         c = self.c
@@ -211,27 +218,37 @@ class Actions:
         robot = None if self.view.watch else IMITATOR_LABELS[self.c["imitator"].value]
         return None if robot == self.session.robot else robot
 
-    def reproduce(self) -> None:
+    def reproduce(self, weighted: bool = False) -> None:
+        """Try it with the chosen method; while a successful practice holds for this start in this scene
+        (:meth:`~studio.session.session.Session.practised_from`), the practised motion plays instead,
+        unless ``weighted`` (a weight slider moved: the chosen method re-plans with the new weights)."""
         imitator = self.imitator()
-        method = METHOD_LABELS[self.c["method"].value] if not self.view.watch else "ds"
+        method = METHOD_LABELS[self.c["method"].value] if not self.view.watch else PRACTISED_METHOD
         if (
             imitator is not None
         ):  # The imitator starts from its own compromise posture, with a chapter-3 method.
             method = method if method in IMITATOR_METHODS else IMITATOR_METHODS[0]
             self.session.reproduce(method=method, start=None, imitator=imitator)
             return
-        start = self.start()
+        start = self.practice_start()
         try:
-            self.session.reproduce(method=method, start=start)
+            self.session.reproduce(method=self._played_method(method, start, weighted), start=start)
         except InvalidInput as error:  # The arm rests against an object: start where the demonstrations did.
-            if getattr(error, "field", None) != "start":
+            if getattr(error, "field", None) != "start" or start is None:
                 raise
+            words = str(error).removeprefix("start: ")
             self.view.notify(
-                "Started where the demonstrations did", f"not from where the arm stands: {error}"
+                "Started where the demonstrations did", f"not from where the arm stands: {words}"
             )
             start = None
-            self.session.reproduce(method=method, start=None)
+            self.session.reproduce(method=self._played_method(method, None, weighted), start=None)
         self.tried, self.tried_from = True, start
+
+    def _played_method(self, method: str, start: dict[str, Any] | None, weighted: bool) -> str:
+        """``method``, or the practised one while a practice holds from ``start`` (not when ``weighted``)."""
+        if weighted or method == PRACTISED_METHOD or self.session.practised_from(start) == TAUGHT:
+            return method
+        return PRACTISED_METHOD
 
     def start(self) -> dict[str, Any] | None:
         """Where Try it starts: where the learner put the arm (:attr:`start_chosen`), else where the
@@ -242,11 +259,15 @@ class Actions:
             return {"joint_angles": self.session.world().joint_positions().tolist()}
 
     def practice_start(self) -> dict[str, Any] | None:
-        """Where Practise starts: where the last Try it started, else :meth:`start`."""
+        """Where Try it and Practise start: where the last Try it started, else :meth:`start` (so Try it
+        after Practise starts where the practice did, and plays it)."""
         return self.tried_from if self.tried else self.start()
 
     def show_result(self, data: dict[str, Any]) -> None:
         text = result_words(data, self.session.robot)
+        if not data.get("imitator"):
+            alphas = (self.session.model_info or {}).get("alphas")
+            text += " " + played_words(data.get("played"), data["method"], alphas)
         self.view.panels.expert.content = (
             f"Last reproduction: cost H = {data['H']:.3f} (3.29), method {data['method']}."
         )

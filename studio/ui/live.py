@@ -85,6 +85,8 @@ class SessionLive:
         self._preview_wake = threading.Event()
         self._stop = threading.Event()
         self.frames_sent = 0
+        self.plan_method = PLAN_METHOD
+        """The method the live plan follows: the owner's Try it method (``studio.ui.actions``)."""
         self.trials: dict[str, list[tuple[int, float, np.ndarray]]] = {}
         self._unsubscribe = session.subscribe(self._fan_out)
         self._threads = [
@@ -248,7 +250,7 @@ class SessionLive:
     def _show_preview(self, scene: Scene) -> None:
         if self._planning[0] is not self.session.model:
             self._planning = (self.session.model, planning_model(self.session))
-        path = preview_path(self.session, scene, self._planning[1])
+        path = preview_path(self.session, scene, self._planning[1], self.plan_method)
         for view in self._each():
             view.show_preview(path)
 

@@ -28,12 +28,13 @@ PLACE_LABELS = {
 }
 RELEARNING_LABELS = {"Taguchi": "taguchi", "NAC": "nac", "CMA-ES": "cmaes"}
 METHOD_LABELS = {
+    "blends posture and hand path": "gamma-ik",
+    "keeps what the demonstrations agree on": "constraint-ik",
     "pulled to the box (learns by practice)": "ds",
     "goes around obstacles": "potential-field",
     "learned motion": "learned-ds",
-    "blends posture and hand path": "gamma-ik",
-    "keeps what the demonstrations agree on": "constraint-ik",
 }
+"""Try it's methods in plain words, the default first: it weighs the views by the weight sliders (3.29)."""
 METHOD_HINT = (
     "Thesis words: pulled to the box = dynamical system (4.3); goes around obstacles = potential field "
     "(5.1); learned motion = learned dynamical system (5.2); blends posture and hand path = gamma-IK "
@@ -176,8 +177,9 @@ def _learn_tab(gui: viser.GuiApi, c: dict[str, Any]) -> None:
         for k, label in enumerate(ALPHA_LABELS)
     ]  # fmt: skip
     gui.add_markdown(
-        "The weights act at once, without teaching again, on *blends posture and hand path* and *keeps what "
-        "the demonstrations agree on*, which re-plan as you move them; the other methods ignore them."
+        "The weights act at once, without teaching again, on *blends posture and hand path* (the default) "
+        "and *keeps what the demonstrations agree on*, which re-plan as you move them. *Pulled to the box*, "
+        "*goes around obstacles*, *learned motion* and a practised motion ignore them."
     )
     c["train"] = gui.add_button("Teach", icon=viser.Icon.BULB, hint="Fit GMMs and GMR (3.18-3.24)")
     c["learned"] = gui.add_markdown("")

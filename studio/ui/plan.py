@@ -13,11 +13,13 @@ from studio.arm.ds_model import as_ds_model
 from studio.exceptions import StudioError
 from studio.learn.reproduce import reproduce
 from studio.session.job import RolloutAdapter
+from studio.session.state import SIM_METHODS
+from studio.session.teaching_summary import DEFAULT_METHOD
 from studio.sim.robot import load_robot
 from studio.sim.scene import Scene
 
-PLAN_METHOD = "ds"
-"""The method of the live plan: the one "Try it" uses by default."""
+PLAN_METHOD = DEFAULT_METHOD
+"""The method of the live plan until the learner picks another: the one "Try it" uses by default."""
 
 
 def planning_model(session: Any) -> Any:
@@ -34,20 +36,23 @@ def planning_model(session: Any) -> Any:
         return model
 
 
-def preview_path(session: Any, scene: Scene, plan_model: Any = None) -> np.ndarray:
-    """The hand path (T, 3) the trained model would take in ``scene`` from the demonstrations' start: the
-    dynamical system of chapter 4 (the studio's default, which practice relearns), else gamma-IK
-    (3.33-3.40) on arrays alone. ``plan_model``
-    (:func:`planning_model`) replaces the session's model for the rollout. Nothing is stored: this is the
-    live answer to a dragged object."""
+def preview_path(session: Any, scene: Scene, plan_model: Any = None, method: str = PLAN_METHOD) -> np.ndarray:
+    """The hand path (T, 3) the trained model would take in ``scene`` from the demonstrations' start with
+    ``method``: a dynamical system of chapters 4-5 (``plan_model``, :func:`planning_model`, replaces the
+    session's model for the rollout), else gamma-IK (3.33-3.40) or constraint IK (3.47) on arrays alone,
+    weighted by the alphas; gamma-IK too when the rollout refuses. Nothing is stored: this is the live
+    answer to a dragged object."""
     with session.lock:
         model, robot, side = session.model, session.robot, session.arm
         demonstrations = [session.demonstrations[k] for k in sorted(session.demonstrations)]
+    objects = {o.name: o.position for o in scene}
+    arms = {side: load_robot(robot).arm(side)}
+    if method not in SIM_METHODS:
+        return np.asarray(reproduce(model, arms, None, objects, method).hand_path, dtype=float)
     inputs = {"robot": robot, "arm": side, "scene": scene, "demonstrations": demonstrations,
               "model": model if plan_model is None else plan_model}  # fmt: skip
     try:
-        result = session.rollout.reproduce_ds(**inputs, method=PLAN_METHOD, start=None, seed=0)
+        result = session.rollout.reproduce_ds(**inputs, method=method, start=None, seed=0)
     except StudioError:
-        objects = {o.name: o.position for o in scene}
-        result = reproduce(model, {side: load_robot(robot).arm(side)}, None, objects, "gamma-ik")
+        result = reproduce(model, arms, None, objects, "gamma-ik")
     return np.asarray(result.hand_path, dtype=float)

@@ -198,7 +198,7 @@ class ClientView:
             self.controls["auto_record"].value = data["record_each_drag"]
         elif kind == "demonstration_kept":
             self.draw_demonstrations()
-        elif kind in ("demonstration_recorded", "demonstration_deleted"):
+        elif kind in ("demonstration_recorded", "demonstration_deleted", "demonstration_restored"):
             if kind == "demonstration_recorded":  # the arm stands where the demonstration ended
                 self.actions.start_chosen = False
             self.recording = False

@@ -6,12 +6,15 @@ Pure functions from the session's records (dicts) to plain sentences; :mod:`stud
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from studio.session.practice import TAUGHT
+from studio.session.teaching_summary import ALPHA_METHODS
 from studio.sim.contacts import part_words
-from studio.ui.panels import IMITATOR_LABELS, frame_words, plural
+from studio.ui.panels import IMITATOR_LABELS, RELEARNING_LABELS, frame_words, plural
 
 OUT_OF_REACH = "The box is out of the arm's reach: move it closer to the robot."
 
@@ -76,6 +79,23 @@ def result_words(data: dict[str, Any], teacher: str) -> str:
     if not data["success"] and not data.get("out_of_reach"):
         text += " Press **Let it practise** (Practise tab)."
     return text
+
+
+def played_words(played: str | None, method: str, alphas: Mapping[str, float] | None) -> str:
+    """Which model a reproduction played: the practised motion (``played`` "practised: <method>, job
+    <id>", :func:`studio.session.practice.playing`), else the taught model, with its weights when
+    ``method`` weighs the views by them (3.29)."""
+    if played and played != TAUGHT:
+        how, _, job = played.removeprefix("practised: ").partition(", job ")
+        practice = label_of(RELEARNING_LABELS, how) if how in RELEARNING_LABELS.values() else how
+        return (
+            f"It played **the practised motion** ({practice}, job {job}), which the weights do not change; "
+            "it plays until the table, the start or the teaching changes."
+        )
+    if method in ALPHA_METHODS and alphas:
+        weights = ", ".join(f"{frame_words(f)} {a:.0%}" for f, a in alphas.items())
+        return f"It played **the taught model**, weighted {weights}."
+    return "It played **the taught model**; this method ignores the weights."
 
 
 STOPPED = {
