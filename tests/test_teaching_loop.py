@@ -185,3 +185,25 @@ def test_practice_is_kept_for_its_situation_and_across_a_reload(tmp_path: Path) 
         assert ok(api("GET", url(sid)))["practice"] is None
     finally:
         api.close()
+
+
+def test_an_obstacle_at_the_start_is_said_plainly_and_the_studio_starts_clear_of_it(api: Api) -> None:
+    sid = new_session(api, task="box")
+    ok(api("POST", url(sid, "/demonstrations/auto"), json={"count": 3, "seed": 1}), 201)
+    ok(api("POST", url(sid, "/model"), json={"components": 2}), 201)
+    firsts = [ok(api("GET", url(sid, f"/demonstrations/{k}")))["joint_angles"][0] for k in range(3)]
+    start = np.mean(firsts, axis=0)  # the DS's start (4.3): where the demonstrations start on average
+    hand = load_robot("hoap3").arm("right").hand_position(start)
+    wall = {"name": "wall", "kind": "obstacle", "position": hand.tolist(), "size": [0.06, 0.06, 0.28]}
+    table = [*ok(api("GET", url(sid, "/scene")))["objects"], wall]
+    ok(api("PUT", url(sid, "/scene"), json={"objects": table}))
+    given = {"method": "ds", "start": {"joint_angles": start.tolist()}}
+    refused = api("POST", url(sid, "/reproductions"), json=given)
+    assert refused.status_code == 422 and refused.json()["field"] == "start"
+    assert "the obstacle 'wall' is where the right hand starts: move it" in refused.json()["detail"]
+    assert "collision" not in refused.json()["detail"]  # no MuJoCo geom names
+    for method in ("ds", "gamma-ik"):  # no start given: the studio picks one clear of the wall
+        reproduce(api, sid, method)
+    job = ok(api("POST", url(sid, "/relearning"), json={"method": "taguchi", "budget": 2, "seed": 1}), 202)
+    api("GET", url(sid, f"/relearning/{job['id']}/events"))
+    assert ok(api("GET", url(sid, f"/relearning/{job['id']}")))["status"] != "failed"

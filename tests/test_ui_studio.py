@@ -530,3 +530,50 @@ def test_a_restored_demonstration_leaves_the_chosen_start(studio: StudioUI) -> N
         assert kinds[-2:] == ["demonstration_deleted", "demonstration_restored"]
         assert view.actions.start_chosen  # an Undo moves nothing: Try it starts where the learner put the arm
         np.testing.assert_allclose(view.actions.start()["joint_angles"], chosen)
+
+
+@pytest.fixture
+def real_studio(tmp_path: Path) -> Iterator[StudioUI]:
+    """The studio on the real reproduction and relearning (studio.arm.rollout), as ``studio serve`` runs."""
+    manager = SessionManager(Store(tmp_path / "real"), recording=False)
+    server = app_shell.start_viser("127.0.0.1", 0)
+    ui = StudioUI(manager, server)
+    ui.start()
+    yield ui
+    ui.close()
+    server.stop()
+    manager.close()
+
+
+def test_try_it_after_a_successful_practice_plays_the_practised_motion(real_studio: StudioUI) -> None:
+    with open_browser(real_studio) as browser:
+        session = session_of(real_studio, browser)
+        session.auto_demonstrate(3, seed=1)
+        session.train(components=2)
+        browser.click_button("Try it")  # the default method, weighted by the alphas
+        wait_for(lambda: len(session.reproductions) == 1, timeout=90.0)
+        assert session.reproductions[-1]["method"] == "gamma-ik"
+        assert session.reproductions[-1]["played"] == "taught"
+        browser.wait_until(lambda: "the taught model**, weighted" in status_text(browser), timeout=30.0)
+        browser.set_gui_value("Trials", 3)
+        browser.click_button("Let it practise")  # the DS already reaches the box: one trial, a success
+        wait_for(lambda: session.list_jobs() and session.list_jobs()[-1]["status"] != "running", timeout=90.0)
+        job = session.list_jobs()[-1]
+        assert job["success"] and session.summary()["practice"]["applies"]
+        browser.click_button("Try it")  # the method still says gamma-IK, the practised motion plays
+        wait_for(lambda: len(session.reproductions) == 2, timeout=90.0)
+        played = session.reproductions[-1]
+        assert played["method"] == "ds" and played["success"]
+        assert played["played"] == f"practised: taguchi, job {job['id']}"
+        browser.wait_until(
+            lambda: f"the practised motion** (Taguchi, job {job['id']})" in status_text(browser), timeout=30.0
+        )
+        assert browser.gui[browser.gui_uuid("Method")]["value"] == "blends posture and hand path"
+        browser.set_gui_value("Weight: hand path", 0.7)  # re-planned with the weights, the practice kept
+        wait_for(lambda: len(session.reproductions) == 3, timeout=90.0)
+        assert session.reproductions[-1]["method"] == "gamma-ik"
+        assert session.reproductions[-1]["played"] == "taught"
+        assert session.summary()["practice"]["applies"]
+        browser.click_button("Try it")
+        wait_for(lambda: len(session.reproductions) == 4, timeout=90.0)
+        assert session.reproductions[-1]["played"] == played["played"]
