@@ -29,6 +29,7 @@ from studio.ui.panels import PRACTICE_BUDGET, joint_label, normalised, plural, r
 from studio.ui.pointer import ray_on_table
 from studio.ui.studio import StudioUI
 from studio.ui.teach import HANDLE
+from studio.ui.view_protocol import StudioView, TryIt
 from studio.ui.wording import OUT_OF_REACH, curve_data, plain_error, practice_words
 
 OWN_PAGE = {"host": "127.0.0.1:8000", "cookie": "studio_token=secret-token"}
@@ -530,6 +531,9 @@ def test_a_restored_demonstration_leaves_the_chosen_start(studio: StudioUI) -> N
         assert kinds[-2:] == ["demonstration_deleted", "demonstration_restored"]
         assert view.actions.start_chosen  # an Undo moves nothing: Try it starts where the learner put the arm
         np.testing.assert_allclose(view.actions.start()["joint_angles"], chosen)
+        for protocol, meets in ((StudioView, view), (TryIt, view.actions)):  # what the controllers are typed
+            members = set(protocol.__annotations__) | {n for n in vars(protocol) if not n.startswith("_")}
+            assert all(hasattr(meets, name) for name in members), members - set(dir(meets))
 
 
 @pytest.fixture

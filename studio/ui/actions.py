@@ -29,13 +29,14 @@ from studio.ui.panels import (
     plural,
     relative_weights,
 )
+from studio.ui.view_protocol import StudioView
 from studio.ui.wording import label_of, played_words, result_words
 
 
 class Actions:
     """Callbacks of one :class:`~studio.ui.view.ClientView`'s controls."""
 
-    def __init__(self, view: Any) -> None:  # a studio.ui.view.ClientView (not imported: no circle)
+    def __init__(self, view: StudioView) -> None:  # a studio.ui.view.ClientView
         self.view, self.session, self.live = view, view.session, view.live
         self.c = view.controls
         self._normalising = False

@@ -13,13 +13,14 @@ from typing import Any
 import numpy as np
 
 from studio.ui.panels import RELEARNING_LABELS
+from studio.ui.view_protocol import StudioView
 from studio.ui.wording import compare_sentence, curve_data, curve_title, label_of, practice_words
 
 
 class Practising:
     """Callbacks of one :class:`~studio.ui.view.ClientView`'s practice controls."""
 
-    def __init__(self, view: Any) -> None:  # a studio.ui.view.ClientView (not imported: no circle)
+    def __init__(self, view: StudioView) -> None:  # a studio.ui.view.ClientView
         self.view, self.session, self.live = view, view.session, view.live
         self.c = view.controls
         self.job_id: str | None = None

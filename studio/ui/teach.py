@@ -26,6 +26,7 @@ from studio.sim.robot import load_robot
 from studio.sim.scene import SceneObject
 from studio.ui import overlays
 from studio.ui.pointer import hand_target, ray_on_table, slide_on_table
+from studio.ui.view_protocol import StudioView
 
 HANDLE = "/teach/hand"
 """The ball on the hand (the one handle of the view)."""
@@ -55,7 +56,7 @@ def hand_bodies(model: mujoco.MjModel, site: str) -> list[int]:
 class Teaching:
     """The owner's hand handle, object drags and scene clicks for one :class:`~studio.ui.view.ClientView`."""
 
-    def __init__(self, view: Any) -> None:  # a studio.ui.view.ClientView (not imported: no circle)
+    def __init__(self, view: StudioView) -> None:  # a studio.ui.view.ClientView
         self.view = view
         self.client: viser.ClientHandle = view.client
         self.session, self.live = view.session, view.live
