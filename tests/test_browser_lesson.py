@@ -55,14 +55,9 @@ def press(page: Page, role: str, name: str) -> None:
         locator.dispatch_event("click", timeout=120_000)
 
 
-def try_it(page: Page, session: Session, number: int, view: object) -> None:
+def try_it(page: Page, session: Session, number: int) -> None:
     """Press Try it until the session has its ``number``-th reproduction (a press a busy page dropped is
-    pressed again), then wait for the status that says so.
-
-    In some runs no press made a reproduction after the test put the obstacle on the table: the studio
-    refused, the obstacle touching the hand at the demonstrations' start (which depends on the Show me
-    demonstrations). Then a direct try shows the reason, and the test stops there with a skip that says so.
-    """
+    pressed again), then wait for the status that says so."""
     for _ in range(3):
         press(page, "button", "Try it")
         deadline = time.monotonic() + 60.0
@@ -72,12 +67,7 @@ def try_it(page: Page, session: Session, number: int, view: object) -> None:
             break
     else:
         status = page.locator("body").inner_text()[:400].replace("\n", " | ")
-        try:
-            view.actions.reproduce()  # type: ignore[attr-defined]
-        except Exception as error:  # noqa: BLE001 - the reason goes into the skip
-            reason = f"no press made a reproduction; a direct try raised {error!r}"
-            pytest.skip(f"Try {number}: {reason}: {status}")
-        pytest.skip(f"Try {number}: none of 3 presses made a reproduction (a direct one did); {status}")
+        raise AssertionError(f"Try {number}: none of 3 presses made a reproduction; the page says: {status}")
     # A dropped press pressed again may have been taken after all: the status then counts past ``number``.
     later = "|".join(str(n) for n in range(number, number + 5))
     page.get_by_text(re.compile(rf"Try ({later}):")).first.wait_for(state="visible", timeout=120_000)
@@ -121,7 +111,7 @@ def test_the_lesson_step_by_step(chromium: Browser, studio: tuple[str, StudioUI]
         press(page, "button", "Teach")
         page.get_by_text("What it learned:").wait_for(state="visible", timeout=120_000)
         shot("1-teach")
-        try_it(page, session, 1, view)  # 2. try it, then move the box
+        try_it(page, session, 1)  # 2. try it, then move the box
         box = session.scene["box"]
         session.set_scene([{**box.to_dict(), "position": (box.position + [0.02, 0.03, 0.0]).tolist()}])
         view.actions.reproduce()
@@ -129,13 +119,21 @@ def test_the_lesson_step_by_step(chromium: Browser, studio: tuple[str, StudioUI]
         shot("2-move-the-box")
         with_obstacle = default_scene(session.robot, session.arm)  # 3. the obstacle in the way
         session.set_scene([o.to_dict() for o in with_obstacle])
-        try_it(page, session, 3, view)
+        try_it(page, session, 3)
         shot("3-obstacle")
         press(page, "tab", "Practise")  # 4. let it practise
         view.controls["budget"].value = 60  # what typing 60 does
         press(page, "button", "Let it practise")
         page.get_by_text("Practice done").first.wait_for(state="visible", timeout=180_000)
+        job = session.list_jobs()[-1]
+        assert job["success"], {k: v for k, v in job.items() if k != "trials"}
+        press(page, "tab", "Learn")  # Try it again: the practised motion plays, and the page says so
+        try_it(page, session, 4)
+        assert session.reproductions[-1]["played"] == f"practised: taguchi, job {job['id']}"
+        assert session.reproductions[-1]["success"]
+        page.get_by_text(f"(Taguchi, job {job['id']})").first.wait_for(state="visible", timeout=60_000)
         shot("4-practise")
+        press(page, "tab", "Practise")
         view.controls["budget"].value = 15
         press(page, "button", "Compare methods")  # 5. compare the methods
         page.get_by_text("Compared the practice methods").first.wait_for(state="visible", timeout=300_000)

@@ -37,7 +37,8 @@ class Lesson:
     teach : str
         One line: what the learner teaches.
     method : str
-        The reproduction method that succeeds on this task in a session (Try it's default).
+        The reproduction method that succeeds on this task in a session (with the obstacle, for the box),
+        named by the lesson; the studio's Try it starts on gamma-IK, which weighs the views (3.29).
     components : int or "auto"
         K of each frame's GMM that suits the task ("auto": by BIC; a circle, or a reach that must end
         within 2 cm, needs more Gaussians than BIC picks from three demonstrations).
