@@ -13,6 +13,7 @@ import pytest
 from test_api import OBSTACLE, Api, new_session, ok
 from test_session import synthetic_demo
 
+from studio.session.checks import contact_words, start_refusal
 from studio.sim.robot import load_robot
 from studio.tasks import box
 from studio.tasks.lessons import LESSONS
@@ -207,3 +208,20 @@ def test_an_obstacle_at_the_start_is_said_plainly_and_the_studio_starts_clear_of
     job = ok(api("POST", url(sid, "/relearning"), json={"method": "taguchi", "budget": 2, "seed": 1}), 202)
     api("GET", url(sid, f"/relearning/{job['id']}/events"))
     assert ok(api("GET", url(sid, f"/relearning/{job['id']}")))["status"] != "failed"
+
+
+def test_a_contact_is_said_in_the_learners_words() -> None:
+    scene = box.default_scene("hoap3", "right")
+    assert contact_words("r_hand_collision/object_obstacle_solid", scene) == (
+        "the obstacle 'obstacle'",
+        "right hand",
+    )
+    assert contact_words("r_forearm_collision/object_box_wall_nx", scene) == (
+        "the box 'box'",
+        "right forearm",
+    )
+    assert contact_words("r_forearm_collision/table_top", scene) == ("the table", "right forearm")
+    refusal = str(start_refusal("r_hand_collision/chest_collision", scene))
+    assert refusal.startswith(
+        "start: the robot's chest is where the right hand starts: start elsewhere"
+    )

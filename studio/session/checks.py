@@ -86,7 +86,8 @@ def contact_words(touching: str, scene: Scene) -> tuple[str, str]:
         None,
     )  # fmt: skip
     if thing is None:
-        thing = "the table" if other.startswith(("table", "floor")) else f"the robot's {part_words(other)}"
+        robot_part = part_words(other.removesuffix("_collision"))
+        thing = "the table" if other.startswith(("table", "floor")) else f"the robot's {robot_part}"
     return thing, part
 
 
@@ -94,7 +95,9 @@ def start_refusal(touching: str, scene: Scene) -> InvalidInput:
     """The refusal of a start posture at which the arm touches something (``touching``: a contact of
     :func:`contact_words`), in plain words that say what to do."""
     thing, part = contact_words(touching, scene)
-    move = "move it, or start elsewhere" if "'" in thing else "start elsewhere"
+    other = touching.partition("/")[2]
+    movable = any(other.startswith(f"{body_name(o.name)}_") for o in scene)
+    move = "move it, or start elsewhere" if movable else "start elsewhere"
     return InvalidInput(
         f"start: {thing} is where the {part} starts: {move} (New start in the studio, another "
         "start.joint_angles in the API)",

@@ -111,7 +111,10 @@ class ReproductionCommands(SessionState):
                         model, {self.arm: arm}, None if q0 is None else {self.arm: q0}, objects, method
                     )
             except InvalidInput as error:  # a start in contact, said in the learner's words
-                raise plain_start_error(error, self.scene) from error
+                plain = plain_start_error(error, self.scene)
+                if plain is error:
+                    raise
+                raise plain from error
             world = self.world() if imitator is None else World(robot, self.arm, scene)
             judge = None if self.task is None else get_lesson(self.task).judge
             outcome = evaluate(world, result, task_goal(self.task, scene, model), judge)
