@@ -130,6 +130,11 @@ def test_results_are_numbered_and_contacts_said_plainly() -> None:
     words = result_words(data, "hoap3")
     assert words.startswith("Try 3: **It worked.**") and "allowed" in words
     assert "counts as a failure" in touched_words(["obstacle"]) and touched_words([]) == ""
+    hit = {**data, "success": False, "reached_distance": 0.008, "collided_with": ["obstacle", "box"]}
+    words = result_words(hit, "hoap3")  # there, but through the obstacle: not "missed by 0.8 cm"
+    assert words.startswith("Try 3: **It got to the box, but not cleanly.** It bumped into the obstacle")
+    missed = result_words({**hit, "reached_distance": 0.146, "collided_with": []}, "hoap3")
+    assert missed.startswith("Try 3: **It missed the box by 14.6 cm.**")
 
 
 def test_the_sessions_own_check_is_shown_with_whether_it_trains() -> None:

@@ -17,6 +17,8 @@ from studio.sim.contacts import part_words
 from studio.ui.panels import IMITATOR_LABELS, RELEARNING_LABELS, frame_words, plural
 
 OUT_OF_REACH = "The box is out of the arm's reach: move it closer to the robot."
+REACHED = 0.02
+"""A hand that ends closer than this to the goal [m] got there; a contact is then why it failed."""
 
 
 def label_of(mapping: dict[str, Any], value: Any) -> str:
@@ -61,14 +63,17 @@ def touched_words(touched: list[str] | tuple[str, ...]) -> str:
 def result_words(data: dict[str, Any], teacher: str) -> str:
     """A reproduction's result ``data`` in plain words, numbered ("Try 3: ...") so that a repeated Try it
     shows that it ran; ``teacher`` is the demonstrator robot's name."""
+    touched = data.get("collided_with") or []
     if data.get("out_of_reach"):
         verdict = OUT_OF_REACH
     elif data["success"]:
         verdict = "It worked."
+    elif data["reached_distance"] < REACHED and any(not t.startswith("box") for t in touched):
+        verdict = "It got to the box, but not cleanly."  # the contact that failed it comes next
     else:
         verdict = f"It missed the box by {100 * data['reached_distance']:.1f} cm."
     number = f"Try {int(data['id']) + 1}: " if isinstance(data.get("id"), int) else ""
-    text = f"{number}**{verdict}**{touched_words(data.get('collided_with') or [])}"
+    text = f"{number}**{verdict}**{touched_words(touched)}"
     if data.get("imitator"):
         who = label_of(IMITATOR_LABELS, data["imitator"])
         costs = ", ".join(f"{frame_words(f)} {h:.2f}" for f, h in data["H_per_frame"].items())
