@@ -554,9 +554,10 @@ def test_try_it_after_a_successful_practice_plays_the_practised_motion(real_stud
         session = session_of(real_studio, browser)
         session.auto_demonstrate(3, seed=1)
         session.train(components=2)
-        browser.click_button("Try it")  # the default method, weighted by the alphas
+        browser.set_gui_value("Method", "keeps what the demonstrations agree on")  # weighted too
+        browser.click_button("Try it")
         wait_for(lambda: len(session.reproductions) == 1, timeout=90.0)
-        assert session.reproductions[-1]["method"] == "gamma-ik"
+        assert session.reproductions[-1]["method"] == "constraint-ik"
         assert session.reproductions[-1]["played"] == "taught"
         browser.wait_until(lambda: "the taught model**, weighted" in status_text(browser), timeout=30.0)
         browser.set_gui_value("Trials", 3)
@@ -564,7 +565,7 @@ def test_try_it_after_a_successful_practice_plays_the_practised_motion(real_stud
         wait_for(lambda: session.list_jobs() and session.list_jobs()[-1]["status"] != "running", timeout=90.0)
         job = session.list_jobs()[-1]
         assert job["success"] and session.summary()["practice"]["applies"]
-        browser.click_button("Try it")  # the method still says gamma-IK, the practised motion plays
+        browser.click_button("Try it")  # the method still says constraint IK, the practised motion plays
         wait_for(lambda: len(session.reproductions) == 2, timeout=90.0)
         played = session.reproductions[-1]
         assert played["method"] == "ds" and played["success"]
@@ -572,12 +573,16 @@ def test_try_it_after_a_successful_practice_plays_the_practised_motion(real_stud
         browser.wait_until(
             lambda: f"the practised motion** (Taguchi, job {job['id']})" in status_text(browser), timeout=30.0
         )
-        assert browser.gui[browser.gui_uuid("Method")]["value"] == "blends posture and hand path"
+        assert browser.gui[browser.gui_uuid("Method")]["value"] == "keeps what the demonstrations agree on"
         browser.set_gui_value("Weight: hand path", 0.7)  # re-planned with the weights, the practice kept
         wait_for(lambda: len(session.reproductions) == 3, timeout=90.0)
-        assert session.reproductions[-1]["method"] == "gamma-ik"
+        assert session.reproductions[-1]["method"] == "constraint-ik"
         assert session.reproductions[-1]["played"] == "taught"
         assert session.summary()["practice"]["applies"]
         browser.click_button("Try it")
         wait_for(lambda: len(session.reproductions) == 4, timeout=90.0)
         assert session.reproductions[-1]["played"] == played["played"]
+    with open_browser(real_studio, f"/{real_studio.secret}/s/{session.id}") as reloaded:  # the chosen method
+        session_of(real_studio, reloaded)
+        method = reloaded.gui_uuid("Method")
+        reloaded.wait_until(lambda: reloaded.gui[method]["value"] == "keeps what the demonstrations agree on")

@@ -72,8 +72,13 @@ class Actions:
         for k, slider in enumerate(c["alphas"]):
             slider.on_update(g(lambda _, k=k: self.alpha_moved(k)))
         c["train"].on_click(g(lambda _: self.train()))
-        if self.session.method in METHOD_LABELS.values():  # the method as the session last used it
-            c["method"].value = label_of(METHOD_LABELS, self.session.method)
+        chosen = next(  # the method the learner last tried (not "ds" when a practice played for it)
+            (r["method"] for r in reversed(self.session.reproductions)
+             if r.get("played", TAUGHT) == TAUGHT and not r.get("imitator")),
+            self.session.method,
+        )  # fmt: skip
+        if chosen in METHOD_LABELS.values():
+            c["method"].value = label_of(METHOD_LABELS, chosen)
         self.live.plan_method = METHOD_LABELS[c["method"].value]
         c["method"].on_update(
             g(lambda _: setattr(self.live, "plan_method", METHOD_LABELS[c["method"].value]))
