@@ -573,7 +573,8 @@ def test_try_it_after_a_successful_practice_plays_the_practised_motion(real_stud
         browser.wait_until(
             lambda: f"the practised motion** (Taguchi, job {job['id']})" in status_text(browser), timeout=30.0
         )
-        assert browser.gui[browser.gui_uuid("Method")]["value"] == "keeps what the demonstrations agree on"
+        view = real_studio.lives[session.id].views[0]
+        assert view.controls["method"].value == "keeps what the demonstrations agree on"  # as chosen
         browser.set_gui_value("Weight: hand path", 0.7)  # re-planned with the weights, the practice kept
         wait_for(lambda: len(session.reproductions) == 3, timeout=90.0)
         assert session.reproductions[-1]["method"] == "constraint-ik"
