@@ -403,8 +403,8 @@ def test_layers_hide_colours_stay_and_the_camera_stays_above_the_table(studio: S
         session = session_of(studio, browser)
         session.auto_demonstrate(3, seed=4)
         browser.wait_until(lambda: "/demonstrations/paths/path2" in browser.nodes, timeout=30.0)
+        start = len(browser.messages)  # before the deletion: its redraw may come at once
         session.delete_demonstration(0)
-        start = len(browser.messages)
 
         def colour_of(node: str) -> list[int]:
             message = browser.wait_for(
