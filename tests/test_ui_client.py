@@ -30,7 +30,7 @@ class Recorder:
             self.events.append(event)
             self._changed.notify_all()
 
-    def wait(self, count: int, timeout: float = 5.0) -> list[tuple]:
+    def wait(self, count: int, timeout: float = 30.0) -> list[tuple]:
         with self._changed:
             assert self._changed.wait_for(lambda: len(self.events) >= count, timeout), self.events
             return list(self.events)

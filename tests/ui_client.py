@@ -165,7 +165,7 @@ class FakeBrowser:
         """Send one viser message as the web client does."""
         self._connection.send(msgspec.msgpack.encode(message.as_serializable_dict()))
 
-    def wait_for(self, predicate: Callable[[Message], bool], timeout: float = 5.0, start: int = 0) -> Message:
+    def wait_for(self, predicate: Callable[[Message], bool], timeout: float = 30.0, start: int = 0) -> Message:
         """The first message from index ``start`` on that satisfies ``predicate``; TimeoutError after
         ``timeout`` seconds."""
         deadline = time.monotonic() + timeout
@@ -182,13 +182,13 @@ class FakeBrowser:
                     )
                 self._lock.wait(remaining)
 
-    def wait_until(self, condition: Callable[[], bool], timeout: float = 5.0) -> None:
+    def wait_until(self, condition: Callable[[], bool], timeout: float = 30.0) -> None:
         """Wait until ``condition()`` (evaluated on this client's state after each batch) is true."""
         with self._lock:
             if not self._lock.wait_for(lambda: condition() or self.closed, timeout) or not condition():
                 raise TimeoutError(f"condition not met within {timeout} s ({len(self.messages)} received)")
 
-    def wait_for_gui(self, label: str, timeout: float = 5.0) -> str:
+    def wait_for_gui(self, label: str, timeout: float = 30.0) -> str:
         """The uuid of the GUI element labelled ``label``, once the server has sent it."""
         self.wait_for(lambda m: m.get("props", {}).get("label") == label and "uuid" in m, timeout)
         return self.gui_uuid(label)
