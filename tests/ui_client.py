@@ -165,7 +165,7 @@ class FakeBrowser:
         """Send one viser message as the web client does."""
         self._connection.send(msgspec.msgpack.encode(message.as_serializable_dict()))
 
-    def wait_for(self, predicate: Callable[[Message], bool], timeout: float = 30.0, start: int = 0) -> Message:
+    def wait_for(self, predicate: Callable[[Message], bool], timeout: float = 30, start: int = 0) -> Message:
         """The first message from index ``start`` on that satisfies ``predicate``; TimeoutError after
         ``timeout`` seconds."""
         deadline = time.monotonic() + timeout
