@@ -5,11 +5,12 @@ MuJoCo collision test every step. Printed in CPU time (median of the repeats, ms
 
 - the DS integration (``ModulatedDS.run`` of the 55 systems) beside the compiled step loop alone on
   prepared arrays;
-- the collision sweep (``ArmCollision.sweep`` of each system) beside the same ``mj_kinematics`` +
-  ``mj_collision`` calls (the postures the sweep visits, up to each system's first contact) in a bare
-  compiled loop, and in a plain Python loop;
-- the whole batch (``rollout_batch``: profiles, DS, sweep, scoring) beside those collision calls, with the
-  targets (<= 25 ms, within 1.5x of the floor);
+- the collision sweep (``ArmCollision.sweep_batch`` of the 55 systems) beside the ``mj_kinematics`` +
+  ``mj_collision`` calls it makes (every posture it visits, up to each system's first contact; a collision
+  pass where the bound test leaves one) in a bare compiled loop, and beside the calls made without the bound
+  test (a pass at every tested posture), compiled and from a plain Python loop;
+- the whole batch (``rollout_batch``: profiles, DS, sweep, scoring) beside its floor, the DS step loop and
+  the MuJoCo calls, with the targets (<= 25 ms, within 1.5x of the floor);
 - the same batch played on the physics (``physics=True``, one run) beside its ``mj_step`` calls in one
   ``mujoco.rollout`` call.
 
@@ -32,7 +33,7 @@ from studio.arm.ds_model import fit_ds_model
 from studio.arm.rollout import ArmReachingProblem, relearning_problem
 from studio.learn.ds_loop import _columns, _loop, _schedule
 from studio.learn.dynamics import ModulatedDS
-from studio.sim.compiled_sweep import _library
+from studio.sim.compiled_sweep import Bounds, _library, kernels
 from studio.sim.world import TIMESTEP
 from studio.tasks.box import default_scene, demonstrate
 
@@ -84,18 +85,27 @@ def ds_floor(ds: ModulatedDS, state, goal: np.ndarray, n_steps: int) -> Callable
                         position, velocity)  # fmt: skip
 
 
-def visited(problem: ArmReachingProblem, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The postures (K, n) the sweep of the batch puts the arm in (each system up to its first contact,
-    inclusive) and whether each is tested (K,)."""
+def visited(problem: ArmReachingProblem, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The postures (K, n) the sweep of the batch puts the arm in (each system's start, then its steps up to
+    its first contact, inclusive), whether each is tested (K,), and whether the bound test leaves it a
+    collision pass (K,) (:class:`~studio.sim.compiled_sweep.Bounds`)."""
     ds = the_ds(problem, rows)
     free = ds.run(ds.initial_state(np.tile(problem.start, (ROWS, 1))), problem.goal, problem.n_steps)
-    test = np.ones(problem.n_steps, bool)
-    postures = []
-    for i in range(ROWS):
-        _, first, _ = problem.setup.collision.sweep(free.position[1:, i], test)
-        postures.append(free.position[1 : problem.n_steps + 1 if first is None else first + 2, i])
-    stacked = np.concatenate(postures)
-    return stacked, np.ones(len(stacked), bool)
+    c = problem.setup.collision
+    test = np.arange(problem.n_steps + 1) > 0
+    _, firsts, _ = c.sweep_batch(free.position, test)
+    postures, tested = [], []
+    for i, first in enumerate(firsts):
+        end = problem.n_steps + 1 if first is None else first + 1
+        postures.append(free.position[:end, i])
+        tested.append(test[:end])
+    stacked, tested = np.concatenate(postures), np.concatenate(tested)
+    clear, bounds = kernels()["clear"], Bounds.of(c.model, c._arm, c._touchable).arrays()
+    passes = np.zeros(len(stacked), bool)
+    for j in np.flatnonzero(tested):
+        c.place(stacked[j])
+        passes[j] = not clear(c.data.geom_xpos, c.data.geom_xmat, *bounds)
+    return stacked, tested, passes
 
 
 @numba.njit
@@ -109,7 +119,8 @@ def _bare_calls(kinematics, collision, model, data, qpos, first, postures, test)
 
 
 def collision_floors(problem: ArmReachingProblem, postures: np.ndarray, test: np.ndarray) -> tuple:
-    """The same mj_kinematics + mj_collision calls as the sweep: (compiled loop, Python loop)."""
+    """The mj_kinematics at ``postures`` and the mj_collision where ``test`` holds: (compiled loop, Python
+    loop)."""
     c = problem.setup.collision
     m, d = c.model, c.data
     first = int(c._qslice.start)
@@ -138,37 +149,33 @@ def main() -> None:
     rng = np.random.default_rng(0)
     ds = the_ds(problem, rows)
     state = ds.initial_state(np.tile(problem.start, (ROWS, 1)))
-    postures, test = visited(problem, rows)
-    compiled, python = collision_floors(problem, postures, test)
+    postures, test, passes = visited(problem, rows)
+    made, _ = collision_floors(problem, postures, passes)
+    every, python = collision_floors(problem, postures, test)
     floor_ds = ds_floor(ds, state, problem.goal, problem.n_steps)
     free = ds.run(state, problem.goal, problem.n_steps)
-    flags = np.ones(problem.n_steps, bool)
+    flags = np.arange(problem.n_steps + 1) > 0
 
     def sweep() -> None:
-        for i in range(ROWS):
-            problem.setup.collision.sweep(free.position[1:, i], flags)
+        problem.setup.collision.sweep_batch(free.position, flags)
 
-    for warm in (floor_ds, compiled, sweep, lambda: problem.rollout_batch(rows, rng)):
+    for warm in (floor_ds, made, every, sweep, lambda: problem.rollout_batch(rows, rng)):
         warm()  # compile and cache
-    figures = {
-        "ds": (
-            cpu_ms(lambda: ds.run(state, problem.goal, problem.n_steps), repeats),
-            cpu_ms(floor_ds, repeats),
-        ),
-        "sweep": (cpu_ms(sweep, repeats), cpu_ms(compiled, repeats), cpu_ms(python, repeats)),
-        "batch": cpu_ms(lambda: problem.rollout_batch(rows, rng), repeats),
-    }
-    ds_ms, ds_floor_ms = figures["ds"]
-    sweep_ms, floor_ms, python_ms = figures["sweep"]
-    batch_ms = figures["batch"]
-    print(
-        f"{ROWS} rollouts of {problem.n_steps} steps; {len(postures)} postures swept (to each first contact)"
-    )
+    ds_ms, ds_floor_ms = (cpu_ms(lambda: ds.run(state, problem.goal, problem.n_steps), repeats),
+                          cpu_ms(floor_ds, repeats))  # fmt: skip
+    sweep_ms, made_ms = cpu_ms(sweep, repeats), cpu_ms(made, repeats)
+    every_ms, python_ms = cpu_ms(every, repeats), cpu_ms(python, repeats)
+    batch_ms = cpu_ms(lambda: problem.rollout_batch(rows, rng), repeats)
+    floor_ms = ds_floor_ms + made_ms
+    print(f"{ROWS} rollouts of {problem.n_steps} steps; {len(postures)} postures swept (to each first "
+          f"contact), {int(test.sum())} tested, {int(passes.sum())} left a collision pass by the bound "
+          f"test")  # fmt: skip
     print(f"DS integration:     {ds_ms:6.1f} ms | floor, the compiled step loop alone: {ds_floor_ms:6.1f} ms")
-    print(f"collision sweep:    {sweep_ms:6.1f} ms | floor, the same mj_kinematics + mj_collision calls: "
-          f"{floor_ms:6.1f} ms compiled, {python_ms:6.1f} ms from a Python loop")  # fmt: skip
-    print(f"the whole batch:    {batch_ms:6.1f} ms | {batch_ms / floor_ms:.2f}x the collision calls' floor "
-          f"(targets <= 25 ms, <= 1.5x)")  # fmt: skip
+    print(f"collision sweep:    {sweep_ms:6.1f} ms | floor, the mj_kinematics + mj_collision calls it makes: "
+          f"{made_ms:6.1f} ms compiled | before the bound test, a pass at every tested posture: "
+          f"{every_ms:6.1f} ms compiled, {python_ms:6.1f} ms from a Python loop")  # fmt: skip
+    print(f"the whole batch:    {batch_ms:6.1f} ms | floor, DS loop + MuJoCo calls: {floor_ms:6.1f} ms, "
+          f"{batch_ms / floor_ms:.2f}x (targets <= 25 ms, <= 1.5x)")  # fmt: skip
     physics = replace(problem, physics=True)
     played = cpu_ms(lambda: physics.rollout_batch(rows, rng), 1)
     steps = physics_floor(physics, free.position)

@@ -11,8 +11,8 @@ import pytest
 
 from studio.learn.dynamics import ModulatedDS
 from studio.learn.modulation import GAMMA_TIME_SCALE, gamma_v2_step
-from studio.sim.arm_collision import ArmCollision
-from studio.sim.compiled_sweep import ncon_view
+from studio.sim.arm_collision import CONTACT_MARGIN, ArmCollision
+from studio.sim.compiled_sweep import Bounds, kernels, ncon_view
 from studio.sim.world import World
 from studio.tasks.box import default_scene
 
@@ -96,3 +96,25 @@ def test_a_collision_test_that_has_swept_can_be_pickled() -> None:
     again = copy.sweep(rows, test)
     assert again[1:] == swept[1:]
     np.testing.assert_array_equal(again[0][: swept[1]], swept[0][: swept[1]])
+
+
+def test_the_bound_test_skips_only_postures_without_a_contact() -> None:
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    collision = ArmCollision(world)
+    m, d = collision.model, collision.data
+    clear, bounds = kernels()["clear"], Bounds.of(m, collision._arm, collision._touchable).arrays()
+    rng = np.random.default_rng(4)
+    a, b = rng.uniform(world.arm.lower, world.arm.upper, (2, 300, world.arm.n))
+    postures = a + rng.random((300, 1)) * (b - a)  # points between random pairs: many graze an object
+    skipped = touching = 0
+    for q in postures:
+        collision.place(q)
+        skip = clear(d.geom_xpos, d.geom_xmat, *bounds)
+        mujoco.mj_collision(m, d)
+        contact = d.ncon > 0 and collision._found() is not None
+        assert not (skip and contact), q
+        skipped += skip
+        touching += contact
+    assert touching >= 20 and skipped >= 50  # both kinds of posture are met
+    close = Bounds.of(m, collision._arm, collision._touchable)
+    assert np.all(close.reach >= m.geom_rbound[close.arm] + CONTACT_MARGIN)

@@ -135,37 +135,54 @@ def _roll_free(
     """:func:`roll` of a :class:`ModulatedDS` toward a fixed goal, equal to the step-by-step loop.
 
     The DS is integrated first (:meth:`ModulatedDS.run`: a system's motion does not depend on the others'
-    contacts); then each system's joints (the DS state, or :func:`ik_step` toward it) are swept through
-    the collision test (:meth:`ArmCollision.sweep`) and held from the first contact on.
+    contacts); then the systems' joints (the DS state, or :func:`ik_step` toward it) are swept through the
+    collision test (:meth:`ArmCollision.sweep_batch`, or :meth:`ArmCollision.sweep` one system at a time in
+    Cartesian space) and held from the first contact on.
     """
     free = ds.run(state, goal, n_steps)
     position, velocity = free.position, free.velocity  # (S+1, N, d)
-    n_systems = len(joints0)
+    steps = np.arange(n_steps + 1)
+    test = blocking & ((steps % check_every == 0) | (steps == n_steps)) & (steps > 0)
+    if cartesian:
+        angles, hands, firsts, contact = _sweep_following(ds, position, joints0, arm, collision, test)
+    else:
+        angles = position.copy()
+        angles[0] = joints0
+        hands, firsts, contact = collision.sweep_batch(angles, test)
+    stopped = np.array([first is not None for first in firsts], dtype=bool)
+    for i, first in enumerate(firsts):
+        if first is not None:  # A contact at step `first`: the system stays where it was (4.6).
+            for values in (position, angles, hands):
+                values[first:, i] = values[first - 1, i]
+            velocity[first:, i] = 0.0
+    t = np.arange(n_steps + 1) * ds.dt
+    return ArmPath(t, position, velocity, angles, hands, stopped, contact)
+
+
+def _sweep_following(
+    ds: ModulatedDS,
+    position: np.ndarray,
+    joints0: np.ndarray,
+    arm: Arm,
+    collision: ArmCollision,
+    test: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, list[int | None], list[str | None]]:
+    """The Cartesian sweep of :func:`_roll_free`: each system's joints follow its hand targets
+    ``position`` (S+1, N, 3) by :func:`ik_step`, swept one system at a time. Returns the joint angles
+    (S+1, N, n), the hands (S+1, N, 3), each system's first step in contact and that contact."""
+    n_steps, n_systems = len(position) - 1, len(joints0)
     angles = np.empty((n_steps + 1, *np.shape(joints0)))
     angles[0] = joints0
-    if not cartesian:
-        angles[1:] = position[1:]
     hands = np.empty((n_steps + 1, n_systems, 3))
-    steps = np.arange(1, n_steps + 1)
-    test = blocking & ((steps % check_every == 0) | (steps == n_steps))
-    by_system = None if cartesian else np.ascontiguousarray(position[1:].swapaxes(0, 1))  # (N, S, n)
-    stopped = np.zeros(n_systems, bool)
+    firsts: list[int | None] = [None] * n_systems
     contact: list[str | None] = [None] * n_systems
     for i in range(n_systems):
         hands[0, i] = collision.place(angles[0, i])
-        rows = _follow(arm, angles[:, i], position[1:, i], ds.dt) if by_system is None else by_system[i]
-        swept, first, contact[i] = collision.sweep(rows, test)
-        if first is None:
-            hands[1:, i] = swept
-            continue
-        stopped[i] = True  # A contact at step `first`: the system stays where it was (4.6).
-        hands[1 : first + 1, i] = swept[:first]
-        hands[first + 1 :, i] = hands[first, i]
-        position[first + 1 :, i] = position[first, i]
-        angles[first + 1 :, i] = angles[first, i]
-        velocity[first + 1 :, i] = 0.0
-    t = np.arange(n_steps + 1) * ds.dt
-    return ArmPath(t, position, velocity, angles, hands, stopped, contact)
+        rows = _follow(arm, angles[:, i], position[1:, i], ds.dt)
+        swept, first, contact[i] = collision.sweep(rows, test[1:])
+        hands[1:, i] = swept  # Rows from a contact on are not made: the hold of _roll_free replaces them.
+        firsts[i] = None if first is None else first + 1
+    return angles, hands, firsts, contact
 
 
 def _follow(arm: Arm, angles: np.ndarray, targets: np.ndarray, dt: float) -> Iterator[np.ndarray]:

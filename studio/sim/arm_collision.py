@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from studio.exceptions import InvalidInput, RobotError
-from studio.sim.compiled_sweep import CompiledSweep
+from studio.sim.compiled_sweep import Bounds, CompiledSweep
 from studio.sim.scene import Scene, arm_bodies, body_name, robot_collision_geoms
 from studio.sim.world import World
 
@@ -74,6 +74,7 @@ class ArmCollision:
             o.name: int(m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, body_name(o.name))])
             for o in world.scene
         }
+        self._names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "?" for g in range(m.ngeom)]
         self._compiled: CompiledSweep | None = None
         self.reset(world.scene)
 
@@ -107,12 +108,11 @@ class ArmCollision:
 
     def _found(self) -> str | None:
         """The first arm contact among those ``mj_collision`` found (:meth:`contact`)."""
-        m, d = self.model, self.data
-        for g1, g2 in d.contact.geom[: d.ncon]:
+        arm, touchable = self._arm, self._touchable
+        for g1, g2 in self.data.contact.geom[: self.data.ncon].tolist():
             for mine, other in ((g1, g2), (g2, g1)):
-                if self._arm[mine] and self._touchable[other]:
-                    names = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) for g in (mine, other))
-                    return "/".join(n or "?" for n in names)
+                if arm[mine] and touchable[other]:
+                    return f"{self._names[mine]}/{self._names[other]}"
         return None
 
     def contact_at(self, q: np.ndarray) -> str | None:
@@ -129,24 +129,45 @@ class ArmCollision:
         Returns the hand positions (S, 3) [m] (rows from the first contact on are not set), the index of
         the first row in contact (None if none) and that contact (:meth:`contact`). Equal to
         :meth:`place` then :meth:`contact` row by row; an array of rows (S, n) runs in the compiled loop
-        (:class:`~studio.sim.compiled_sweep.CompiledSweep`).
+        (:meth:`sweep_batch`).
         """
         if not isinstance(rows, np.ndarray) or not isinstance(self._qslice, slice):
             return self._sweep_rows(rows, test)
-        if self._compiled is None:
-            self._compiled = CompiledSweep(self.model, self.data, self._qslice.start, self._site)
-        rows = np.ascontiguousarray(rows, dtype=float)
+        hands, first, contact = self.sweep_batch(np.asarray(rows, dtype=float)[:, None, :], test)
+        return hands[:, 0], first[0], contact[0]
+
+    def sweep_batch(
+        self, rows: np.ndarray, test: Sequence[bool]
+    ) -> tuple[np.ndarray, list[int | None], list[str | None]]:
+        """:meth:`sweep` of N systems' rows (S, N, n) in one compiled loop
+        (:class:`~studio.sim.compiled_sweep.CompiledSweep`): hands (S, N, 3), and each system's first row
+        in contact and that contact (N,). Equal to N calls of :meth:`sweep`."""
         tested = np.asarray(test, dtype=bool)
-        if rows.shape != (len(tested), len(self._qpos)):
-            raise ValueError(f"rows: shape {rows.shape}, expected ({len(tested)}, {len(self._qpos)})")
-        hands = np.empty((len(tested), 3))
-        start = 0
-        while (j := self._compiled.run(rows, tested, hands, start)) is not None:
-            if (found := self._found()) is not None:
-                return hands, j, found
-            hands[j] = self.data.site_xpos[self._site]  # A contact the test does not count.
-            start = j + 1
-        return hands, None, None
+        if rows.ndim != 3 or rows.shape[0] != len(tested) or rows.shape[2] != len(self._qpos):
+            raise ValueError(f"rows: shape {rows.shape}, expected ({len(tested)}, N, {len(self._qpos)})")
+        if not isinstance(self._qslice, slice):
+            swept = [self._sweep_rows(list(rows[:, i]), tested.tolist()) for i in range(rows.shape[1])]
+            return np.stack([h for h, _, _ in swept], axis=1), [s[1] for s in swept], [s[2] for s in swept]
+        if self._compiled is None:
+            bounds = Bounds.of(self.model, self._arm, self._touchable)
+            self._compiled = CompiledSweep(self.model, self.data, self._qslice.start, self._site, bounds)
+        rows = np.ascontiguousarray(rows, dtype=float)
+        n_rows, n_systems = rows.shape[:2]
+        hands = np.empty((n_rows, n_systems, 3))
+        first: list[int | None] = [None] * n_systems
+        contact: list[str | None] = [None] * n_systems
+        start = np.zeros(n_systems, dtype=np.int64)
+        while np.any(start < n_rows):
+            found = self._compiled.run(rows, tested, hands, start)
+            start[:] = n_rows
+            for i in np.flatnonzero(found >= 0).tolist():
+                j = int(found[i])
+                hand = self.place(rows[j, i])  # The data hold the last system's posture: test row j again.
+                if (found_contact := self.contact()) is not None:
+                    first[i], contact[i] = j, found_contact
+                else:
+                    hands[j, i], start[i] = hand, j + 1  # A contact the test does not count.
+        return hands, first, contact
 
     def _sweep_rows(
         self, rows: Iterable[np.ndarray], test: Sequence[bool]

@@ -1,10 +1,16 @@
 """The inner loop of :meth:`studio.sim.arm_collision.ArmCollision.sweep`, compiled (thesis 4.6, 5.3).
 
 A numba loop (numba: BSD-2-Clause) calls MuJoCo's own ``mj_kinematics`` and ``mj_collision`` from its C
-library (the one the ``mujoco`` bindings load) on the ``MjData``'s memory: per posture it writes the joint
-angles, runs the kinematics, copies the hand site and, where asked, runs the collision pass and reads the
-contact count, without going back to Python. The result equals the same calls made one by one from
-Python. numba is imported, and the loop compiled (or read from numba's cache), on first use.
+library (the one the ``mujoco`` bindings load) on the ``MjData``'s memory: for each of N systems, per
+posture it writes the joint angles, runs the kinematics, copies the hand site and, where asked, runs the
+collision pass and reads the contact count, without going back to Python.
+
+Before a collision pass a bound test (:class:`Bounds`) asks whether any arm geom can be within the contact
+margin of a touchable geom: the arm geom lies inside its bounding sphere (``geom_rbound`` about
+``geom_xpos``, the sphere MuJoCo's own filter uses), the touchable one inside its box (``geom_aabb`` in its
+frame) or below its plane. When every such distance exceeds the margin, ``mj_collision`` could find no
+contact of the arm and is skipped. The result equals the same calls made one by one from Python. numba is
+imported, and the loop compiled (or read from numba's cache), on first use.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import glob
 import os
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -67,31 +74,104 @@ def ncon_view(data: mujoco.MjData) -> np.ndarray:
     return np.ctypeslib.as_array((ctypes.c_int32 * 1).from_address(data._address + ncon_offset()))
 
 
-def _sweep_kernel() -> Callable[..., int]:
-    """The compiled loop ``kernel(mj_kinematics, mj_collision, model address, data address, qpos, first,
-    rows, test, site, ncon, hands, start) -> index of the first row in contact, or -1`` (machine code
-    cached on disk)."""
+SLACK = 1e-6
+"""Added to every bound [m], so that rounding in MuJoCo's distance computations cannot beat the test."""
+PLANE, BOX, ANY = 0, 1, 2
+"""How a touchable geom is bounded: its plane (a half-space), its box (``geom_aabb``), or not at all (a
+height field or SDF: the collision pass always runs)."""
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """What the bound test reads: arm geoms ``arm`` (A,) with ``reach`` (A,) = bounding radius + margin +
+    :data:`SLACK` [m]; touchable geoms ``touchable`` (O,) with ``kind`` (O,) (:data:`PLANE`, :data:`BOX`,
+    :data:`ANY`), ``box`` (O, 6) (centre and half sizes in the geom's frame) and ``radius`` (O,)."""
+
+    arm: np.ndarray
+    reach: np.ndarray
+    touchable: np.ndarray
+    kind: np.ndarray
+    box: np.ndarray
+    radius: np.ndarray
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays in the order the compiled functions take them (:func:`kernels`)."""
+        return self.arm, self.reach, self.touchable, self.kind, self.box, self.radius
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, arm: np.ndarray, touchable: np.ndarray) -> Bounds:
+        """The bounds of the pairs (arm geom, touchable geom) of ``model`` (boolean masks (ngeom,)); the
+        margin is the largest any pair may have (geom margins, explicit pairs, the override)."""
+        margins = [float(model.geom_margin.max(initial=0.0))]
+        if model.npair:
+            margins.append(float(model.pair_margin.max()))
+        if model.opt.enableflags & mujoco.mjtEnableBit.mjENBL_OVERRIDE:
+            margins.append(float(model.opt.o_margin))
+        a, o = np.flatnonzero(arm), np.flatnonzero(touchable)
+        types = model.geom_type[o]
+        kind = np.where(types == mujoco.mjtGeom.mjGEOM_PLANE, PLANE, BOX)
+        kind[np.isin(types, [mujoco.mjtGeom.mjGEOM_HFIELD, mujoco.mjtGeom.mjGEOM_SDF])] = ANY
+        if np.any(model.geom_rbound[a] <= 0):
+            kind[:] = ANY  # an arm geom without a bounding sphere
+        reach = model.geom_rbound[a] + max(margins) + SLACK
+        return cls(a, reach, o, kind.astype(np.int64), model.geom_aabb[o].copy(), model.geom_rbound[o].copy())
+
+
+def kernels() -> dict[str, Callable[..., object]]:
+    """The compiled functions (machine code cached on disk): ``clear(xpos, xmat, *bounds)``, the bound test
+    on the geom frames ``xpos`` (ngeom, 3) and ``xmat`` (ngeom, 9) (True: no contact of the arm is
+    possible), and the loop ``sweep(mj_kinematics, mj_collision, model address, data address, qpos, first,
+    rows, test, start, site, ncon, hands, found, xpos, xmat, *bounds)``: for each system i, rows
+    ``rows[start[i]:, i]`` in turn; ``found[i]`` is the first row in contact, or -1."""
     with _LOCK:
         if "sweep" not in _COMPILED:
             import numba  # 0.3 s to import: only when the first sweep runs
 
             @numba.njit(cache=True, nogil=True)
-            def sweep(kinematics, collision, model, data, qpos, first, rows, test, site, ncon, hands, start):
-                n = rows.shape[1]
-                for j in range(start, rows.shape[0]):
-                    for k in range(n):
-                        qpos[first + k] = rows[j, k]
-                    kinematics(model, data)
-                    if test[j]:
-                        collision(model, data)
-                        if ncon[0] > 0:
-                            return j
-                    for k in range(3):
-                        hands[j, k] = site[k]
-                return -1
+            def clear(xpos, xmat, arm, reach, touchable, kind, box, radius):
+                for i in range(len(arm)):
+                    a, r = arm[i], reach[i]
+                    for p in range(len(touchable)):
+                        o = touchable[p]
+                        if kind[p] == 2:
+                            return False
+                        d0, d1, d2 = xpos[a, 0] - xpos[o, 0], xpos[a, 1] - xpos[o, 1], xpos[a, 2] - xpos[o, 2]
+                        if kind[p] == 0:  # the half-space under the plane (its normal: the frame's z)
+                            if d0 * xmat[o, 2] + d1 * xmat[o, 5] + d2 * xmat[o, 8] <= r:
+                                return False
+                            continue
+                        if d0 * d0 + d1 * d1 + d2 * d2 > (r + radius[p]) ** 2:
+                            continue
+                        outside = 0.0
+                        for k in range(3):  # the centre in the geom's frame, against its box
+                            local = d0 * xmat[o, k] + d1 * xmat[o, 3 + k] + d2 * xmat[o, 6 + k] - box[p, k]
+                            excess = abs(local) - box[p, 3 + k]
+                            if excess > 0.0:
+                                outside += excess * excess
+                        if outside <= r * r:
+                            return False
+                return True
 
-            _COMPILED["sweep"] = sweep
-    return _COMPILED["sweep"]  # type: ignore[return-value]
+            @numba.njit(cache=True, nogil=True)
+            def sweep(kinematics, collision, model, data, qpos, first, rows, test, start, site, ncon, hands,
+                      found, xpos, xmat, arm, reach, touchable, kind, box, radius):  # fmt: skip
+                n = rows.shape[2]
+                for i in range(rows.shape[1]):
+                    found[i] = -1
+                    for j in range(start[i], rows.shape[0]):
+                        for k in range(n):
+                            qpos[first + k] = rows[j, i, k]
+                        kinematics(model, data)
+                        if test[j] and not clear(xpos, xmat, arm, reach, touchable, kind, box, radius):
+                            collision(model, data)
+                            if ncon[0] > 0:
+                                found[i] = j
+                                break
+                        for k in range(3):
+                            hands[j, i, k] = site[k]
+
+            _COMPILED.update(clear=clear, sweep=sweep)
+    return _COMPILED  # type: ignore[return-value]
 
 
 class CompiledSweep:
@@ -104,22 +184,28 @@ class CompiledSweep:
         Address in qpos of the first of the arm's joints, which are contiguous.
     site : int
         The hand site.
+    bounds : Bounds
+        Of the bound test before each collision pass.
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int) -> None:
-        self._kernel = _sweep_kernel()
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int, bounds: Bounds):
+        self._kernel = kernels()["sweep"]
         library = _library()
         self._functions = (library.mj_kinematics, library.mj_collision)
         self._model, self._data = model, data
         self._qpos, self._site, self._first = data.qpos, data.site_xpos[site], first
         self._ncon = ncon_view(data)
+        self._frames = (data.geom_xpos, data.geom_xmat)
+        self._bounds = bounds.arrays()
 
-    def run(self, rows: np.ndarray, test: np.ndarray, hands: np.ndarray, start: int) -> int | None:
-        """Put the arm at ``rows[start:]`` (S, n) in turn, writing the hand positions into ``hands`` (S, 3),
-        with a collision pass where ``test`` (S,) holds; stop at the first pass that finds a contact and
-        return its row (that row's hand is not written), or None."""
-        found = self._kernel(
+    def run(self, rows: np.ndarray, test: np.ndarray, hands: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """Put the arm of each system i at ``rows[start[i]:, i]`` (S, N, n) in turn, writing the hand
+        positions into ``hands`` (S, N, 3), with a collision pass where ``test`` (S,) holds (and the bound
+        test leaves a pair); stop a system at its first pass that finds a contact. Returns that row for each
+        system (N,) (its hand is not written), or -1."""
+        found = np.empty(rows.shape[1], dtype=np.int64)
+        self._kernel(
             *self._functions, self._model._address, self._data._address, self._qpos, self._first, rows,
-            test, self._site, self._ncon, hands, start,
+            test, start, self._site, self._ncon, hands, found, *self._frames, *self._bounds,
         )  # fmt: skip
-        return None if found < 0 else int(found)
+        return found
