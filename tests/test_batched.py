@@ -116,5 +116,4 @@ def test_the_bound_test_skips_only_postures_without_a_contact() -> None:
         skipped += skip
         touching += contact
     assert touching >= 20 and skipped >= 50  # both kinds of posture are met
-    close = Bounds.of(m, collision._arm, collision._touchable)
-    assert np.all(close.reach >= m.geom_rbound[close.arm] + CONTACT_MARGIN)
+    assert Bounds.of(m, collision._arm, collision._touchable).margin[0] >= CONTACT_MARGIN

@@ -75,7 +75,7 @@ def ncon_view(data: mujoco.MjData) -> np.ndarray:
 
 
 SLACK = 1e-6
-"""Added to every bound [m], so that rounding in MuJoCo's distance computations cannot beat the test."""
+"""Added to the margin [m], so that rounding in MuJoCo's distance computations cannot beat the test."""
 PLANE, BOX, ANY = 0, 1, 2
 """How a touchable geom is bounded: its plane (a half-space), its box (``geom_aabb``), or not at all (a
 height field or SDF: the collision pass always runs)."""
@@ -83,20 +83,24 @@ height field or SDF: the collision pass always runs)."""
 
 @dataclass(frozen=True)
 class Bounds:
-    """What the bound test reads: arm geoms ``arm`` (A,) with ``reach`` (A,) = bounding radius + margin +
-    :data:`SLACK` [m]; touchable geoms ``touchable`` (O,) with ``kind`` (O,) (:data:`PLANE`, :data:`BOX`,
-    :data:`ANY`), ``box`` (O, 6) (centre and half sizes in the geom's frame) and ``radius`` (O,)."""
+    """What the bound test reads: arm geoms ``arm`` (A,) and touchable geoms ``touchable`` (O,), each with
+    its box in its frame (``geom_aabb``: centre, half sizes) ``arm_box`` (A, 6), ``box`` (O, 6) and its
+    bounding radius ``arm_radius`` (A,), ``radius`` (O,) [m]; ``kind`` (O,) (:data:`PLANE`, :data:`BOX`,
+    :data:`ANY`); ``margin`` (1,): the largest contact margin + :data:`SLACK` [m]."""
 
     arm: np.ndarray
-    reach: np.ndarray
+    arm_box: np.ndarray
+    arm_radius: np.ndarray
     touchable: np.ndarray
     kind: np.ndarray
     box: np.ndarray
     radius: np.ndarray
+    margin: np.ndarray
 
     def arrays(self) -> tuple[np.ndarray, ...]:
         """The arrays in the order the compiled functions take them (:func:`kernels`)."""
-        return self.arm, self.reach, self.touchable, self.kind, self.box, self.radius
+        return (self.arm, self.arm_box, self.arm_radius, self.touchable, self.kind, self.box, self.radius,
+                self.margin)  # fmt: skip
 
     @classmethod
     def of(cls, model: mujoco.MjModel, arm: np.ndarray, touchable: np.ndarray) -> Bounds:
@@ -113,8 +117,9 @@ class Bounds:
         kind[np.isin(types, [mujoco.mjtGeom.mjGEOM_HFIELD, mujoco.mjtGeom.mjGEOM_SDF])] = ANY
         if np.any(model.geom_rbound[a] <= 0):
             kind[:] = ANY  # an arm geom without a bounding sphere
-        reach = model.geom_rbound[a] + max(margins) + SLACK
-        return cls(a, reach, o, kind.astype(np.int64), model.geom_aabb[o].copy(), model.geom_rbound[o].copy())
+        aabb, rbound = model.geom_aabb, model.geom_rbound
+        return cls(a, aabb[a].copy(), rbound[a].copy(), o, kind.astype(np.int64), aabb[o].copy(),
+                   rbound[o].copy(), np.array([max(margins) + SLACK]))  # fmt: skip
 
 
 def kernels() -> dict[str, Callable[..., object]]:
@@ -128,33 +133,63 @@ def kernels() -> dict[str, Callable[..., object]]:
             import numba  # 0.3 s to import: only when the first sweep runs
 
             @numba.njit(cache=True, nogil=True)
-            def clear(xpos, xmat, arm, reach, touchable, kind, box, radius):
+            def boxes_apart(xpos, xmat, a, abox, o, obox, m):
+                """Whether a separating axis (a face normal of either) holds geoms a and o's boxes (their
+                ``geom_aabb``) farther apart than m."""
+                d = (0.0, 0.0, 0.0)  # from o's box centre to a's, in the world
+                for r in range(3):
+                    shift = xpos[a, r] - xpos[o, r]
+                    for k in range(3):
+                        shift += xmat[a, 3 * r + k] * abox[k] - xmat[o, 3 * r + k] * obox[k]
+                    d = (d[1], d[2], shift)
+                for first, second, fbox, sbox in ((o, a, obox, abox), (a, o, abox, obox)):
+                    for j in range(3):
+                        gap = 0.0
+                        for r in range(3):
+                            gap += d[r] * xmat[first, 3 * r + j]
+                        gap = abs(gap) - fbox[3 + j]
+                        for k in range(3):
+                            cosine = 0.0
+                            for r in range(3):
+                                cosine += xmat[first, 3 * r + j] * xmat[second, 3 * r + k]
+                            gap -= sbox[3 + k] * abs(cosine)
+                        if gap > m:
+                            return True
+                return False
+
+            @numba.njit(cache=True, nogil=True)
+            def clear(xpos, xmat, arm, arm_box, arm_radius, touchable, kind, box, radius, margin):
+                m = margin[0]
                 for i in range(len(arm)):
-                    a, r = arm[i], reach[i]
+                    a = arm[i]
+                    r = arm_radius[i] + m
                     for p in range(len(touchable)):
                         o = touchable[p]
                         if kind[p] == 2:
                             return False
-                        d0, d1, d2 = xpos[a, 0] - xpos[o, 0], xpos[a, 1] - xpos[o, 1], xpos[a, 2] - xpos[o, 2]
+                        s0, s1, s2 = xpos[a, 0] - xpos[o, 0], xpos[a, 1] - xpos[o, 1], xpos[a, 2] - xpos[o, 2]
                         if kind[p] == 0:  # the half-space under the plane (its normal: the frame's z)
-                            if d0 * xmat[o, 2] + d1 * xmat[o, 5] + d2 * xmat[o, 8] <= r:
+                            if s0 * xmat[o, 2] + s1 * xmat[o, 5] + s2 * xmat[o, 8] <= r:
                                 return False
                             continue
-                        if d0 * d0 + d1 * d1 + d2 * d2 > (r + radius[p]) ** 2:
-                            continue
-                        outside = 0.0
-                        for k in range(3):  # the centre in the geom's frame, against its box
-                            local = d0 * xmat[o, k] + d1 * xmat[o, 3 + k] + d2 * xmat[o, 6 + k] - box[p, k]
+                        if s0 * s0 + s1 * s1 + s2 * s2 > (r + radius[p]) ** 2:
+                            continue  # the bounding spheres are apart
+                        outside = 0.0  # the bounding sphere against o's box, in o's frame
+                        for k in range(3):
+                            local = s0 * xmat[o, k] + s1 * xmat[o, 3 + k] + s2 * xmat[o, 6 + k] - box[p, k]
                             excess = abs(local) - box[p, 3 + k]
                             if excess > 0.0:
                                 outside += excess * excess
-                        if outside <= r * r:
+                        if outside > r * r:
+                            continue
+                        if not boxes_apart(xpos, xmat, a, arm_box[i], o, box[p], m):
                             return False
                 return True
 
             @numba.njit(cache=True, nogil=True)
             def sweep(kinematics, collision, model, data, qpos, first, rows, test, start, site, ncon, hands,
-                      found, xpos, xmat, arm, reach, touchable, kind, box, radius):  # fmt: skip
+                      found, xpos, xmat, arm, arm_box, arm_radius, touchable, kind, box, radius,
+                      margin):  # fmt: skip
                 n = rows.shape[2]
                 for i in range(rows.shape[1]):
                     found[i] = -1
@@ -162,7 +197,8 @@ def kernels() -> dict[str, Callable[..., object]]:
                         for k in range(n):
                             qpos[first + k] = rows[j, i, k]
                         kinematics(model, data)
-                        if test[j] and not clear(xpos, xmat, arm, reach, touchable, kind, box, radius):
+                        if test[j] and not clear(xpos, xmat, arm, arm_box, arm_radius, touchable, kind, box,
+                                                 radius, margin):  # fmt: skip
                             collision(model, data)
                             if ncon[0] > 0:
                                 found[i] = j
