@@ -1,0 +1,58 @@
+"""Whole relearning runs on the box task with the obstacle (thesis 4.6-4.8), each beside its floor.
+
+- Taguchi (L54 + confirmation) to convergence (4.48 with the range test), target < 0.5 s wall;
+- eNAC with the thesis's action exploration (4.12), 1,500 trials, target < 1 s.
+
+Each run prints its wall and CPU time and trials, beside its floor: the trials it made times the per-trial
+cost of the same ``mj_kinematics`` + ``mj_collision`` calls made with nothing around them (one Taguchi batch's
+calls in a bare compiled loop, :mod:`bench_batch`). The load average is printed: on a shared machine read the
+CPU times and the ratios.
+
+Run: ``.venv/bin/python benchmarks/bench_runs.py``. Prints figures; asserts nothing.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+from bench_batch import ROWS, batch, collision_floors, cpu_ms, ds_floor, the_ds, visited
+
+from studio.learn.improve.registry import run
+
+
+def timed(function) -> tuple[object, float, float]:
+    """``function()``, its wall and CPU seconds."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    out = function()
+    return out, time.perf_counter() - wall, time.process_time() - cpu
+
+
+def main() -> None:
+    problem, rows = batch()
+    postures, _, passes = visited(problem, rows)
+    made, _ = collision_floors(problem, postures, passes)
+    ds = the_ds(problem, rows)
+    floor_ds = ds_floor(ds, ds.initial_state(np.tile(problem.start, (ROWS, 1))), problem.goal, problem.n_steps)
+    made(), floor_ds()
+    per_trial = (cpu_ms(made, 15) + cpu_ms(floor_ds, 15)) / ROWS / 1e3  # [s]
+    runs = {
+        "Taguchi to convergence": (lambda: run("taguchi", problem, 5000, 0, stop="convergence"), 0.5),
+        "eNAC, action exploration (4.12), 1500 trials": (
+            lambda: run("nac", problem, 1500, 0, stop="convergence", exploration="action"), 1.0),
+    }  # fmt: skip
+    run("taguchi", problem, 56, 0, stop="convergence")  # compile and cache
+    run("nac", problem, 60, 0, stop="convergence", exploration="action")
+    print(f"load average {os.getloadavg()[0]:.1f}; floor per trial {1e3 * per_trial:.3f} ms CPU (one Taguchi "
+          f"batch's DS loop + MuJoCo calls, bare, / {ROWS})")  # fmt: skip
+    for name, (make, target) in runs.items():
+        result, wall, cpu = timed(make)
+        trials = len(result.history)
+        print(f"{name}: {trials} trials ({result.reason}), {wall:.2f} s wall, {cpu:.2f} s CPU "
+              f"(target < {target} s wall) | floor {trials * per_trial:.2f} s CPU, "
+              f"{cpu / (trials * per_trial):.2f}x")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
