@@ -5,7 +5,9 @@
 
 Each run prints its wall and CPU time and trials, beside its floor: the trials it made times the per-trial
 cost of the same ``mj_kinematics`` + ``mj_collision`` calls made with nothing around them (one Taguchi batch's
-calls in a bare compiled loop, :mod:`bench_batch`). The load average is printed: on a shared machine read the
+calls in a bare compiled loop, :mod:`bench_batch`). That floor is low for trials that reach the box: most of
+that batch's rollouts stop at an early contact, a successful one sweeps all its steps near the box. The load
+average is printed: on a shared machine read the
 CPU times and the ratios.
 
 Run: ``.venv/bin/python benchmarks/bench_runs.py``. Prints figures; asserts nothing.
@@ -34,7 +36,9 @@ def main() -> None:
     postures, _, passes = visited(problem, rows)
     made, _ = collision_floors(problem, postures, passes)
     ds = the_ds(problem, rows)
-    floor_ds = ds_floor(ds, ds.initial_state(np.tile(problem.start, (ROWS, 1))), problem.goal, problem.n_steps)
+    floor_ds = ds_floor(
+        ds, ds.initial_state(np.tile(problem.start, (ROWS, 1))), problem.goal, problem.n_steps
+    )
     made(), floor_ds()
     per_trial = (cpu_ms(made, 15) + cpu_ms(floor_ds, 15)) / ROWS / 1e3  # [s]
     runs = {
