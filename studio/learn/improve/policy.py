@@ -8,6 +8,7 @@ responsibilities h_k(t) depend on time only, so the profile is linear in them, d
 from __future__ import annotations
 
 import abc
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -71,12 +72,17 @@ class GMRPolicy:
         profiles = flat.reshape(len(flat), n, o)
         return profiles[:, 0] if np.ndim(params) == 1 else profiles
 
+    @functools.cached_property
+    def _exploration(self) -> tuple[np.ndarray, np.ndarray]:
+        """The exploration covariance (T, o, o) of (4.12) and its Cholesky factor, computed once."""
+        exploration = self.exploration_scale**2 * self.covariance
+        return exploration, np.linalg.cholesky(exploration)
+
     def sample(self, params: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         r"""A noisy profile xi.^r ~ N(xi.^m(t), S(t)) (4.12) and its score
         :math:`\psi = \sum_t \nabla_\mu \ln\rho = \sum_t h_k(t) S(t)^{-1}(\dot\xi^r_t - \dot\xi^m_t)` (P,)."""
         mean = self.profile(params)
-        exploration = self.exploration_scale**2 * self.covariance  # (T, o, o)
-        chol = np.linalg.cholesky(exploration)
+        exploration, chol = self._exploration
         noise = np.einsum("tij,tj->ti", chol, rng.standard_normal(mean.shape))
         scaled = np.linalg.solve(exploration, noise[..., None])[..., 0]  # S^-1 (u - xi^m)
         return mean + noise, (self.responsibilities.T @ scaled).ravel()
