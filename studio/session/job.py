@@ -3,9 +3,11 @@
 Every session command emits an :class:`Event` to its subscribers (the API's event stream, the browser
 studio, the Rerun recorder). A :class:`RelearningJob` runs :func:`studio.learn.improve.registry.run` (NAC,
 Taguchi or CMA-ES, thesis 4.5, 4.7) in its own worker thread, builds its relearning problem in that thread
-(so any simulation it needs is owned by it), appends every trial to ``runs/<job>-trials.jsonl`` and
-rewrites the small ``runs/<job>.json`` (status, best trial) after it, so the cost of a trial does not grow
-with the run, and can be cancelled, keeping the best trial so far.
+(so any simulation it needs is owned by it), appends its trials to ``runs/<job>-trials.jsonl`` and rewrites
+the small ``runs/<job>.json`` (status, best trial) after them, so the cost of a trial does not grow with the
+run, and can be cancelled, keeping the best trial so far. The trials go to disk together, at most every
+:data:`WRITE_INTERVAL` and when the job ends: two writes a trial (with their fsyncs) cost several times a
+kinematic trial; a crash loses at most the trials of the last interval, and the job reads back interrupted.
 
 The methods that need the simulated arm ("ds", "potential-field", "learned-ds" reproductions and the
 relearning problem of the box task with obstacles) come from :mod:`studio.arm.rollout` through
@@ -78,6 +80,8 @@ class RolloutAdapter:
         return self.function("relearning_problem")(**kwargs)
 
 
+WRITE_INTERVAL = 0.25
+"""Seconds between a running job's writes of its new trials and its state."""
 METHOD_SETTINGS: dict[str, dict[str, Any]] = {
     # On the box task, action-space exploration with the angle test alone had not updated the policy after
     # 400 episodes; parameter-space exploration with an update forced every 30 episodes solves it in ~50-200.
@@ -96,9 +100,10 @@ class RelearningJob:
         Builds the :class:`RelearningProblem`; called in the worker thread.
     save : callable
         ``save(state)`` writes the job's state without its trials (a JSON-safe dict) to disk; called at the
-        start, after every trial and at the end.
+        start, after new trials (at most every :data:`WRITE_INTERVAL`) and at the end.
     append : callable
-        ``append(trial)`` adds one trial (a JSON-safe dict) to the job's trials on disk, before ``save``.
+        ``append(trials)`` adds trials (JSON-safe dicts, in order) to the job's trials on disk, before
+        ``save``.
     emit : callable
         ``emit(kind, data, arrays)`` sends an event (``job_started``, ``trial``, ``job_done``).
     hand_path : callable
@@ -118,7 +123,7 @@ class RelearningJob:
         seed: int,
         make_problem: Callable[[], RelearningProblem],
         save: Callable[[dict[str, Any]], None],
-        append: Callable[[dict[str, Any]], None],
+        append: Callable[[list[dict[str, Any]]], None],
         emit: Callable[[str, dict[str, Any], Mapping[str, np.ndarray]], None],
         hand_path: Callable[[np.ndarray], np.ndarray],
         options: Mapping[str, Any],
@@ -128,6 +133,8 @@ class RelearningJob:
         self._interrupting = False
         self._make_problem, self._save, self._emit, self._hand_path = make_problem, save, emit, hand_path
         self._append = append
+        self._unwritten: list[dict[str, Any]] = []
+        self._written = time.monotonic()
         self.state: dict[str, Any] = {
             "id": job_id,
             "method": method,
@@ -215,9 +222,23 @@ class RelearningJob:
                     best_hand_path=path.tolist(),
                     best_params=np.asarray(trial.params, float).tolist(),
                 )
-        self._append(entry)
-        self._save(self.header())
+            self._unwritten.append(entry)
+        if time.monotonic() - self._written >= WRITE_INTERVAL:
+            self._write()
         self._emit("trial", {"job": self.id, **entry}, {"hand_path": path})
+
+    def _write(self) -> None:
+        """Append the trials not yet on disk, then write the state (:data:`WRITE_INTERVAL`)."""
+        self._append_unwritten()
+        self._save(self.header())
+        self._written = time.monotonic()
+
+    def _append_unwritten(self) -> None:
+        """Append the trials not yet on disk."""
+        with self._lock:
+            unwritten, self._unwritten = self._unwritten, []
+        if unwritten:
+            self._append(unwritten)
 
     def _work(self) -> None:
         status, reason, error = "done", None, None
@@ -252,9 +273,11 @@ class RelearningJob:
         except Exception as exc:  # A failed run is reported in the job, never lost in the thread.
             _log.exception("relearning job %s failed", self.id)
             status, error = "failed", f"{type(exc).__name__}: {exc}"
-        with self._lock:
-            self.state.update(status=status, reason=reason, error=error, finished=time.time())
-        try:
-            self._save(self.header())
+        ending = {"status": status, "reason": reason, "error": error, "finished": time.time()}
+        try:  # On disk before the job reads as ended.
+            self._append_unwritten()
+            self._save({**self.header(), **ending})
         finally:
+            with self._lock:
+                self.state.update(ending)
             self._emit("job_done", self.public(), {})

@@ -130,7 +130,7 @@ class SessionJobs:
             seed,
             make_problem=make_problem,
             save=lambda state: self.store.save_json(self.session_id, state_file(job_id), state),
-            append=lambda trial: self.store.append_json_line(self.session_id, trials_file(job_id), trial),
+            append=lambda trials: self.store.append_json_lines(self.session_id, trials_file(job_id), trials),
             emit=emit,
             hand_path=hand_path,
             options=options,

@@ -23,7 +23,7 @@ import re
 import secrets
 import shutil
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -199,6 +199,13 @@ class Store:
         """Append ``obj`` as one JSON line to ``relpath`` (a ``.jsonl`` name), on disk before it returns."""
         path = self._writable(session_id, relpath, ".jsonl")
         append_line(path, dumps_json(obj, relpath).replace(b"\n", b""))
+
+    def append_json_lines(self, session_id: str, relpath: str, objs: Iterable[Any]) -> None:
+        """Append each of ``objs`` as one JSON line to ``relpath`` (a ``.jsonl`` name), in one write, on disk
+        before it returns."""
+        lines = [dumps_json(obj, relpath).replace(b"\n", b"") for obj in objs]
+        if lines:
+            append_line(self._writable(session_id, relpath, ".jsonl"), b"\n".join(lines))
 
     def load_json_lines(self, session_id: str, relpath: str) -> builtins.list[Any]:
         """The JSON lines of ``relpath``; an unfinished last line (a crash while appending) is left out."""
