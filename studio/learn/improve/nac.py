@@ -59,21 +59,22 @@ def _regression(phi_outer: np.ndarray, phi_reward: np.ndarray, ridge: float, blo
 
 
 def _episodes(
-    recorder: Recorder, theta: np.ndarray, count: int, exploration: str, sigma: np.ndarray
+    recorder: Recorder, theta: np.ndarray, count: int, exploration: str, sigma: np.ndarray, batched: bool
 ) -> list[np.ndarray]:
-    """Roll out ``count`` exploring episodes around ``theta``, as one batch where the problem offers one,
-    record them as exploratory trials and return their psi: in action space (4.12) through ``explore`` or
-    ``explore_batch``, or in parameter space, theta~ = theta + N(0, sigma^2),
+    """Roll out ``count`` exploring episodes around ``theta``, as one batch where the problem offers one
+    (``batched``: it is a :class:`BatchExploringProblem` for action exploration, a :class:`BatchProblem`
+    for parameter exploration), record them as exploratory trials and return their psi: in action space
+    (4.12) through ``explore`` or ``explore_batch``, or in parameter space, theta~ = theta + N(0, sigma^2),
     psi = (theta~ - theta) / sigma^2."""
     problem, rng = recorder.problem, recorder.rng
     if exploration == "action":
-        if isinstance(problem, BatchExploringProblem):
+        if batched:
             samples = problem.explore_batch(theta, count, rng)
         else:
             samples = [problem.explore(theta, rng) for _ in range(count)]
     else:
         perturbed = theta + sigma * rng.standard_normal((count, len(theta)))
-        if isinstance(problem, BatchProblem):
+        if batched:
             rollouts = problem.rollout_batch(perturbed, rng)
         else:
             rollouts = [problem.rollout(row, rng) for row in perturbed]
@@ -170,6 +171,7 @@ def run_nac(
         delta_min=1e-6 * span,
         delta_max=0.1 * span if delta_max is None else delta_max,
     )
+    batched = isinstance(problem, BatchExploringProblem if exploration == "action" else BatchProblem)
     tolerance = np.deg2rad(angle_tolerance)
     phi_outer = np.zeros((size + 1, size + 1))
     phi_reward = np.zeros(size + 1)
@@ -184,7 +186,7 @@ def run_nac(
             count = max(1, min(count, max_episodes - since_update))
         count = min(count, recorder.remaining)
         first = len(recorder.history)
-        for k, psi in enumerate(_episodes(recorder, theta, count, exploration, sigma)):
+        for k, psi in enumerate(_episodes(recorder, theta, count, exploration, sigma, batched)):
             phi = np.append(psi, 1.0)
             phi_outer += np.outer(phi, phi)  # (4.26)
             phi_reward += phi * recorder.history[first + k].reward  # (4.27)

@@ -83,6 +83,7 @@ class Recorder:
     ) -> None:
         check_stop(stop, threshold)
         self.problem = problem
+        self._batched = isinstance(problem, BatchProblem)  # the protocol check is slow: once
         self.budget = budget
         self.rng = rng
         self.on_trial = on_trial
@@ -165,7 +166,7 @@ class Recorder:
         the stopping rules and ``cancel`` are checked between them."""
         self._check_cancel()
         params = np.asarray(params, dtype=float)[: self.remaining]
-        if isinstance(self.problem, BatchProblem):
+        if self._batched:
             rollouts = self.problem.rollout_batch(params, self.rng)
         else:
             rollouts = [self.problem.rollout(row, self.rng) for row in params]
