@@ -69,7 +69,7 @@ async def main(budgets: list[int]) -> None:
                 job = (await client.post(f"{base}/relearning", json=body)).json()
                 url = f"{base}/relearning/{job['id']}"
                 while (state := (await client.get(url)).json())["status"] == "running":
-                    await asyncio.sleep(0.05)
+                    await asyncio.sleep(0.5)  # each GET serialises every trial: poll seldom
                 trials = len(state["trials"])
                 api_ms = 1e3 * (state["finished"] - state["created"]) / trials
                 problem = session.rollout.relearning_problem(**session._rollout_inputs(), start=None, seed=0)
