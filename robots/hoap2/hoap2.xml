@@ -42,12 +42,23 @@
   <worldbody>
     <body name="waist" childclass="hoap2">
       <inertial pos="-0.02 0 0.224" mass="0.498" fullinertia="0.000747 0.000415 0.0008632 0 0 0"/>
-      <geom class="visual" type="box" size="0.04 0.06 0.03" pos="-0.02 0 0.224" material="grey"/>
+      <geom class="visual" type="ellipsoid" size="0.045 0.065 0.032" pos="-0.02 0 0.224" material="grey"/>
+      <geom class="visual" type="capsule" size="0.024" fromto="-0.02 0.038 0.2 -0.015 0.038 0.125" material="silver"/>
+      <geom class="visual" type="capsule" size="0.024" fromto="-0.02 -0.038 0.2 -0.015 -0.038 0.125" material="silver"/>
+      <geom class="visual" type="sphere" size="0.022" pos="-0.015 0.038 0.12" material="blue"/>
+      <geom class="visual" type="sphere" size="0.022" pos="-0.015 -0.038 0.12" material="blue"/>
+      <geom class="visual" type="capsule" size="0.021" fromto="-0.015 0.038 0.115 -0.02 0.038 0.04" material="silver"/>
+      <geom class="visual" type="capsule" size="0.021" fromto="-0.015 -0.038 0.115 -0.02 -0.038 0.04" material="silver"/>
+      <geom class="visual" type="ellipsoid" size="0.055 0.03 0.016" pos="-0.005 0.038 0.018" material="blue"/>
+      <geom class="visual" type="ellipsoid" size="0.055 0.03 0.016" pos="-0.005 -0.038 0.018" material="blue"/>
       <geom name="waist_collision" class="collision" type="box" size="0.04 0.06 0.03" pos="-0.02 0 0.224"/>
       <body name="chest" pos="0 0 0.254">
         <inertial pos="-0.04 0 0.06" mass="2.376" fullinertia="0.0061974 0.005247 0.005742 0 0 0"/>
         <joint name="torso_pitch" class="torso" axis="0 1 0" range="0 1.553343"/>
-        <geom class="visual" type="box" size="0.05 0.065 0.06" pos="-0.04 0 0.06" material="silver"/>
+        <geom class="visual" type="ellipsoid" size="0.055 0.072 0.07" pos="-0.04 0 0.06" material="silver"/>
+        <geom class="visual" type="ellipsoid" size="0.018 0.05 0.045" pos="0.005 0 0.065" material="blue"/>
+        <geom class="visual" type="ellipsoid" size="0.03 0.055 0.05" pos="-0.095 0 0.065" material="blue"/>
+        <geom class="visual" type="capsule" size="0.015" fromto="-0.034 0 0.1 -0.034 0 0.13" material="grey"/>
         <geom name="chest_collision" class="collision" type="box" size="0.05 0.065 0.06" pos="-0.04 0 0.06"/>
         <body name="head_pan_link" pos="-0.034 0 0.09">
           <inertial pos="0.005 0 0.05" mass="0.021" fullinertia="0.000012775 0.000012775 0.00000315 0 0 0"/>
@@ -56,8 +67,8 @@
           <body name="head" pos="0.015 0 0.103">
             <inertial pos="0 0 0.015" mass="0.067" fullinertia="0.0000809583 0.0000714667 0.0000809583 0 0 0"/>
             <joint name="head_tilt" class="rc_servo" axis="0 -1 0" range="-0.7679449 0.2443461"/>
-            <geom class="visual" type="box" size="0.04 0.045 0.04" pos="0.005 0 0.015" material="silver"/>
-            <geom class="visual" type="box" size="0.005 0.035 0.012" pos="0.045 0 0.015" material="black"/>
+            <geom class="visual" type="ellipsoid" size="0.045 0.048 0.045" pos="0.005 0 0.015" material="silver"/>
+            <geom class="visual" type="ellipsoid" size="0.018 0.035 0.016" pos="0.034 0 0.02" material="black"/>
             <geom name="head_collision" class="collision" type="box" size="0.04 0.045 0.04" pos="0.005 0 0.015"/>
             <site name="head_camera" pos="0.045 0 0.015"/>
           </body>
@@ -65,27 +76,30 @@
         <body name="l_shoulder_pitch_link" pos="-0.034 0.0995 0.09">
           <inertial pos="0 0.01 0" mass="0.199" fullinertia="0.0000530667 0.0000530667 0.0000530667 0 0 0"/>
           <joint name="l_shoulder_pitch" class="dc_servo" axis="0 1 0" range="-1.5707963 2.6179939"/>
-          <geom class="visual" type="cylinder" size="0.024 0.018" pos="0 0.008 0" zaxis="0 1 0" material="grey"/>
+          <geom class="visual" type="sphere" size="0.028" pos="0 0.006 0" material="blue"/>
           <body name="l_shoulder_roll_link">
             <inertial pos="0.02 0 0" mass="0.201" fullinertia="0.0000536 0.000068675 0.000068675 0 0 0"/>
             <joint name="l_shoulder_roll" class="dc_servo" axis="0 0 1" range="0 1.6580628"/>
             <body name="l_upper_arm">
               <inertial pos="0.06 0 0" mass="0.218" fullinertia="0.0000658542 0.0001530542 0.0001453333 0 0 0"/>
               <joint name="l_shoulder_yaw" class="dc_servo" axis="1 0 0" range="-1.5707963 1.5707963"/>
-              <geom class="visual" type="capsule" size="0.022" fromto="0.005 0 0 0.08 0 0" material="silver"/>
+              <geom class="visual" type="capsule" size="0.022" fromto="0.02 0 0 0.08 0 0" material="silver"/>
               <geom name="l_upper_arm_collision" class="collision" type="capsule" size="0.022"
                 fromto="0.02 0 0 0.08 0 0"/>
               <body name="l_forearm" pos="0.101 0 0">
                 <inertial pos="0.05 0 0" mass="0.168" fullinertia="0.00003955 0.0001358 0.00013055 0 0 0"/>
                 <joint name="l_elbow" class="dc_servo" axis="0 1 0" range="-1.9896753 0"/>
-                <geom class="visual" type="cylinder" size="0.021 0.02" zaxis="0 1 0" material="grey"/>
-                <geom class="visual" type="capsule" size="0.019" fromto="0 0 0 0.085 0 0" material="silver"/>
+                <geom class="visual" type="sphere" size="0.023" material="grey"/>
+                <geom class="visual" type="capsule" size="0.019" fromto="0.01 0 0 0.08 0 0" material="silver"/>
                 <geom name="l_forearm_collision" class="collision" type="capsule" size="0.019"
                   fromto="0.015 0 0 0.085 0 0"/>
                 <body name="l_hand_link" pos="0.1 0 0">
                   <inertial pos="0.02 0 0" mass="0.047" fullinertia="0.0000078333 0.0000160583 0.0000113583 0 0 0"/>
                   <joint name="l_gripper" class="hand_servo" axis="1 0 0" range="-1.0297443 1.0297443"/>
-                  <geom class="visual" type="box" size="0.022 0.012 0.02" pos="0.015 0 0" material="blue"/>
+                  <geom class="visual" type="ellipsoid" size="0.024 0.014 0.021" pos="0.012 0 0" material="blue"/>
+                  <geom class="visual" type="capsule" size="0.0045" fromto="0.028 0 -0.008 0.046 0 -0.012" material="grey"/>
+                  <geom class="visual" type="capsule" size="0.0045" fromto="0.028 0 0.006 0.046 0 0.004" material="grey"/>
+                  <geom class="visual" type="capsule" size="0.0045" fromto="0.02 0 0.016 0.034 0 0.024" material="grey"/>
                   <geom name="l_hand_collision" class="collision" type="box" size="0.022 0.012 0.02" pos="0.015 0 0"/>
                   <site name="l_hand" pos="0.03 0 0"/>
                 </body>
@@ -96,27 +110,30 @@
         <body name="r_shoulder_pitch_link" pos="-0.034 -0.0995 0.09">
           <inertial pos="0 -0.01 0" mass="0.199" fullinertia="0.0000530667 0.0000530667 0.0000530667 0 0 0"/>
           <joint name="r_shoulder_pitch" class="dc_servo" axis="0 1 0" range="-1.5707963 2.6179939"/>
-          <geom class="visual" type="cylinder" size="0.024 0.018" pos="0 -0.008 0" zaxis="0 1 0" material="grey"/>
+          <geom class="visual" type="sphere" size="0.028" pos="0 -0.006 0" material="blue"/>
           <body name="r_shoulder_roll_link">
             <inertial pos="0.02 0 0" mass="0.201" fullinertia="0.0000536 0.000068675 0.000068675 0 0 0"/>
             <joint name="r_shoulder_roll" class="dc_servo" axis="0 0 1" range="-1.6580628 0"/>
             <body name="r_upper_arm">
               <inertial pos="0.06 0 0" mass="0.218" fullinertia="0.0000658542 0.0001530542 0.0001453333 0 0 0"/>
               <joint name="r_shoulder_yaw" class="dc_servo" axis="1 0 0" range="-1.5707963 1.5707963"/>
-              <geom class="visual" type="capsule" size="0.022" fromto="0.005 0 0 0.08 0 0" material="silver"/>
+              <geom class="visual" type="capsule" size="0.022" fromto="0.02 0 0 0.08 0 0" material="silver"/>
               <geom name="r_upper_arm_collision" class="collision" type="capsule" size="0.022"
                 fromto="0.02 0 0 0.08 0 0"/>
               <body name="r_forearm" pos="0.101 0 0">
                 <inertial pos="0.05 0 0" mass="0.168" fullinertia="0.00003955 0.0001358 0.00013055 0 0 0"/>
                 <joint name="r_elbow" class="dc_servo" axis="0 1 0" range="-1.9896753 0"/>
-                <geom class="visual" type="cylinder" size="0.021 0.02" zaxis="0 1 0" material="grey"/>
-                <geom class="visual" type="capsule" size="0.019" fromto="0 0 0 0.085 0 0" material="silver"/>
+                <geom class="visual" type="sphere" size="0.023" material="grey"/>
+                <geom class="visual" type="capsule" size="0.019" fromto="0.01 0 0 0.08 0 0" material="silver"/>
                 <geom name="r_forearm_collision" class="collision" type="capsule" size="0.019"
                   fromto="0.015 0 0 0.085 0 0"/>
                 <body name="r_hand_link" pos="0.1 0 0">
                   <inertial pos="0.02 0 0" mass="0.047" fullinertia="0.0000078333 0.0000160583 0.0000113583 0 0 0"/>
                   <joint name="r_gripper" class="hand_servo" axis="1 0 0" range="-1.0297443 1.0297443"/>
-                  <geom class="visual" type="box" size="0.022 0.012 0.02" pos="0.015 0 0" material="blue"/>
+                  <geom class="visual" type="ellipsoid" size="0.024 0.014 0.021" pos="0.012 0 0" material="blue"/>
+                  <geom class="visual" type="capsule" size="0.0045" fromto="0.028 0 -0.008 0.046 0 -0.012" material="grey"/>
+                  <geom class="visual" type="capsule" size="0.0045" fromto="0.028 0 0.006 0.046 0 0.004" material="grey"/>
+                  <geom class="visual" type="capsule" size="0.0045" fromto="0.02 0 0.016 0.034 0 0.024" material="grey"/>
                   <geom name="r_hand_collision" class="collision" type="box" size="0.022 0.012 0.02" pos="0.015 0 0"/>
                   <site name="r_hand" pos="0.03 0 0"/>
                 </body>

@@ -42,13 +42,25 @@
   <worldbody>
     <body name="waist" childclass="hoap3">
       <inertial pos="-0.032271 0.000329 0.316138" mass="0.417" fullinertia="0.000660777 0.000170178 0.000642117 -0.0000049344 0.0000067465 0.0000015178"/>
-      <geom class="visual" type="box" size="0.05 0.07 0.03" pos="-0.03 0 0.275" material="grey"/>
+      <geom class="visual" type="ellipsoid" size="0.055 0.075 0.035" pos="-0.03 0 0.275" material="grey"/>
+      <geom class="visual" type="sphere" size="0.03" pos="-0.03 0.045 0.245" material="grey"/>
+      <geom class="visual" type="sphere" size="0.03" pos="-0.03 -0.045 0.245" material="grey"/>
+      <geom class="visual" type="capsule" size="0.027" fromto="-0.03 0.045 0.24 -0.025 0.045 0.15" material="white"/>
+      <geom class="visual" type="capsule" size="0.027" fromto="-0.03 -0.045 0.24 -0.025 -0.045 0.15" material="white"/>
+      <geom class="visual" type="sphere" size="0.026" pos="-0.025 0.045 0.145" material="blue"/>
+      <geom class="visual" type="sphere" size="0.026" pos="-0.025 -0.045 0.145" material="blue"/>
+      <geom class="visual" type="capsule" size="0.024" fromto="-0.025 0.045 0.14 -0.03 0.045 0.05" material="white"/>
+      <geom class="visual" type="capsule" size="0.024" fromto="-0.025 -0.045 0.14 -0.03 -0.045 0.05" material="white"/>
+      <geom class="visual" type="ellipsoid" size="0.065 0.035 0.018" pos="-0.01 0.045 0.02" material="grey"/>
+      <geom class="visual" type="ellipsoid" size="0.065 0.035 0.018" pos="-0.01 -0.045 0.02" material="grey"/>
       <geom name="waist_collision" class="collision" type="box" size="0.05 0.07 0.03" pos="-0.03 0 0.275"/>
       <body name="chest" pos="0 0 0.305">
         <inertial pos="-0.049489 0.000893 0.084174" mass="3.26" fullinertia="0.0121947 0.0175644 0.0156708 0.000295479 0.000684001 0.000145795"/>
         <joint name="torso_pitch" class="torso" axis="0 1 0" range="0 1.553343"/>
-        <geom class="visual" type="box" size="0.06 0.075 0.075" pos="-0.045 0 0.075" material="white"/>
-        <geom class="visual" type="box" size="0.03 0.06 0.06" pos="-0.12 0 0.08" material="grey"/>
+        <geom class="visual" type="ellipsoid" size="0.065 0.082 0.09" pos="-0.045 0 0.08" material="white"/>
+        <geom class="visual" type="ellipsoid" size="0.02 0.055 0.05" pos="0.005 0 0.085" material="blue"/>
+        <geom class="visual" type="ellipsoid" size="0.035 0.065 0.065" pos="-0.105 0 0.08" material="grey"/>
+        <geom class="visual" type="capsule" size="0.018" fromto="-0.035 0 0.13 -0.035 0 0.16" material="grey"/>
         <geom name="chest_collision" class="collision" type="box" size="0.06 0.075 0.075" pos="-0.045 0 0.075"/>
         <body name="head_pan_link" pos="-0.035 0 0.125">
           <inertial pos="0.005397 -0.001581 0.056403" mass="0.071" fullinertia="0.0000690569 0.0000641244 0.0000333541 0.0000010855 -0.0000098369 0.0000050894"/>
@@ -60,8 +72,10 @@
             <body name="head">
               <inertial pos="-0.00104 0.000018 0.00518" mass="0.412" fullinertia="0.000552356 0.000682132 0.00073214 0.0000031787 -0.0000077732 -0.0000004578"/>
               <joint name="head_roll" class="rc_servo" axis="-1 0 0" range="-0.2443461 0.2443461"/>
-              <geom class="visual" type="box" size="0.055 0.065 0.055" pos="0.005 0 0.02" material="white"/>
-              <geom class="visual" type="box" size="0.005 0.05 0.015" pos="0.06 0 0.02" material="black"/>
+              <geom class="visual" type="ellipsoid" size="0.055 0.06 0.055" pos="0.005 0 0.02" material="white"/>
+              <geom class="visual" type="ellipsoid" size="0.022 0.045 0.02" pos="0.04 0 0.025" material="black"/>
+              <geom class="visual" type="cylinder" size="0.02 0.006" pos="0 0.06 0.02" zaxis="0 1 0" material="blue"/>
+              <geom class="visual" type="cylinder" size="0.02 0.006" pos="0 -0.06 0.02" zaxis="0 1 0" material="blue"/>
               <geom name="head_collision" class="collision" type="box" size="0.055 0.065 0.055" pos="0.005 0 0.02"/>
               <site name="head_camera" pos="0.06 0 0.02"/>
             </body>
@@ -70,21 +84,21 @@
         <body name="l_shoulder_pitch_link" pos="-0.035 0.111 0.125">
           <inertial pos="-0.000036 -0.006348 -0.006642" mass="0.21" fullinertia="0.000086676 0.0000729706 0.0000669975 0.0000002137 -0.0000000854 0.0000031487"/>
           <joint name="l_shoulder_pitch" class="dc_servo" axis="0 1 0" range="-1.5707963 2.6179939"/>
-          <geom class="visual" type="cylinder" size="0.028 0.02" pos="0 0.01 0" zaxis="0 1 0" material="grey"/>
+          <geom class="visual" type="sphere" size="0.032" pos="0 0.008 0" material="blue"/>
           <body name="l_shoulder_roll_link">
             <inertial pos="0.046362 0.000747 -0.003774" mass="0.234" fullinertia="0.0000955349 0.000190701 0.000167377 0.0000045386 -0.0000108196 0.0000004727"/>
             <joint name="l_shoulder_roll" class="dc_servo" axis="0 0 1" range="0 1.6580628"/>
             <body name="l_upper_arm">
               <inertial pos="0.10891 -0.001602 -0.00271" mass="0.1965" fullinertia="0.0000681049 0.0000530426 0.0000651094 0.0000005663 0.0000016632 -0.0000001249"/>
               <joint name="l_shoulder_yaw" class="dc_servo" axis="1 0 0" range="-1.5707963 1.5707963"/>
-              <geom class="visual" type="capsule" size="0.025" fromto="0.005 0 0 0.09 0 0" material="white"/>
+              <geom class="visual" type="capsule" size="0.026" fromto="0.02 0 0 0.09 0 0" material="white"/>
               <geom name="l_upper_arm_collision" class="collision" type="capsule" size="0.025"
                 fromto="0.02 0 0 0.09 0 0"/>
               <body name="l_forearm" pos="0.111 0 0">
                 <inertial pos="0.066477 0.000559 0.000962" mass="0.216" fullinertia="0.000103303 0.000335228 0.00035907 -0.0000222301 -0.000000735 -0.0000007266"/>
                 <joint name="l_elbow" class="dc_servo" axis="0 1 0" range="-1.9896753 0"/>
-                <geom class="visual" type="cylinder" size="0.024 0.022" zaxis="0 1 0" material="grey"/>
-                <geom class="visual" type="capsule" size="0.022" fromto="0 0 0 0.04 0 0" material="white"/>
+                <geom class="visual" type="sphere" size="0.026" material="grey"/>
+                <geom class="visual" type="capsule" size="0.023" fromto="0.01 0 0 0.038 0 0" material="white"/>
                 <geom name="l_forearm_collision" class="collision" type="capsule" size="0.022"
                   fromto="0.015 0 0 0.04 0 0"/>
                 <body name="l_wrist" pos="0.0478 0 0">
@@ -108,21 +122,21 @@
         <body name="r_shoulder_pitch_link" pos="-0.035 -0.111 0.125">
           <inertial pos="0.000083 0.006348 -0.006668" mass="0.21" fullinertia="0.0000866688 0.0000729623 0.0000669963 -0.0000005211 -0.0000000659 -0.0000032496"/>
           <joint name="r_shoulder_pitch" class="dc_servo" axis="0 1 0" range="-1.5707963 2.6179939"/>
-          <geom class="visual" type="cylinder" size="0.028 0.02" pos="0 -0.01 0" zaxis="0 1 0" material="grey"/>
+          <geom class="visual" type="sphere" size="0.032" pos="0 -0.008 0" material="blue"/>
           <body name="r_shoulder_roll_link">
             <inertial pos="0.046385 -0.000658 -0.003774" mass="0.234" fullinertia="0.0000955647 0.000190208 0.000166913 -0.00000438 -0.000010948 -0.0000001911"/>
             <joint name="r_shoulder_roll" class="dc_servo" axis="0 0 1" range="-1.6580628 0"/>
             <body name="r_upper_arm">
               <inertial pos="0.108795 0.001602 -0.002722" mass="0.1965" fullinertia="0.0000680659 0.0000529142 0.0000649972 -0.000000602 0.0000012129 0.0000001212"/>
               <joint name="r_shoulder_yaw" class="dc_servo" axis="1 0 0" range="-1.5707963 1.5707963"/>
-              <geom class="visual" type="capsule" size="0.025" fromto="0.005 0 0 0.09 0 0" material="white"/>
+              <geom class="visual" type="capsule" size="0.026" fromto="0.02 0 0 0.09 0 0" material="white"/>
               <geom name="r_upper_arm_collision" class="collision" type="capsule" size="0.025"
                 fromto="0.02 0 0 0.09 0 0"/>
               <body name="r_forearm" pos="0.111 0 0">
                 <inertial pos="0.066422 -0.000616 0.001002" mass="0.216" fullinertia="0.000103381 0.000336596 0.000360567 0.0000220497 -0.0000004532 0.0000008951"/>
                 <joint name="r_elbow" class="dc_servo" axis="0 1 0" range="-1.9896753 0"/>
-                <geom class="visual" type="cylinder" size="0.024 0.022" zaxis="0 1 0" material="grey"/>
-                <geom class="visual" type="capsule" size="0.022" fromto="0 0 0 0.04 0 0" material="white"/>
+                <geom class="visual" type="sphere" size="0.026" material="grey"/>
+                <geom class="visual" type="capsule" size="0.023" fromto="0.01 0 0 0.038 0 0" material="white"/>
                 <geom name="r_forearm_collision" class="collision" type="capsule" size="0.022"
                   fromto="0.015 0 0 0.04 0 0"/>
                 <body name="r_wrist" pos="0.0478 0 0">

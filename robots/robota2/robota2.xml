@@ -49,12 +49,21 @@
     <material name="shirt" rgba="0.85 0.25 0.25 1"/>
     <material name="hair" rgba="0.35 0.22 0.1 1"/>
     <material name="black" rgba="0.05 0.05 0.05 1"/>
+    <material name="trousers" rgba="0.2 0.3 0.6 1"/>
+    <material name="shoe" rgba="0.95 0.95 0.95 1"/>
+    <material name="mouth" rgba="0.75 0.3 0.3 1"/>
   </asset>
 
   <worldbody>
     <body name="pelvis" childclass="robota2">
       <inertial pos="-0.01 0 0.26" mass="0.8" fullinertia="0.0017333333 0.0010933333 0.0019733333 0 0 0"/>
-      <geom class="visual" type="box" size="0.05 0.05 0.04" pos="-0.01 0 0.26" material="shirt"/>
+      <geom class="visual" type="ellipsoid" size="0.05 0.065 0.045" pos="-0.01 0 0.26" material="trousers"/>
+      <geom class="visual" type="capsule" size="0.028" fromto="-0.01 0.033 0.24 -0.005 0.033 0.14" material="trousers"/>
+      <geom class="visual" type="capsule" size="0.028" fromto="-0.01 -0.033 0.24 -0.005 -0.033 0.14" material="trousers"/>
+      <geom class="visual" type="capsule" size="0.022" fromto="-0.005 0.033 0.14 -0.01 0.033 0.045" material="skin"/>
+      <geom class="visual" type="capsule" size="0.022" fromto="-0.005 -0.033 0.14 -0.01 -0.033 0.045" material="skin"/>
+      <geom class="visual" type="ellipsoid" size="0.045 0.026 0.02" pos="0.005 0.033 0.022" material="shoe"/>
+      <geom class="visual" type="ellipsoid" size="0.045 0.026 0.02" pos="0.005 -0.033 0.022" material="shoe"/>
       <geom name="pelvis_collision" class="collision" type="box" size="0.05 0.05 0.04"
         pos="-0.01 0 0.26"/>
       <body name="spine_pitch_link" pos="0 0 0.3">
@@ -66,12 +75,12 @@
           <body name="chest">
             <inertial pos="-0.01 0 0.08" mass="1.2" fullinertia="0.00452 0.00356 0.00296 0 0 0"/>
             <joint name="spine_yaw" class="spine" axis="0 0 1" range="-0.5235988 0.5235988"/>
-            <geom class="visual" type="box" size="0.05 0.065 0.08" pos="-0.01 0 0.08" material="shirt"/>
+            <geom class="visual" type="ellipsoid" size="0.052 0.07 0.088" pos="-0.01 0 0.075" material="shirt"/>
             <geom name="chest_collision" class="collision" type="box" size="0.05 0.06 0.08" pos="-0.01 0 0.08"/>
             <body name="neck_yaw_link" pos="0 0 0.17">
               <inertial pos="0 0 0" mass="0.03" fullinertia="0.000006 0.000006 0.000006 0 0 0"/>
               <joint name="neck_yaw" class="neck" axis="0 0 1" range="-1.5707963 1.5707963"/>
-              <geom class="visual" type="cylinder" size="0.015 0.01" pos="0 0 -0.005" material="skin"/>
+              <geom class="visual" type="capsule" size="0.016" fromto="0 0 -0.012 0 0 0.005" material="skin"/>
               <body name="neck_pitch_link">
                 <inertial pos="0 0 0" mass="0.03" fullinertia="0.000006 0.000006 0.000006 0 0 0"/>
                 <joint name="neck_pitch" class="neck" axis="0 1 0" range="-0.5235988 0.5235988"/>
@@ -79,7 +88,11 @@
                   <inertial pos="0 0 0.055" mass="0.35" fullinertia="0.0006445833 0.0006445833 0.0005833333 0 0 0"/>
                   <joint name="neck_roll" class="neck" axis="1 0 0" range="-0.5235988 0.5235988"/>
                   <geom class="visual" type="sphere" size="0.055" pos="0 0 0.06" material="skin"/>
-                  <geom class="visual" type="sphere" size="0.057" pos="-0.008 0 0.068" material="hair"/>
+                  <geom class="visual" type="sphere" size="0.057" pos="-0.014 0 0.072" material="hair"/>
+                  <geom class="visual" type="sphere" size="0.008" pos="0.055 0 0.05" material="skin"/>
+                  <geom class="visual" type="ellipsoid" size="0.004 0.014 0.004" pos="0.05 0 0.03" material="mouth"/>
+                  <geom class="visual" type="sphere" size="0.012" pos="0 0.055 0.055" material="skin"/>
+                  <geom class="visual" type="sphere" size="0.012" pos="0 -0.055 0.055" material="skin"/>
                   <geom name="head_collision" class="collision" type="sphere" size="0.057" pos="0 0 0.06"/>
                   <body name="eyes_tilt_link" pos="0.04 0 0.065">
                     <inertial pos="0 0 0" mass="0.01" fullinertia="0.000002 0.000002 0.000002 0 0 0"/>
@@ -110,13 +123,13 @@
                 <body name="l_upper_arm">
                   <inertial pos="0 0 -0.055" mass="0.25" fullinertia="0.0002854167 0.0002854167 0.0000666667 0 0 0"/>
                   <joint name="l_humeral_rotation" class="shoulder" axis="0 0 1" range="-1.5707963 1.5707963"/>
-                  <geom class="visual" type="capsule" size="0.02" fromto="0 0 -0.01 0 0 -0.1" material="shirt"/>
+                  <geom class="visual" type="capsule" size="0.021" fromto="0 0 -0.01 0 0 -0.1" material="shirt"/>
                   <geom name="l_upper_arm_collision" class="collision" type="capsule" size="0.02"
                     fromto="0 0 -0.025 0 0 -0.095"/>
                   <body name="l_forearm" pos="0 0 -0.11">
                     <inertial pos="0 0 -0.045" mass="0.18" fullinertia="0.000139875 0.000139875 0.00003675 0 0 0"/>
                     <joint name="l_elbow" class="elbow" axis="0 -1 0" range="0 2.5307274"/>
-                    <geom class="visual" type="capsule" size="0.017" fromto="0 0 0 0 0 -0.085" material="skin"/>
+                    <geom class="visual" type="capsule" size="0.017" fromto="0 0 0 0 0 -0.08" material="skin"/>
                     <geom name="l_forearm_collision" class="collision" type="capsule" size="0.017"
                       fromto="0 0 -0.015 0 0 -0.075"/>
                     <body name="l_wrist" pos="0 0 -0.09">
@@ -125,13 +138,16 @@
                       <body name="l_hand_link">
                         <inertial pos="0 0 -0.03" mass="0.1" fullinertia="0.000046875 0.0000333333 0.0000202083 0 0 0"/>
                         <joint name="l_wrist_flexion" class="wrist" axis="0 -1 0" range="-1.2217305 1.3962634"/>
-                        <geom class="visual" type="box" size="0.01 0.02 0.03" pos="0 0 -0.03" material="skin"/>
+                        <geom class="visual" type="ellipsoid" size="0.012 0.021 0.026" pos="0 0 -0.026" material="skin"/>
+                        <geom class="visual" type="capsule" size="0.0055" fromto="0.004 0.018 -0.012 0.012 0.026 -0.03" material="skin"/>
                         <geom name="l_hand_collision" class="collision" type="box" size="0.01 0.02 0.028" pos="0 0 -0.032"/>
                         <site name="l_hand" pos="0 0 -0.06"/>
                         <body name="l_finger" pos="0.012 0 -0.02">
                           <inertial pos="0.004 0 -0.02" mass="0.02" fullinertia="0.0000041667 0.0000027733 0.0000016067 0 0 0"/>
                           <joint name="l_gripper" class="gripper" axis="0 1 0" range="0 1.0471976"/>
-                          <geom class="visual" type="box" size="0.004 0.015 0.02" pos="0.004 0 -0.02" material="skin"/>
+                          <geom class="visual" type="capsule" size="0.0055" fromto="-0.004 0.012 -0.02 -0.004 0.012 -0.042" material="skin"/>
+                          <geom class="visual" type="capsule" size="0.0055" fromto="-0.004 0 -0.022 -0.004 0 -0.045" material="skin"/>
+                          <geom class="visual" type="capsule" size="0.0055" fromto="-0.004 -0.012 -0.02 -0.004 -0.012 -0.042" material="skin"/>
                         </body>
                       </body>
                     </body>
@@ -149,13 +165,13 @@
                 <body name="r_upper_arm">
                   <inertial pos="0 0 -0.055" mass="0.25" fullinertia="0.0002854167 0.0002854167 0.0000666667 0 0 0"/>
                   <joint name="r_humeral_rotation" class="shoulder" axis="0 0 -1" range="-1.5707963 1.5707963"/>
-                  <geom class="visual" type="capsule" size="0.02" fromto="0 0 -0.01 0 0 -0.1" material="shirt"/>
+                  <geom class="visual" type="capsule" size="0.021" fromto="0 0 -0.01 0 0 -0.1" material="shirt"/>
                   <geom name="r_upper_arm_collision" class="collision" type="capsule" size="0.02"
                     fromto="0 0 -0.025 0 0 -0.095"/>
                   <body name="r_forearm" pos="0 0 -0.11">
                     <inertial pos="0 0 -0.045" mass="0.18" fullinertia="0.000139875 0.000139875 0.00003675 0 0 0"/>
                     <joint name="r_elbow" class="elbow" axis="0 -1 0" range="0 2.5307274"/>
-                    <geom class="visual" type="capsule" size="0.017" fromto="0 0 0 0 0 -0.085" material="skin"/>
+                    <geom class="visual" type="capsule" size="0.017" fromto="0 0 0 0 0 -0.08" material="skin"/>
                     <geom name="r_forearm_collision" class="collision" type="capsule" size="0.017"
                       fromto="0 0 -0.015 0 0 -0.075"/>
                     <body name="r_wrist" pos="0 0 -0.09">
@@ -164,13 +180,16 @@
                       <body name="r_hand_link">
                         <inertial pos="0 0 -0.03" mass="0.1" fullinertia="0.000046875 0.0000333333 0.0000202083 0 0 0"/>
                         <joint name="r_wrist_flexion" class="wrist" axis="0 -1 0" range="-1.2217305 1.3962634"/>
-                        <geom class="visual" type="box" size="0.01 0.02 0.03" pos="0 0 -0.03" material="skin"/>
+                        <geom class="visual" type="ellipsoid" size="0.012 0.021 0.026" pos="0 0 -0.026" material="skin"/>
+                        <geom class="visual" type="capsule" size="0.0055" fromto="0.004 -0.018 -0.012 0.012 -0.026 -0.03" material="skin"/>
                         <geom name="r_hand_collision" class="collision" type="box" size="0.01 0.02 0.028" pos="0 0 -0.032"/>
                         <site name="r_hand" pos="0 0 -0.06"/>
                         <body name="r_finger" pos="0.012 0 -0.02">
                           <inertial pos="0.004 0 -0.02" mass="0.02" fullinertia="0.0000041667 0.0000027733 0.0000016067 0 0 0"/>
                           <joint name="r_gripper" class="gripper" axis="0 1 0" range="0 1.0471976"/>
-                          <geom class="visual" type="box" size="0.004 0.015 0.02" pos="0.004 0 -0.02" material="skin"/>
+                          <geom class="visual" type="capsule" size="0.0055" fromto="-0.004 0.012 -0.02 -0.004 0.012 -0.042" material="skin"/>
+                          <geom class="visual" type="capsule" size="0.0055" fromto="-0.004 0 -0.022 -0.004 0 -0.045" material="skin"/>
+                          <geom class="visual" type="capsule" size="0.0055" fromto="-0.004 -0.012 -0.02 -0.004 -0.012 -0.042" material="skin"/>
                         </body>
                       </body>
                     </body>
