@@ -2,10 +2,11 @@
 from the session's events (the view holds handles only; everything it draws is read from the session).
 
 Drawn (:mod:`studio.ui.overlays`, in layers the panel can hide): the arm (``render.RobotView``, moved by
-the live worker), the objects, the demonstrations as hand paths in their own colours, the hand frame's GMM
-as ellipsoids and its GMR mean as a tube (3.19-3.24), the live plan while an object is dragged and the last
-reproduction (green when it succeeded), and the practice trials faded with the best highlighted (chapter
-4), only the best and the latest few. The camera frames the robot's upper body, the teaching arm and the
+the live worker; an imitator robot in its place while it reproduces, :mod:`studio.ui.imitator_body`), the
+objects, the demonstrations as hand paths in their own colours, the hand frame's GMM as ellipsoids and its
+GMR mean as a tube (3.19-3.24), the live plan while an object is dragged and the last reproduction (green
+when it succeeded), and the practice trials faded with the best highlighted (chapter 4), only the best and
+the latest few. The camera frames the robot's upper body, the teaching arm and the
 objects (:mod:`studio.ui.camera`).
 """
 
@@ -29,6 +30,7 @@ from studio.ui import overlays, render
 from studio.ui.actions import Actions
 from studio.ui.camera import Camera
 from studio.ui.demo_list import DemoList
+from studio.ui.imitator_body import ImitatorBody
 from studio.ui.live import SessionLive
 from studio.ui.panels import LAYER_LABELS, PLACE_LABELS, build_panels
 from studio.ui.practise import Practising
@@ -60,6 +62,7 @@ class ClientView:
         robot = load_robot(session.robot)
         self.arm = robot.arm(session.arm)
         self.robot_view = render.RobotView(client, robot.mj_model)
+        self.imitator_body = ImitatorBody(client, self.robot_view)
         self.layers = overlays.add_layers(client)
         self.panels = build_panels(client.gui, self.arm.joint_names, self.arm.lower, self.arm.upper, q, watch)
         self.controls = self.panels.controls
@@ -150,6 +153,7 @@ class ClientView:
     # --- live ---------------------------------------------------------------------------------------------
     def show_poses(self, poses: dict[str, tuple[np.ndarray, np.ndarray]], hand: np.ndarray) -> None:
         self.robot_view.update_poses(poses)
+        self.imitator_body.demonstrator_moved(hand)
         if self.teaching is not None:
             self.teaching.follow(hand)
 
@@ -178,6 +182,7 @@ class ClientView:
         if self.closed:  # replaced by a rebuilt view while this event was being fanned out
             return
         try:
+            self.imitator_body.on_event(event)
             self._on_event(event)
         except Exception:  # A drawing error must not break the session's event bus.
             _log.exception("studio view: event %s", event.kind)
@@ -240,6 +245,7 @@ class ClientView:
                     self.session.id, f"reproductions/{last['id']}.npz"
                 )
                 self.draw_reproduction(bundle["simulated_hand_path"], bool(last["success"]))
+                self.imitator_body.show_record(last, bundle)
                 self.actions.show_result(last)
             except StudioError:
                 pass
@@ -290,4 +296,5 @@ class ClientView:
 
     def close(self) -> None:
         self.closed = True
+        self.imitator_body.stop()
         self.live.detach(self)

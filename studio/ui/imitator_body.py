@@ -1,0 +1,164 @@
+"""The imitator robot's body (3.4.1): when another robot reproduces the demonstrations through the
+correspondence map, it is drawn in place of the demonstrator and plays its reproduction's joint angles.
+
+The imitator stands where the demonstrator stood (its hand path, drawn by :mod:`studio.ui.overlays`, is in
+its own world frame, which is the demonstrator's), with its own table. The demonstrator comes back as soon
+as it moves (a drag, a playback) or the session does something else (recording, training, a reproduction of
+its own, a new table or robot).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from studio.session.job import Event
+from studio.sim.robot import load_robot
+from studio.ui import render
+
+ROOT = "/imitator"
+"""Scene-tree name of the imitator's body frames (``/imitator/body{b}``)."""
+FRAME_RATE = 30.0
+"""Pose updates per second while the reproduction plays [Hz]."""
+PLAYBACK_STEP = 0.02
+"""Time between samples [s] when a reproduction's ``t`` does not match its joint angles."""
+MOVED = 2e-3
+"""How far the demonstrator's hand must move [m] for the demonstrator to come back."""
+_DEMONSTRATOR_EVENTS = frozenset(
+    {"recording_started", "demonstration_recorded", "model_trained", "scene_changed", "job_started"}
+)
+
+
+def imitator_poses(
+    robot: str, joint_names: Sequence[str], joint_angles: npt.ArrayLike
+) -> tuple[np.ndarray, np.ndarray]:
+    """World positions (T, nbody, 3) and quaternions (T, nbody, 4; w, x, y, z) of every body of ``robot``'s
+    scene model at each row of ``joint_angles`` (T, n) for the joints ``joint_names``; every other joint at
+    the ``home`` keyframe."""
+    loaded = load_robot(robot)
+    model = loaded.mj_model
+    data = mujoco.MjData(model)
+    q = np.atleast_2d(np.asarray(joint_angles, dtype=float))
+    if q.shape[1] != len(joint_names):
+        raise ValueError(f"joint_angles: {q.shape[1]} columns for {len(joint_names)} joint names")
+    address = [model.joint(name).qposadr[0] for name in joint_names]
+    xpos, xquat = np.empty((len(q), model.nbody, 3)), np.empty((len(q), model.nbody, 4))
+    for k, row in enumerate(q):
+        data.qpos[: len(loaded.home)] = loaded.home
+        data.qpos[address] = row
+        mujoco.mj_kinematics(model, data)
+        xpos[k], xquat[k] = data.xpos, data.xquat
+    return xpos, xquat
+
+
+class ImitatorBody:
+    """The imitator's body in one browser's scene, drawn in place of the demonstrator ``demonstrator``.
+
+    Parameters
+    ----------
+    target : render.Target
+        The browser (or server) scene to draw in.
+    demonstrator : render.RobotView
+        The session's own robot, hidden while the imitator is shown.
+    """
+
+    def __init__(self, target: render.Target, demonstrator: render.RobotView) -> None:
+        self.target, self.demonstrator = target, demonstrator
+        self.view: render.RobotView | None = None
+        self.robot: str | None = None
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._hand: np.ndarray | None = None  # the demonstrator's hand when the imitator appeared
+
+    @property
+    def shown(self) -> bool:
+        return self.view is not None
+
+    def on_event(self, event: Event) -> None:
+        """Show an imitator's reproduction; bring the demonstrator back on anything the demonstrator does."""
+        if event.kind == "reproduction" and event.data.get("imitator"):
+            self.show(event.data["imitator"], event.data["joint_names"], event.arrays["joint_angles"],
+                      event.arrays.get("t"))  # fmt: skip
+        elif event.kind == "reproduction" or event.kind in _DEMONSTRATOR_EVENTS:
+            self.hide()
+
+    def show_record(self, record: Mapping[str, Any], arrays: Mapping[str, np.ndarray]) -> None:
+        """A stored reproduction (a reload): an imitator's is shown at its final posture."""
+        if record.get("imitator"):
+            names = load_robot(record["robot"]).arm(record["arm"]).joint_names
+            self.show(record["imitator"], names, arrays["joint_angles"][-1:], None)
+
+    def show(
+        self, robot: str, joint_names: Sequence[str], joint_angles: npt.ArrayLike, t: npt.ArrayLike | None
+    ) -> None:
+        """Draw ``robot`` in place of the demonstrator and play ``joint_angles`` (T, n) over ``t`` (T,) [s]
+        in real time, ending at the final posture."""
+        xpos, xquat = imitator_poses(robot, joint_names, joint_angles)
+        t = None if t is None else np.asarray(t, dtype=float)
+        times = t - t[0] if t is not None and len(t) == len(xpos) else PLAYBACK_STEP * np.arange(len(xpos))
+        with self._lock:
+            self._stop.set()
+            self._stop = stop = threading.Event()
+            if self.robot != robot:
+                self._remove()
+                self.view = render.RobotView(self.target, load_robot(robot).mj_model, root=ROOT)
+                self.robot = robot
+            view = self.view
+            self._hand = None
+            self._set_demonstrator_visible(False)
+            view.update(xpos[0], xquat[0])
+        if len(xpos) > 1:
+            args = (view, stop, xpos, xquat, times)
+            threading.Thread(target=self._play, args=args, name="studio-imitator", daemon=True).start()
+
+    def demonstrator_moved(self, hand: npt.ArrayLike) -> None:
+        """The demonstrator's hand is at ``hand`` [m]: once it has moved, the demonstrator comes back."""
+        if self.view is None:
+            return
+        hand = np.asarray(hand, dtype=float)
+        if self._hand is None:
+            self._hand = hand.copy()
+        elif np.linalg.norm(hand - self._hand) > MOVED:
+            self.hide()
+
+    def hide(self) -> None:
+        """Take the imitator away and show the demonstrator again."""
+        with self._lock:
+            self._stop.set()
+            if self.view is None:
+                return
+            self._remove()
+            self._set_demonstrator_visible(True)
+
+    def stop(self) -> None:
+        """Stop playing (the view is closing); nothing is drawn any more."""
+        self._stop.set()
+
+    def _remove(self) -> None:
+        if self.view is not None:
+            self.view.remove()
+        self.view, self.robot = None, None
+
+    def _set_demonstrator_visible(self, visible: bool) -> None:
+        for frame in self.demonstrator.frames:
+            frame.visible = visible
+
+    def _play(
+        self, view: render.RobotView, stop: threading.Event, xpos: np.ndarray, xquat: np.ndarray,
+        times: np.ndarray,
+    ) -> None:  # fmt: skip
+        start = time.monotonic()
+        while not stop.wait(1.0 / FRAME_RATE):
+            k = min(int(np.searchsorted(times, time.monotonic() - start, side="right")) - 1, len(xpos) - 1)
+            with self._lock:  # not after a hide or a newer show
+                if stop.is_set():
+                    return
+                view.update(xpos[k], xquat[k])
+            if k == len(xpos) - 1:
+                return

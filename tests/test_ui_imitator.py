@@ -1,0 +1,91 @@
+"""The imitator robot's body in the studio (studio/ui/imitator_body.py), driven by a fake browser: after an
+imitator's Try it its body is drawn in place of the demonstrator, posed by its reproduction's joint angles."""
+
+from __future__ import annotations
+
+import numpy as np
+import viser.transforms as vtf
+from test_imitator import robota_demos
+from test_ui_studio import manager, open_browser, session_of, studio, wait_for  # noqa: F401
+from ui_client import FakeBrowser
+
+from studio.sim.robot import load_robot
+from studio.ui import render
+from studio.ui.imitator_body import ROOT, imitator_poses
+from studio.ui.studio import StudioUI
+
+
+def _last(browser: FakeBrowser, kind: str, name: str) -> dict | None:
+    """The last ``kind`` message the browser received for the scene node ``name``."""
+    with browser._lock:
+        found = [m for m in browser.messages if m["type"] == kind and m.get("name") == name]
+    return found[-1] if found else None
+
+
+def _drawn_hand(browser: FakeBrowser, body: int, site_pos: np.ndarray) -> np.ndarray | None:
+    """Where the browser draws the point ``site_pos`` of the imitator's body ``body`` [m]."""
+    name = f"{ROOT}/body{body}"
+    position, orientation = name in browser.positions, _last(browser, "SetOrientationMessage", name)
+    if not position or orientation is None:
+        return None
+    pose = vtf.SE3.from_rotation_and_translation(
+        vtf.SO3(np.asarray(orientation["wxyz"])), np.asarray(browser.positions[name])
+    )
+    return pose @ site_pos
+
+
+def test_an_imitators_try_it_draws_its_body_where_its_joint_angles_put_it(studio: StudioUI) -> None:  # noqa: F811
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        browser.set_gui_value("Robot", "Robota II")
+        wait_for(lambda: session.robot == "robota2")
+        browser.wait_for_gui("Record")
+        for payload in robota_demos(session.scene["box"].position):
+            session.upload_demonstration(payload)
+        session.train(components=2)
+        browser.set_gui_value("Imitator robot", "HOAP-3")
+        browser.click_button("Try it")
+        wait_for(lambda: len(session.reproductions) == 1, timeout=30.0)
+        reproduction = session.reproduction(session.reproductions[0]["id"])
+        assert reproduction["imitator"] == "hoap3"
+
+        hoap3 = load_robot("hoap3")
+        model = hoap3.mj_model
+        shells = {f"{ROOT}/body{model.geom_bodyid[g]}/geom{g}" for g in render.visual_geoms(model)}
+        browser.wait_until(lambda: shells <= set(browser.nodes), timeout=20.0)  # every shell drawn
+        demonstrator = load_robot("robota2").mj_model
+        for b in range(demonstrator.nbody):  # the demonstrator is hidden in its place
+            browser.wait_until(
+                lambda b=b: (
+                    (_last(browser, "SetSceneNodeVisibilityMessage", f"/robot/body{b}") or {}).get("visible")
+                    is False
+                ),
+                timeout=10.0,
+            )
+
+        arm = hoap3.arm(reproduction["arm"])
+        q = np.asarray(reproduction["joint_angles"])
+        site = model.site(arm.hand_site)
+        body, site_pos = int(site.bodyid[0]), np.asarray(site.pos)
+        final = arm.hand_position(q[-1])  # Pinocchio, independent of the drawing
+        start = arm.hand_position(q[0])
+        assert np.linalg.norm(final - start) > 0.02  # the reproduction moves the hand: the pose is telling
+
+        def at_final() -> bool:
+            drawn = _drawn_hand(browser, body, site_pos)
+            return drawn is not None and bool(np.linalg.norm(drawn - final) < 1e-5)
+
+        browser.wait_until(at_final, timeout=30.0)  # the playback ends at the final posture
+        xpos, _ = imitator_poses("hoap3", reproduction["joint_names"], q[-1:])
+        for link in arm.link_names:  # every moving link where forward kinematics puts it
+            b = model.body(link).id
+            np.testing.assert_allclose(browser.positions[f"{ROOT}/body{b}"], xpos[0, b], atol=1e-6)
+
+        session.reproduce("gamma-ik")  # the demonstrator reproduces: it comes back, the imitator goes
+        browser.wait_until(lambda: not any(n.startswith(ROOT + "/") for n in browser.nodes), timeout=20.0)
+        browser.wait_until(
+            lambda: (
+                (_last(browser, "SetSceneNodeVisibilityMessage", "/robot/body1") or {}).get("visible") is True
+            ),
+            timeout=10.0,
+        )
