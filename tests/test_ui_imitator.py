@@ -71,7 +71,7 @@ def test_an_imitators_try_it_draws_its_body_where_its_joint_angles_put_it(studio
         start = arm.hand_position(q[0])
         assert np.linalg.norm(final - start) > 0.02  # the reproduction moves the hand: the pose is telling
 
-        def at_final() -> bool:
+        def at_final(browser: FakeBrowser = browser) -> bool:
             drawn = _drawn_hand(browser, body, site_pos)
             return drawn is not None and bool(np.linalg.norm(drawn - final) < 1e-5)
 
@@ -80,6 +80,10 @@ def test_an_imitators_try_it_draws_its_body_where_its_joint_angles_put_it(studio
         for link in arm.link_names:  # every moving link where forward kinematics puts it
             b = model.body(link).id
             np.testing.assert_allclose(browser.positions[f"{ROOT}/body{b}"], xpos[0, b], atol=1e-6)
+
+        with open_browser(studio, f"/{studio.secret}/s/{session.id}") as reloaded:  # a reload: final posture
+            reloaded.wait_until(lambda: shells <= set(reloaded.nodes), timeout=20.0)
+            reloaded.wait_until(lambda: at_final(reloaded), timeout=20.0)
 
         session.reproduce("gamma-ik")  # the demonstrator reproduces: it comes back, the imitator goes
         browser.wait_until(lambda: not any(n.startswith(ROOT + "/") for n in browser.nodes), timeout=20.0)
