@@ -209,3 +209,30 @@ def test_demonstration_colours_keep_clear_of_the_plan_success_and_failure_colour
         assert (
             min(np.abs(np.subtract(colour, m)).sum() for m in meanings) > 90
         )  # a different hue, not a shade
+
+
+def test_the_camera_frames_the_points_left_of_the_panel() -> None:
+    from studio.ui.camera import MARGIN, VIEWS, frame_points, free_width
+
+    rng = np.random.default_rng(1)
+    points = rng.uniform([-0.1, -0.3, 0.2], [0.3, 0.2, 0.7], size=(40, 3))
+    fov, aspect = np.radians(50.0), 1280 / 720
+    tx = aspect * np.tan(fov / 2)
+    left, right_edge = free_width(1280.0)
+    assert right_edge == pytest.approx(1.0 - 2 * 340 / 1280) and free_width(600.0) == (-1.0, 1.0)
+    for direction in VIEWS.values():
+        position, look_at = frame_points(points, np.asarray(direction), fov, aspect, free=(left, right_edge))
+        back = (position - look_at) / np.linalg.norm(position - look_at)
+        np.testing.assert_allclose(back, np.asarray(direction) / np.linalg.norm(direction), atol=1e-12)
+        forward = -back
+        right = np.cross(forward, [0, 0, 1.0])
+        right /= np.linalg.norm(right)
+        q = points - position
+        u = (q @ right) / (q @ forward) / tx  # -1 and 1: the image's left and right edges
+        assert u.min() >= left - 1e-9 and u.max() <= right_edge + 1e-9  # nothing under the panel
+        v = (q @ np.cross(right, forward)) / (q @ forward) / np.tan(fov / 2)
+        centre, half = 0.5 * (left + right_edge), 0.5 * (right_edge - left)
+        fill = max(np.abs(u - centre).max() / half, np.abs(v).max())
+        assert fill == pytest.approx(1 / MARGIN, abs=0.02)  # filling the free part, with the margin
+    with pytest.raises(ValueError, match="free"):
+        frame_points(points, np.ones(3), fov, aspect, free=(0.5, 0.2))
