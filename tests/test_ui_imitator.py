@@ -11,7 +11,7 @@ from ui_client import FakeBrowser
 
 from studio.sim.robot import load_robot
 from studio.ui import render
-from studio.ui.imitator_body import ROOT, imitator_poses
+from studio.ui.imitator_body import OBJECTS, ROOT, imitator_objects, imitator_poses
 from studio.ui.studio import StudioUI
 
 
@@ -63,6 +63,18 @@ def test_an_imitators_try_it_draws_its_body_where_its_joint_angles_put_it(studio
                 timeout=10.0,
             )
 
+        seen = imitator_objects(session.scene, "robota2", "hoap3", reproduction["arm"])  # where it reproduced
+        box = f"{OBJECTS}/box"
+        browser.wait_until(lambda: box in browser.positions, timeout=10.0)
+        np.testing.assert_allclose(browser.positions[box], seen["box"].position, atol=1e-9)
+        assert np.linalg.norm(seen["box"].position - session.scene["box"].position) > 0.01  # rescaled (3.4.3)
+        browser.wait_until(
+            lambda: (
+                (_last(browser, "SetSceneNodeVisibilityMessage", "/objects/box") or {}).get("visible")
+                is False
+            )
+        )  # the demonstrator's box is hidden with it
+
         arm = hoap3.arm(reproduction["arm"])
         q = np.asarray(reproduction["joint_angles"])
         site = model.site(arm.hand_site)
@@ -86,7 +98,14 @@ def test_an_imitators_try_it_draws_its_body_where_its_joint_angles_put_it(studio
             reloaded.wait_until(lambda: at_final(reloaded), timeout=20.0)
 
         session.reproduce("gamma-ik")  # the demonstrator reproduces: it comes back, the imitator goes
-        browser.wait_until(lambda: not any(n.startswith(ROOT + "/") for n in browser.nodes), timeout=20.0)
+        browser.wait_until(
+            lambda: not any(n.startswith((ROOT + "/", OBJECTS)) for n in browser.nodes), timeout=20.0
+        )
+        browser.wait_until(
+            lambda: (
+                (_last(browser, "SetSceneNodeVisibilityMessage", "/objects/box") or {}).get("visible") is True
+            )
+        )
         browser.wait_until(
             lambda: (
                 (_last(browser, "SetSceneNodeVisibilityMessage", "/robot/body1") or {}).get("visible") is True

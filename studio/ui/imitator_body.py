@@ -2,9 +2,10 @@
 correspondence map, it is drawn in place of the demonstrator and plays its reproduction's joint angles.
 
 The imitator stands where the demonstrator stood (its hand path, drawn by :mod:`studio.ui.overlays`, is in
-its own world frame, which is the demonstrator's), with its own table. The demonstrator comes back as soon
-as it moves (a drag, a playback) or the session does something else (recording, training, a reproduction of
-its own, a new table or robot).
+its own world frame, which is the demonstrator's), at its own table, with the objects where it reproduced:
+the scene rescaled about the shoulders to its workspace (3.4.3, ``studio.arm.imitation.imitator_scene``).
+The demonstrator and its objects come back as soon as it moves (a drag, a playback) or the session does
+something else (recording, training, a reproduction of its own, a new table or robot).
 """
 
 from __future__ import annotations
@@ -18,12 +19,18 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from studio.arm.imitation import arm_reach, imitator_scene
+from studio.exceptions import StudioError
+from studio.learn.correspondence import arm_length_ratio
 from studio.session.job import Event
 from studio.sim.robot import load_robot
-from studio.ui import render
+from studio.sim.scene import Scene
+from studio.ui import overlays, render
 
 ROOT = "/imitator"
 """Scene-tree name of the imitator's body frames (``/imitator/body{b}``)."""
+OBJECTS = "/imitator_objects"
+"""Scene-tree name of the objects as the imitator saw them (``/imitator_objects/{name}``)."""
 FRAME_RATE = 30.0
 """Pose updates per second while the reproduction plays [Hz]."""
 PLAYBACK_STEP = 0.02
@@ -57,19 +64,24 @@ def imitator_poses(
     return xpos, xquat
 
 
+def imitator_objects(scene: Scene, demonstrator: str, imitator: str, side: str) -> Scene:
+    """``scene`` (the demonstrator's) as ``imitator``'s arm on ``side`` reproduces in it (3.4.3)."""
+    arm, other = load_robot(demonstrator).arm(side), load_robot(imitator).arm(side)
+    return imitator_scene(scene, arm, other, arm_length_ratio(arm_reach(arm), arm_reach(other)))
+
+
 class ImitatorBody:
-    """The imitator's body in one browser's scene, drawn in place of the demonstrator ``demonstrator``.
+    """The imitator's body in one browser's scene, drawn in place of the demonstrator.
 
     Parameters
     ----------
-    target : render.Target
-        The browser (or server) scene to draw in.
-    demonstrator : render.RobotView
-        The session's own robot, hidden while the imitator is shown.
+    view : studio.ui.view.ClientView
+        The browser's view: its ``client`` scene, the session's own robot ``robot_view`` and objects
+        ``object_nodes`` (hidden while the imitator is shown) and its ``session`` (scene, robot, arm).
     """
 
-    def __init__(self, target: render.Target, demonstrator: render.RobotView) -> None:
-        self.target, self.demonstrator = target, demonstrator
+    def __init__(self, view: Any) -> None:
+        self.owner, self.target, self.demonstrator = view, view.client, view.robot_view
         self.view: render.RobotView | None = None
         self.robot: str | None = None
         self._lock = threading.Lock()
@@ -100,6 +112,13 @@ class ImitatorBody:
         """Draw ``robot`` in place of the demonstrator and play ``joint_angles`` (T, n) over ``t`` (T,) [s]
         in real time, ending at the final posture."""
         xpos, xquat = imitator_poses(robot, joint_names, joint_angles)
+        session = self.owner.session
+        with session.lock:
+            scene, demonstrator, side = session.scene, session.robot, session.arm
+        try:
+            objects: Scene | None = imitator_objects(scene, demonstrator, robot, side)
+        except StudioError:  # the scene no longer fits the imitator's table: the demonstrator's is shown
+            objects = None
         t = None if t is None else np.asarray(t, dtype=float)
         times = t - t[0] if t is not None and len(t) == len(xpos) else PLAYBACK_STEP * np.arange(len(xpos))
         with self._lock:
@@ -111,7 +130,9 @@ class ImitatorBody:
                 self.robot = robot
             view = self.view
             self._hand = None
-            self._set_demonstrator_visible(False)
+            self._set_demonstrator_visible(False, objects is not None)
+            if objects is not None:
+                overlays.draw_objects(self.target, objects, root=OBJECTS)
             view.update(xpos[0], xquat[0])
         if len(xpos) > 1:
             args = (view, stop, xpos, xquat, times)
@@ -134,7 +155,7 @@ class ImitatorBody:
             if self.view is None:
                 return
             self._remove()
-            self._set_demonstrator_visible(True)
+            self._set_demonstrator_visible(True, True)
 
     def stop(self) -> None:
         """Stop playing (the view is closing); nothing is drawn any more."""
@@ -143,10 +164,15 @@ class ImitatorBody:
     def _remove(self) -> None:
         if self.view is not None:
             self.view.remove()
+        self.target.scene.remove_by_name(OBJECTS)
         self.view, self.robot = None, None
 
-    def _set_demonstrator_visible(self, visible: bool) -> None:
-        for frame in self.demonstrator.frames:
+    def _set_demonstrator_visible(self, visible: bool, objects: bool) -> None:
+        """Show or hide the session's robot and (with ``objects``) its objects."""
+        frames = list(self.demonstrator.frames)
+        if objects:
+            frames += [frame for frame, _ in self.owner.object_nodes.values()]
+        for frame in frames:
             frame.visible = visible
 
     def _play(

@@ -62,7 +62,7 @@ class ClientView:
         robot = load_robot(session.robot)
         self.arm = robot.arm(session.arm)
         self.robot_view = render.RobotView(client, robot.mj_model)
-        self.imitator_body = ImitatorBody(client, self.robot_view)
+        self.imitator_body = ImitatorBody(self)
         self.layers = overlays.add_layers(client)
         self.panels = build_panels(client.gui, self.arm.joint_names, self.arm.lower, self.arm.upper, q, watch)
         self.controls = self.panels.controls
