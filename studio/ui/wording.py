@@ -6,14 +6,19 @@ Pure functions from the session's records (dicts) to plain sentences; :mod:`stud
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from studio.session.practice import TAUGHT
+from studio.session.teaching_summary import ALPHA_METHODS
 from studio.sim.contacts import part_words
-from studio.ui.panels import IMITATOR_LABELS, frame_words, plural
+from studio.ui.panels import IMITATOR_LABELS, RELEARNING_LABELS, frame_words, plural
 
 OUT_OF_REACH = "The box is out of the arm's reach: move it closer to the robot."
+REACHED = 0.02
+"""A hand that ends closer than this to the goal [m] got there; a contact is then why it failed."""
 
 
 def label_of(mapping: dict[str, Any], value: Any) -> str:
@@ -58,14 +63,17 @@ def touched_words(touched: list[str] | tuple[str, ...]) -> str:
 def result_words(data: dict[str, Any], teacher: str) -> str:
     """A reproduction's result ``data`` in plain words, numbered ("Try 3: ...") so that a repeated Try it
     shows that it ran; ``teacher`` is the demonstrator robot's name."""
+    touched = data.get("collided_with") or []
     if data.get("out_of_reach"):
         verdict = OUT_OF_REACH
     elif data["success"]:
         verdict = "It worked."
+    elif data["reached_distance"] < REACHED and any(not t.startswith("box") for t in touched):
+        verdict = "It got to the box, but not cleanly."  # the contact that failed it comes next
     else:
         verdict = f"It missed the box by {100 * data['reached_distance']:.1f} cm."
     number = f"Try {int(data['id']) + 1}: " if isinstance(data.get("id"), int) else ""
-    text = f"{number}**{verdict}**{touched_words(data.get('collided_with') or [])}"
+    text = f"{number}**{verdict}**{touched_words(touched)}"
     if data.get("imitator"):
         who = label_of(IMITATOR_LABELS, data["imitator"])
         costs = ", ".join(f"{frame_words(f)} {h:.2f}" for f, h in data["H_per_frame"].items())
@@ -76,6 +84,23 @@ def result_words(data: dict[str, Any], teacher: str) -> str:
     if not data["success"] and not data.get("out_of_reach"):
         text += " Press **Let it practise** (Practise tab)."
     return text
+
+
+def played_words(played: str | None, method: str, alphas: Mapping[str, float] | None) -> str:
+    """Which model a reproduction played: the practised motion (``played`` "practised: <method>, job
+    <id>", :func:`studio.session.practice.playing`), else the taught model, with its weights when
+    ``method`` weighs the views by them (3.29)."""
+    if played and played != TAUGHT:
+        how, _, job = played.removeprefix("practised: ").partition(", job ")
+        practice = label_of(RELEARNING_LABELS, how) if how in RELEARNING_LABELS.values() else how
+        return (
+            f"It played **the practised motion** ({practice}, job {job}), which the weights do not change; "
+            "it plays until the table, the start or the teaching changes."
+        )
+    if method in ALPHA_METHODS and alphas:
+        weights = ", ".join(f"{frame_words(f)} {a:.0%}" for f, a in alphas.items())
+        return f"It played **the taught model**, weighted {weights}."
+    return "It played **the taught model**; this method ignores the weights."
 
 
 STOPPED = {
