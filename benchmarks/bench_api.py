@@ -127,6 +127,22 @@ def client_load(base: str, session: str, seconds: float, requests: int, out: dic
             assert response.status_code == 200, response.text
 
 
+def moving_scene(base: str, session: str, count: int = 40) -> tuple[float, float]:
+    """``PUT .../scene`` moving the box by 1 cm each time (every call writes session.json and the
+    recording), one client alone: (p50, p95) [ms]. The rotation's PUT sends the scene as it is, which
+    writes nothing."""
+    with httpx.Client(base_url=base, timeout=30) as c:
+        box = c.get(f"/api/sessions/{session}/scene").json()["objects"][0]
+        latencies = []
+        for i in range(count):
+            moved = {**box, "position": [box["position"][0], box["position"][1] + 0.01 * (i % 2), 0.0]}
+            begin = time.perf_counter()
+            assert c.put(f"/api/sessions/{session}/scene", json={"objects": [moved]}).status_code == 200
+            latencies.append(time.perf_counter() - begin)
+    p50, p95 = np.percentile(np.array(latencies) * 1000, [50, 95])
+    return float(p50), float(p95)
+
+
 def report(merged: dict[str, list[float]]) -> None:
     """Print p50/p95 of all requests and of each endpoint (``merged``: seconds per endpoint)."""
     every = np.concatenate([np.array(v) for v in merged.values()]) * 1000
@@ -183,6 +199,8 @@ def main() -> None:
             client_load(base, sessions[0], args.seconds / 5, 70, alone)
             print(f"1 client alone, {sum(map(len, alone.values()))} requests:")
             report(alone)
+            p50, p95 = moving_scene(base, sessions[0])
+            print(f"  PUT .../scene moving the box  p50 {p50:6.1f} ms  p95 {p95:6.1f} ms (a write each)")
             latencies: list[dict[str, list[float]]] = [{} for _ in sessions]
             threads = [
                 threading.Thread(target=client_load, args=(base, sid, args.seconds, args.requests, out))
