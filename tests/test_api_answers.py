@@ -90,3 +90,11 @@ def test_putting_the_same_scene_writes_nothing(local: App) -> None:
     assert local("GET", f"/api/sessions/{sid}").json()["scene"]["objects"][0]["position"][1] == pytest.approx(
         y
     )
+
+
+def test_putting_the_same_scene_while_recording_is_still_refused(local: App) -> None:
+    sid = local("POST", "/api/sessions", json={}).json()["id"]
+    objects = local("GET", f"/api/sessions/{sid}/scene").json()["objects"]
+    assert local("POST", f"/api/sessions/{sid}/recording/start").status_code == 200
+    answer = local("PUT", f"/api/sessions/{sid}/scene", json={"objects": objects})
+    assert answer.status_code == 409 and "recorded" in answer.json()["detail"]
