@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import ctypes
 import logging
 import os
 import shutil
@@ -30,6 +31,10 @@ from studio.session.manager import default_root, folder_lock, recording_file
 
 WARM_DELAY = 0.5
 """Seconds between the server's start and the warm-up of the compiled kernels (the first request first)."""
+MALLOC_ARENAS = 2
+"""glibc malloc arenas of the server (``MALLOC_ARENA_MAX``; glibc's default is 8 per core), see
+:func:`cap_malloc_arenas`."""
+_M_ARENA_MAX = -8  # mallopt's parameter number, from glibc's malloc.h
 _log = logging.getLogger(__name__)
 
 
@@ -169,6 +174,7 @@ def serve(settings: Settings, *, log_level: str = "warning", access_log: bool = 
 
     from studio.api.app import create_app
 
+    cap_malloc_arenas()
     lock = folder_lock(settings.sessions)
     warning = settings.exposure_warning()
     if warning is not None:
@@ -197,6 +203,20 @@ def serve(settings: Settings, *, log_level: str = "warning", access_log: bool = 
         server.run(sockets=[sock])
     finally:
         lock.release()
+
+
+def cap_malloc_arenas(arenas: int = MALLOC_ARENAS) -> bool:
+    """Let glibc's malloc keep at most ``arenas`` arenas, before the server's worker threads start (issue
+    12's soak: with one arena per worker thread, the memory freed by a deleted session stays scattered
+    over the arenas and RSS grows). ``$MALLOC_ARENA_MAX``, when set, is left to rule. Returns True when
+    the cap was set (False off glibc, or when the environment sets it)."""
+    if os.environ.get("MALLOC_ARENA_MAX"):
+        return False
+    try:
+        mallopt = ctypes.CDLL("libc.so.6").mallopt
+    except (OSError, AttributeError):
+        return False
+    return mallopt(_M_ARENA_MAX, arenas) == 1
 
 
 def warm_kernels(server: object | None = None) -> float:

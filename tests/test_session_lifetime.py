@@ -1,0 +1,80 @@
+"""Issue 12's soak: a session's objects (the session, its recorder, its simulated worlds) die with it, so
+create/delete cycles keep nothing alive; and ``studio serve`` caps glibc's malloc arenas."""
+
+from __future__ import annotations
+
+import gc
+import os
+import subprocess
+import sys
+import weakref
+from pathlib import Path
+
+import pytest
+from test_session import synthetic_demo, toy_rollout
+
+from studio.session.manager import SessionManager
+from studio.sim.world import World
+from studio.store.folder import Store
+from studio.store.record import Recorder
+
+
+def live(kind: type) -> int:
+    gc.collect()
+    return sum(1 for o in gc.get_objects() if isinstance(o, kind))
+
+
+def test_create_delete_cycles_leave_no_session_recorder_or_world_alive(tmp_path: Path) -> None:
+    m = SessionManager(Store(tmp_path), recording=True, rollout=toy_rollout())
+    worlds, recorders = live(World), live(Recorder)
+    gone: list[weakref.ref] = []
+    for k in range(4):
+        s = m.create()
+        s.upload_demonstration(synthetic_demo(0.1 + 0.05 * k))
+        s.upload_demonstration(synthetic_demo(0.2 + 0.05 * k))
+        s.train(components=1)
+        assert len(s.recording_snapshot()) > 1000
+        gone += [weakref.ref(s), weakref.ref(s.recorder)]
+        m.delete(s.id)
+        del s
+    gc.collect()
+    assert [r for r in gone if r() is not None] == []
+    assert live(World) <= worlds + 1 and live(Recorder) == recorders  # at most one World cached per robot
+    m.close()
+
+
+HEAPS = """
+import ctypes, os, sys, tempfile, threading
+from studio.serve import cap_malloc_arenas
+capped = cap_malloc_arenas(2) if sys.argv[1] == "cap" else False
+barrier, kept = threading.Barrier(12), []
+def worker():
+    kept.append(bytearray(4096))  # malloc'd in this thread's arena
+    barrier.wait()
+threads = [threading.Thread(target=worker) for _ in range(12)]
+[t.start() for t in threads]
+[t.join() for t in threads]
+libc = ctypes.CDLL("libc.so.6")
+libc.fopen.restype = ctypes.c_void_p
+path = tempfile.mktemp()
+stream = libc.fopen(path.encode(), b"w")
+libc.malloc_info(0, ctypes.c_void_p(stream))
+libc.fclose(ctypes.c_void_p(stream))
+print(capped, open(path).read().count("<heap nr="))
+os.remove(path)
+"""
+
+
+def heaps(mode: str) -> tuple[str, int]:
+    env = {k: v for k, v in os.environ.items() if k != "MALLOC_ARENA_MAX"}
+    run = subprocess.run([sys.executable, "-c", HEAPS, mode], capture_output=True, text=True, env=env,
+                         cwd=Path(__file__).resolve().parents[1], timeout=120, check=True)  # fmt: skip
+    capped, count = run.stdout.split()
+    return capped, int(count)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc arenas")
+def test_serve_caps_the_malloc_arenas_that_worker_threads_spread_memory_over() -> None:
+    assert heaps("cap") == ("True", 2)
+    capped, uncapped = heaps("none")
+    assert capped == "False" and uncapped > 4  # glibc's default: one arena per thread, up to 8 per core
