@@ -10,6 +10,7 @@ chapter-5 ones are in
 from __future__ import annotations
 
 import functools
+import os
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -19,12 +20,15 @@ import numpy as np
 
 from studio.lab import ch45_jobs as jobs
 from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
+from studio.lab.run_cache import CACHE_NAME, RunCache
 from studio.lab.settings import SETTINGS
 from studio.lab.sweep import Job, JobResult, ProgressBar, run_jobs, spawn_seeds
 from studio.tasks import box
 
 N_DEMOS = 26
 """Teacher demonstrations per model: the thesis's 26 kinesthetic ones (4.6; fig. 4.10 shows 12)."""
+CACHED_ONLY = "STUDIO_LAB_CACHED_ONLY"
+"""The environment variable that makes a cached sweep report its finished runs only, running nothing."""
 CONFIGS = ((1, "convergence"), (1, "distance"), (2, "convergence"), (2, "threshold"))
 """(eNAC version, stopping condition) of figs. 4.11, 4.14, 4.17 and 4.20."""
 
@@ -43,11 +47,20 @@ def sweep(
     seed: int,
     workers: int,
     scheduler: str | None,
+    seeds: list[int] | None = None,
+    cache: Path | None = None,
 ) -> list[JobResult]:
-    """Run ``fn(**kwargs[i], seed=s_i)`` for every i with seeds spawned from ``seed``, with a progress bar."""
-    seeds = spawn_seeds(seed, len(kwargs))
+    """Run ``fn(**kwargs[i], seed=s_i)`` for every i with a progress bar; the seeds are ``seeds`` or spawned
+    from ``seed``; with ``cache`` (a folder) the finished runs are kept in its ``runs.jsonl`` and reused, and
+    with the environment's ``STUDIO_LAB_CACHED_ONLY=1`` only those come back (a partial report)."""
+    seeds = spawn_seeds(seed, len(kwargs)) if seeds is None else seeds
     todo = [Job(fn, kw, s, n) for kw, s, n in zip(kwargs, seeds, names, strict=True)]
-    return run_jobs(todo, workers=workers, scheduler=scheduler, on_progress=ProgressBar(label))
+    store = None if cache is None else RunCache(Path(cache) / CACHE_NAME)
+    missing = os.environ.get(CACHED_ONLY) != "1" or store is None
+    bar = ProgressBar(label)
+    return run_jobs(
+        todo, workers=workers, scheduler=scheduler, on_progress=bar, cache=store, run_missing=missing
+    )
 
 
 def stats_of(values: Sequence[float]) -> tuple[float, float, float, float, float]:
@@ -87,7 +100,7 @@ def run_nac_starts(out: Path, quick: bool, workers: int, scheduler: str | None, 
     names = [
         f"{k['setting']} v{k['version']} {k['stopping']} start {line.index(k['start']) + 1}" for k in kwargs
     ]
-    results = sweep("nac-starts", jobs.nac_start_job, kwargs, names, seed, workers, scheduler)
+    results = sweep("nac-starts", jobs.nac_start_job, kwargs, names, seed, workers, scheduler, cache=folder)
     rows = []
     for res in results:
         v, kw = res.value, res.kwargs

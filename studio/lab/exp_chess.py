@@ -36,7 +36,7 @@ def run_chess(out: Path, quick: bool, workers: int, scheduler: str | None, seed:
         for _ in range(runs)
     ]
     names = [f"chess {k['setting']} start {line.index(k['start']) + 1}" for k in kwargs]
-    results = sweep("chess", jobs.chess_job, kwargs, names, seed, workers, scheduler)
+    results = sweep("chess", jobs.chess_job, kwargs, names, seed, workers, scheduler, cache=folder)
     rows = [
         [r.kwargs["setting"], line.index(r.kwargs["start"]) + 1, r.value["trials"], r.value["success"],
          r.value["reason"], r.value["first_success"], r.value["steps_in_V_first"], r.value["final_fitness"],

@@ -17,9 +17,11 @@ from studio.lab import ch45_jobs as jobs
 from studio.lab.exp_ch45 import N_DEMOS, fitted_model, stats_of, sweep
 from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
 from studio.lab.settings import SETTINGS, WHY
+from studio.lab.sweep import keyed_seed
 
 METHOD_RUNS = {"taguchi": 1, "nac": 10, "cmaes": 10}
-"""Runs per start of the full run: Taguchi is deterministic (4.8.1), the thesis ran 10 of NAC."""
+"""Runs per start of the full run: the thesis's 10 (4.8.1); Taguchi draws nothing at random (its arrays are
+fixed), so its 10 runs would be one run repeated and one is run."""
 QUICK_RUNS = {"taguchi": 1, "nac": 2, "cmaes": 2}
 BUDGETS = {"taguchi": 2500, "nac": 3000, "cmaes": 3000}
 QUICK_BUDGETS = {"taguchi": 300, "nac": 150, "cmaes": 150}
@@ -37,6 +39,7 @@ COLUMNS = [
     "first_fitness",
     "final_fitness",
     "seed",
+    "run",
 ]
 SUMMARY = [
     "setting",
@@ -65,17 +68,25 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
     indices = [0, 20, 40] if quick else list(range(60))
     runs, budgets = (QUICK_RUNS, QUICK_BUDGETS) if quick else (METHOD_RUNS, BUDGETS)
     model = fitted_model("box", seed)
-    kwargs = [
-        {"model": model, "start": starts[i], "method": m, "budget": budgets[m], "setting": name}
+    plan = [
+        (name, m, i, run)
+        for run in range(max(runs.values()))
+        for i in indices
         for name in SETTINGS
         for m, n in runs.items()
-        for i in indices
-        for _ in range(n)
+        if run < n
+    ]  # run-major: a sweep cut short holds whole runs over every start
+    kwargs = [
+        {"model": model, "start": starts[i], "method": m, "budget": budgets[m], "setting": name}
+        for name, m, i, _ in plan
     ]
-    names = [f"{k['setting']} {k['method']} start {starts.index(k['start']) + 1}" for k in kwargs]
-    results = sweep("methods-60", jobs.method_job, kwargs, names, seed, workers, scheduler)
+    names = [f"{name} {m} start {i + 1} run {run + 1}" for name, m, i, run in plan]
+    seeds = [keyed_seed(seed, i, run) for _, _, i, run in plan]
+    results = sweep("methods-60", jobs.method_job, kwargs, names, seed, workers, scheduler, seeds, folder)
+    run_of = {n: p[3] for n, p in zip(names, plan, strict=True)}
     rows = []
     for r in results:
+        run = run_of[r.name]
         v, k = r.value, r.kwargs
         counts = [v[c] or "" for c in ("trials_to_success", "trials_to_threshold", "trials_to_convergence")]
         rows.append(
@@ -91,6 +102,7 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
                 v["first_fitness"],
                 v["final_fitness"],
                 r.seed,
+                run + 1,
             ]
         )
     stats, s, figure = [], {}, new_figure(2, 2)
@@ -121,7 +133,10 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
     ]
     figures = [save_figure(figure, folder / "methods_60.png")]
     comparisons = _comparisons(s, quick)
-    summary = (
+    partial = (
+        "" if len(results) == len(plan) else f"**Partial: {len(results)} of the {len(plan)} runs finished.** "
+    )
+    summary = partial + (
         f"{len(indices)} starts on a 3 x 4 x 5 grid of hand positions in the workspace around the start "
         f"line; the DS model fitted once on {N_DEMOS} teacher demonstrations. Each run goes to its method's "
         "convergence: Taguchi on L54 (55 rollouts an iteration, alpha_red 0.8) until |f_ref(q) - "

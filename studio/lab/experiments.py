@@ -10,6 +10,7 @@ one line::
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -27,6 +28,7 @@ from studio.lab import (
     exp_stirring,
 )
 from studio.lab.report import Section, write_report, write_section
+from studio.lab.run_cache import reused_cpu_s
 from studio.lab.settings import differences
 from studio.lab.sweep import default_workers
 
@@ -103,10 +105,18 @@ def run_experiments(
             f"experiment must be one of {['all', *EXPERIMENTS]}, got {unknown}", field="experiment"
         )
     workers = default_workers() if workers is None else workers
-    return [
-        replace(EXPERIMENTS[n].run(Path(out), quick, workers, scheduler, seed), title=EXPERIMENTS[n].title)
-        for n in chosen
-    ]
+    sections = []
+    for n in chosen:
+        cpu = _cpu_s()
+        section = EXPERIMENTS[n].run(Path(out), quick, workers, scheduler, seed)
+        sections.append(replace(section, title=EXPERIMENTS[n].title, cpu_s=_cpu_s() - cpu))
+    return sections
+
+
+def _cpu_s() -> float:
+    """CPU seconds of this process, its finished children (the pools' workers) and the cached runs reused."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system + reused_cpu_s()
 
 
 def main_experiment(args: argparse.Namespace) -> int:
@@ -120,7 +130,7 @@ def main_experiment(args: argparse.Namespace) -> int:
     )
     for s in sections:
         judged = [c.agrees for c in s.comparisons if c.agrees is not None]
-        print(f"{s.name}: {sum(judged)}/{len(judged)} agree with the thesis, {s.wall_s:.1f} s")
+        print(f"{s.name}: {sum(judged)}/{len(judged)} agree, {s.wall_s:.1f} s wall, {s.cpu_s:.1f} s CPU")
     if args.name == "all":
         path = write_report(out, sections, settings=differences())
     else:

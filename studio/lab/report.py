@@ -52,6 +52,7 @@ class Section:
     verdict : one sentence on agreement or difference (and why)
     tables, figures : files written (CSV, PNG)
     wall_s : wall time of the experiment [s]
+    cpu_s : CPU time of the experiment [s], its pool's workers and the cached runs it reused included
     seed : the experiment's seed; each job's own seed is in its CSV rows
     quick : whether the reduced version ran
     """
@@ -66,6 +67,7 @@ class Section:
     wall_s: float = 0.0
     seed: int = 0
     quick: bool = False
+    cpu_s: float = 0.0
 
     @property
     def agrees(self) -> bool:
@@ -84,7 +86,8 @@ class Section:
             links = ", ".join(f"[{t.name}]({_relative(t, relative_to)})" for t in self.tables)
             lines += [f"Tables: {links}.", ""]
         version = "quick" if self.quick else "full"
-        lines += [f"*{version} run, seed {self.seed}, wall time {self.wall_s:.1f} s.*", ""]
+        times = f"wall time {self.wall_s:.1f} s, CPU time {self.cpu_s:.1f} s"
+        lines += [f"*{version} run, seed {self.seed}, {times}.*", ""]
         return "\n".join(lines)
 
 
@@ -200,9 +203,11 @@ def write_report(
             settings_table(settings),
             "",
         ]
-    lines += ["| Experiment | Agrees with the thesis | Wall time [s] |", "|---|---|---|"]
+    lines += ["| Experiment | Agrees with the thesis | Wall time [s] | CPU time [s] |", "|---|---|---|---|"]
     for s in sections:
-        lines.append(f"| {s.title} | {'yes' if s.agrees else 'partly'} | {s.wall_s:.1f} |")
+        lines.append(f"| {s.title} | {'yes' if s.agrees else 'partly'} | {s.wall_s:.1f} | {s.cpu_s:.1f} |")
+    wall, cpu = sum(s.wall_s for s in sections), sum(s.cpu_s for s in sections)
+    lines.append(f"| all | | {wall:.1f} | {cpu:.1f} |")
     lines.append("")
     lines += [s.markdown(out_dir) for s in sections]
     path = out_dir / "report.md"

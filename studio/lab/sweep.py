@@ -4,12 +4,16 @@ A :class:`Job` is a picklable callable, its keyword arguments and its own seed; 
 ``fn(**kwargs, seed=seed)``. The seed travels with the job and comes back in its :class:`JobResult`, so the
 same seeds give the same results whichever runner computes them, and a run can be repeated job by job.
 
+With a :class:`~studio.lab.run_cache.RunCache` every finished job is kept on disk and a rerun reuses it, so an
+interrupted sweep continues. The pool uses the ``spawn`` start method, so it is safe with threads and numba.
+
 Progress goes through one callback, ``on_progress(done, total, info)`` (../DESIGN.md); :class:`ProgressBar` is
 the plain-text bar the command line puts on stderr.
 """
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import sys
 import time
@@ -21,6 +25,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from studio.exceptions import InvalidInput
+from studio.lab.run_cache import RunCache, as_json, job_key
 
 ProgressCallback = Callable[[int, int, str], None]
 
@@ -45,13 +50,16 @@ class Job:
 
 @dataclass(frozen=True)
 class JobResult:
-    """What a job returned, with the seed and arguments that reproduce it and its wall time [s]."""
+    """What a job returned, with the seed and arguments that reproduce it, its wall and CPU time [s] and
+    whether it came from the cache (computed by an earlier invocation)."""
 
     name: str
     seed: int
     kwargs: Mapping[str, Any]
     value: Any
     wall_s: float
+    cpu_s: float = 0.0
+    cached: bool = False
 
 
 def spawn_seeds(seed: int, count: int) -> list[int]:
@@ -61,9 +69,17 @@ def spawn_seeds(seed: int, count: int) -> list[int]:
     return [int(child.generate_state(1)[0]) for child in np.random.SeedSequence(seed).spawn(count)]
 
 
+def keyed_seed(seed: int, *key: int) -> int:
+    """A 32-bit seed from ``seed`` and a job's own indices (start, run, ...): it does not depend on the
+    order of the sweep, its size or the number of workers."""
+    if any(k < 0 for k in key):
+        raise InvalidInput(f"key: {key}, expected indices >= 0", field="key")
+    return int(np.random.SeedSequence([int(seed), *map(int, key)]).generate_state(1)[0])
+
+
 def default_workers() -> int:
-    """min(2, number of CPUs): the lab's default pool size."""
-    return min(2, os.cpu_count() or 1)
+    """The number of CPUs: the lab's default pool size."""
+    return os.cpu_count() or 1
 
 
 class ProgressBar:
@@ -83,14 +99,19 @@ class ProgressBar:
         self.stream = stream
         self.width = width
         self._start = time.perf_counter()
+        self._first: int | None = None
 
     def __call__(self, done: int, total: int, info: str) -> None:
         stream = self.stream if self.stream is not None else sys.stderr
         filled = self.width * done // max(total, 1)
         bar = "#" * filled + "." * (self.width - filled)
         elapsed = time.perf_counter() - self._start
+        if self._first is None:
+            self._first = done - 1  # jobs already done (from a cache) when the first report came
+        rate = (done - self._first) / max(elapsed, 1e-9)
+        eta = f" eta {(total - done) / rate:6.0f} s" if 0 < done < total and rate > 0 else ""
         end = "\n" if done >= total else ""
-        stream.write(f"\r{self.label} [{bar}] {done}/{total} {elapsed:6.1f} s {info[:40]:<40}{end}")
+        stream.write(f"\r{self.label} [{bar}] {done}/{total} {elapsed:6.1f} s{eta} {info[:48]:<48}{end}")
         stream.flush()
 
 
@@ -101,10 +122,10 @@ def _one_thread() -> None:
     threadpool_limits(1)
 
 
-def _call(job: Job) -> tuple[Any, float]:
-    start = time.perf_counter()
+def _call(job: Job) -> tuple[Any, float, float]:
+    start, cpu = time.perf_counter(), time.process_time()
     value = job.fn(**dict(job.kwargs), seed=job.seed)
-    return value, time.perf_counter() - start
+    return value, time.perf_counter() - start, time.process_time() - cpu
 
 
 def run_jobs(
@@ -113,6 +134,8 @@ def run_jobs(
     workers: int | None = None,
     scheduler: str | None = None,
     on_progress: ProgressCallback | None = None,
+    cache: RunCache | None = None,
+    run_missing: bool = True,
 ) -> list[JobResult]:
     """Run every job and return their results in submission order.
 
@@ -120,13 +143,19 @@ def run_jobs(
     ----------
     jobs : sequence of Job
     workers : int, optional
-        Size of the local process pool, default :func:`default_workers`; 1 runs the jobs serially in this
-        process (no pickling). Ignored with ``scheduler``.
+        Size of the local process pool (spawned processes), default :func:`default_workers`; 1 runs the jobs
+        serially in this process (no pickling). Ignored with ``scheduler``.
     scheduler : str, optional
         Address of a Dask distributed scheduler (``"tcp://host:8786"``, or a LocalCluster's
         ``scheduler_address``); the jobs then run on that cluster through ``distributed.Client(address)``.
     on_progress : callable, optional
-        ``on_progress(done, total, info)`` after each finished job (info: the job's name).
+        ``on_progress(done, total, info)`` after each finished job (info: the job's name and the CPU time of
+        the finished jobs so far).
+    cache : RunCache, optional
+        Jobs found there are not run again; each finished job is added to it before the next is reported.
+        Values then come back as JSON data (tuples as lists), cached or not.
+    run_missing : bool
+        False runs nothing and returns the cached jobs' results only (a report of a partial sweep).
     """
     jobs = list(jobs)
     workers = default_workers() if workers is None else int(workers)
@@ -134,41 +163,55 @@ def run_jobs(
         raise InvalidInput(f"workers must be >= 1, got {workers}", field="workers")
     total = len(jobs)
     report = on_progress or (lambda done, total, info: None)
-    outputs: list[tuple[Any, float] | None] = [None] * total
+    outputs: list[tuple[Any, float, float, bool] | None] = [None] * total
+    keys = [job_key(j.fn, dict(j.kwargs), j.seed) for j in jobs] if cache is not None else []
+    for i, key in enumerate(keys):
+        record = cache.get(key) if cache is not None else None
+        if record is not None:
+            outputs[i] = (record["value"], record["wall_s"], record["cpu_s"], True)
+    todo = [i for i in range(total) if outputs[i] is None and run_missing]
+    state = {"done": sum(o is not None for o in outputs), "cpu": sum(o[2] for o in outputs if o is not None)}
+    if state["done"]:
+        report(state["done"], total, f"{state['done']} from the cache")
+
+    def finish(i: int, out: tuple[Any, float, float]) -> None:
+        value, wall, cpu = out
+        if cache is not None:
+            value = as_json(value)
+            cache.add(keys[i], jobs[i].name, jobs[i].seed, value, wall, cpu)
+        outputs[i] = (value, wall, cpu, False)
+        state["done"] += 1
+        state["cpu"] += cpu
+        report(state["done"], total, f"{jobs[i].name}, cpu {state['cpu']:.0f} s")
+
     if scheduler is not None:
-        _run_dask(jobs, scheduler, outputs, report)
-    elif workers == 1 or total <= 1:
-        for i, job in enumerate(jobs):
-            outputs[i] = _call(job)
-            report(i + 1, total, job.name)
+        _run_dask([jobs[i] for i in todo], scheduler, lambda k, out: finish(todo[k], out))
+    elif workers == 1 or len(todo) <= 1:
+        for i in todo:
+            finish(i, _call(jobs[i]))
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, total), initializer=_one_thread) as pool:
-            pending = {pool.submit(_call, job): i for i, job in enumerate(jobs)}
-            done_count = 0
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(min(workers, len(todo)), context, initializer=_one_thread) as pool:
+            pending = {pool.submit(_call, jobs[i]): i for i in todo}
             while pending:
                 finished, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for future in finished:
-                    i = pending.pop(future)
-                    outputs[i] = future.result()
-                    done_count += 1
-                    report(done_count, total, jobs[i].name)
+                    finish(pending.pop(future), future.result())
     return [
-        JobResult(job.name, job.seed, dict(job.kwargs), out[0], out[1])
+        JobResult(job.name, job.seed, dict(job.kwargs), *out)
         for job, out in zip(jobs, outputs, strict=True)
         if out is not None
     ]
 
 
 def _run_dask(
-    jobs: list[Job], scheduler: str, outputs: list[tuple[Any, float] | None], report: ProgressCallback
+    jobs: list[Job], scheduler: str, finish: Callable[[int, tuple[Any, float, float]], None]
 ) -> None:
-    """Submit every job to the Dask cluster at ``scheduler`` and collect the results as they finish."""
+    """Submit every job to the Dask cluster at ``scheduler``; ``finish(k, output)`` as each one finishes."""
     from distributed import Client, as_completed
 
     with Client(scheduler) as client:
         futures = [client.submit(_call, job, pure=False) for job in jobs]
-        index = {future.key: i for i, future in enumerate(futures)}
-        for done_count, future in enumerate(as_completed(futures), start=1):
-            i = index[future.key]
-            outputs[i] = future.result()
-            report(done_count, len(jobs), jobs[i].name)
+        index = {future.key: k for k, future in enumerate(futures)}
+        for future in as_completed(futures):
+            finish(index[future.key], future.result())
