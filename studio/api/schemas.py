@@ -128,9 +128,18 @@ class JobPublic(Public):
     finished: float | None
 
 
+class BicCurvePublic(Public):
+    k: list[int] = Field(description="each K tried, ascending (the K given alone, where one was given)")
+    bic: list[float] = Field(description="BIC of each K, with the effective sample count n / tau (3.21)")
+    chosen: int = Field(description="the K chosen: the lowest BIC, or the K given")
+
+
 class ModelPublic(Public):
     components: dict[str, int] = Field(description="K of each frame's GMM")
     bic: dict[str, dict[str, float]] = Field(description="BIC of each K tried, per frame")
+    bic_curve: dict[str, BicCurvePublic] = Field(
+        default_factory=dict, description="per frame, the BIC curve over K and the K chosen (the Learn tab)"
+    )
     frame_weights: dict[str, float] = Field(description="mean w_i (3.27) per frame, in [0, 1]")
     alphas: dict[str, float]
     frames: list[str]

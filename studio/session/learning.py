@@ -43,6 +43,16 @@ def reweighted(model: TaskModel, alphas: Sequence[float]) -> TaskModel:
     return replace(model, alphas={f: a for f, a in weights.items() if f in model.frames})
 
 
+def bic_curve(model: TaskModel) -> dict[str, dict[str, Any]]:
+    """Per frame: each K tried, its BIC with the effective sample count (3.21, :mod:`studio.learn.selection`)
+    and the K chosen, the lowest; where K was given, that K alone with its plain BIC."""
+    curves = {}
+    for frame, gmm in model.gmms.items():
+        ks = sorted(gmm.bic_)
+        curves[frame] = {"k": ks, "bic": [float(gmm.bic_[k]) for k in ks], "chosen": int(gmm.n_components_)}
+    return curves
+
+
 class LearningCommands(SessionState):
     """The session's learning commands."""
 
@@ -77,6 +87,7 @@ class LearningCommands(SessionState):
             ds_model = fit_ds_model(demos, seed=seed) if all("box" in d.objects for d in demos) else None
             info = {
                 **model_summary(model, keys, seed),
+                "bic_curve": bic_curve(model),
                 "requested_components": components,
                 "teaching": mode,
             }

@@ -16,6 +16,7 @@ from studio.exceptions import InvalidInput
 from studio.session.session import IMITATOR_METHODS
 from studio.session.teaching_summary import ALPHA_METHODS
 from studio.sim.scene import SceneObject
+from studio.ui.bic_chart import show_bic
 from studio.ui.panels import (
     COMPONENT_OPTIONS,
     DEG,
@@ -205,6 +206,7 @@ class Actions:
                 f"How much each view matters, from how alike the demonstrations are there (sums to 100%): "
                 f"{weights}."
             )
+            show_bic(self.c["bic"], info)
 
     def imitator(self) -> str | None:
         """The imitator robot chosen in the dropdown, None for the demonstrator (the session's robot)."""

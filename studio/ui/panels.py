@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import viser
 
+from studio.ui.bic_chart import add_bic_chart
 from studio.ui.overlays import legend_html
 
 ROBOT_LABELS = {"HOAP-3": "hoap3", "HOAP-2": "hoap2", "Robota II": "robota2"}
@@ -181,6 +182,7 @@ def _learn_tab(gui: viser.GuiApi, c: dict[str, Any]) -> None:
     )
     c["train"] = gui.add_button("Teach", icon=viser.Icon.BULB, hint="Fit GMMs and GMR (3.18-3.24)")
     c["learned"] = gui.add_markdown("")
+    c["bic"] = add_bic_chart(gui)
     c["method"] = gui.add_dropdown("Method", tuple(METHOD_LABELS), hint=METHOD_HINT)
     c["try"] = gui.add_button(
         "Try it", icon=viser.Icon.PLAYER_PLAY,
