@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from studio.exceptions import InvalidInput
-from studio.lab.sweep import Job, ProgressBar, run_jobs, spawn_seeds
+from studio.lab.run_cache import RunCache
+from studio.lab.sweep import Job, ProgressBar, keyed_seed, run_jobs, spawn_seeds
 
 
 def _draw(scale: float, seed: int) -> list[float]:
@@ -62,3 +63,28 @@ def test_progress_bar_draws_done_over_total():
 def test_workers_must_be_positive():
     with pytest.raises(InvalidInput, match="workers"):
         run_jobs(_jobs(), workers=0)
+
+
+def test_a_cached_sweep_continues_where_it_stopped_and_gives_the_same_results(tmp_path):
+    path = tmp_path / "runs.jsonl"
+    jobs = _jobs()
+    first = run_jobs(jobs[:3], workers=2, cache=RunCache(path))  # cut short after 3 of 5, in a pool
+    assert not any(r.cached for r in first) and len(RunCache(path)) == 3
+    with path.open("a") as f:
+        f.write('{"key": "torn')  # a write cut by a kill
+    calls = []
+    both = run_jobs(jobs, workers=1, cache=RunCache(path), on_progress=lambda d, t, i: calls.append(d))
+    assert [r.cached for r in both] == [True, True, True, False, False]
+    assert [r.value for r in both] == [_draw(float(i + 1), job.seed) for i, job in enumerate(jobs)]
+    assert calls == [3, 4, 5]  # the cached ones are reported at once
+    assert len(RunCache(path)) == 5 and all(r.cpu_s >= 0 for r in both)
+    again = run_jobs(jobs, workers=2, cache=RunCache(path), run_missing=False)
+    assert [r.value for r in again] == [r.value for r in both] and all(r.cached for r in again)
+    assert run_jobs(jobs[3:], cache=RunCache(tmp_path / "none.jsonl"), run_missing=False) == []
+
+
+def test_keyed_seeds_depend_on_the_key_only():
+    assert keyed_seed(1, 5, 3) == keyed_seed(1, 5, 3) != keyed_seed(1, 3, 5)
+    assert len({keyed_seed(1, s, r) for s in range(60) for r in range(10)}) == 600
+    with pytest.raises(InvalidInput):
+        keyed_seed(1, -1)
