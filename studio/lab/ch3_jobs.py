@@ -10,12 +10,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from studio.lab.ch3_demos import anatomical, carry_demos, task_layout
+from studio.lab.ch3_demos import anatomical
 from studio.lab.settings import setting as named_setting
 from studio.learn.reproduce import Reproduction, reproduce
-from studio.learn.task_model import fit_task_model
+from studio.learn.task_model import TaskModel, fit_task_model
 from studio.sim.robot import load_robot
-from studio.tasks import dots, stirring
+from studio.tasks import bucket, chess, dots, stirring, sugar
 
 ROBOTS_CH3 = ("hoap2", "hoap3")
 """The chapter-3 experiments run on HOAP-2, the thesis's robot there, and on HOAP-3."""
@@ -90,6 +90,23 @@ def stirring_job(robot: str, location: str, n_demos: int, seed: int, setting: st
     }
 
 
+CARRIED = {"chess": "piece", "sugar": "sugar", "bucket": "bucket"}
+"""The object each carry task's teacher records and its cost map moves."""
+
+
+def carry_models(robot: str, task: str, n_demos: int, seed: int) -> tuple[dict[str, TaskModel], np.ndarray]:
+    """The task's models fitted on its teacher's demonstrations (:mod:`studio.tasks`), one frame per the
+    carried object (the chess piece's V and the bucket's handles move with it), and where the object was
+    demonstrated on average (3,): chess, the right arm's; sugar and bucket, each arm's own."""
+    teacher = {"chess": chess.demonstrate, "sugar": sugar.demonstrate, "bucket": bucket.demonstrate}[task]
+    frames = ("joints", "hand", f"object:{CARRIED[task]}")
+    sides = ("right",) if task == "chess" else ("right", "left")
+    demos = {side: teacher(robot, side, n_demos, seed) for side in sides}
+    models = {side: fit_task_model(d, frames, n_components=5, seed=seed) for side, d in demos.items()}
+    shown = np.mean([d.objects[CARRIED[task]][0] for d in demos["right"]], axis=0)
+    return models, shown
+
+
 def cost_map_job(
     robot: str, task: str, xs: Sequence[float], ys: Sequence[float], n_demos: int, seed: int
 ) -> dict:
@@ -99,15 +116,11 @@ def cost_map_job(
     arm from its own demonstrations, the lower H chosen; bucket: both arms at once, H their mean.
     """
     r = load_robot(robot)
-    models = {
-        side: fit_task_model(carry_demos(robot, task, side, n_demos, seed), n_components=5, seed=seed)
-        for side in (("right",) if task == "chess" else ("right", "left"))
-    }
-    z = task_layout(robot, task)["object"][2]
+    models, shown = carry_models(robot, task, n_demos, seed)
     rows = []
     for x in xs:
         for y in ys:
-            objects = {task: np.array([x, y, z])}
+            objects = {CARRIED[task]: np.array([x, y, shown[2]])}
             if task == "chess":
                 per_arm = reproduce(
                     models["right"], r.arms, objects=objects, method="constraint-ik"
@@ -129,7 +142,7 @@ def cost_map_job(
                     "arm": best,
                 }
             )
-    return {"robot": robot, "task": task, "rows": rows}
+    return {"robot": robot, "task": task, "rows": rows, "demonstrated": shown.tolist()}
 
 
 def y_switch(ys: Sequence[float], h_right: Sequence[float], h_left: Sequence[float]) -> float | None:

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 
-from studio.lab.ch3_demos import task_layout
 from studio.lab.ch3_jobs import (
     CARRY_TASKS,
     ROBOTS_CH3,
@@ -213,7 +212,8 @@ def run_cost_maps(out: Path, quick: bool, workers: int, scheduler: str | None, s
         )
         chess = [r for r in rows if r[0] == robot and r[1] == "chess"]
         best = min(chess, key=lambda r: r[6])
-        layout = task_layout(robot, "chess")["object"]
+        layout = next(r.value for r in results if r.value["robot"] == robot and r.value["task"] == "chess")
+        layout = layout["demonstrated"]
         comparisons.append(
             Comparison(
                 f"{robot}: chess, lowest H",
@@ -234,13 +234,15 @@ def run_cost_maps(out: Path, quick: bool, workers: int, scheduler: str | None, s
             )
         )
     summary = (
-        f"Pick-and-carry tasks demonstrated {n_demos} times each by the private demonstrator "
-        "(`studio/lab/ch3_demos.py`; no torso DOF): chess (a piece in front of the right arm moved one "
-        "square forward-left; one model, reproduced by either arm, mirrored for the left), sugar (taught "
-        "separately with the right hand on the right half of a box in the middle and with the left hand on "
-        "its left half, brought to the mouth; one model per arm, the lower H chosen), bucket (both hands at "
-        f"the handles, H the mean of the two arms). Object positions on a {nx} x {ny} grid; constraint-based "
-        "IK (3.47); the white line is where the left arm's H becomes the lower."
+        f"Pick-and-carry tasks demonstrated {n_demos} times each by the task teachers "
+        "(`studio/tasks/chess.py`, `sugar.py`, `bucket.py`; no torso DOF): chess (the right hand grasps the "
+        "piece on its side from above, clear of the forbidden volume; one model, reproduced by either arm, "
+        "mirrored for the left), sugar (taught separately with the right hand on the right half of a box in "
+        "the middle and with the left hand on its left half, brought to the mouth; one model per arm, the "
+        "lower H chosen), bucket (both hands at the handles, H the mean of the two arms). Each model has "
+        "the frames joints, hand and the carried object (the piece's volume and the bucket's handles move "
+        f"with it). Object positions on a {nx} x {ny} grid; constraint-based IK (3.47); the white line is "
+        "where the left arm's H becomes the lower."
     )
     verdict = verdict_of(
         comparisons,

@@ -68,14 +68,13 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
     indices = [0, 20, 40] if quick else list(range(60))
     runs, budgets = (QUICK_RUNS, QUICK_BUDGETS) if quick else (METHOD_RUNS, BUDGETS)
     model = fitted_model("box", seed)
-    plan = [
-        (name, m, i, run)
-        for run in range(max(runs.values()))
-        for i in indices
-        for name in SETTINGS
-        for m, n in runs.items()
-        if run < n
-    ]  # run-major: a sweep cut short holds whole runs over every start
+    plan = sorted(
+        [(name, m, i, run) for run in range(max(runs.values())) for i in indices for name in SETTINGS
+         for m, n in runs.items() if run < n],
+        key=lambda p: (p[1] == "cmaes" and p[3] > 0, p[3]),
+    )  # fmt: skip
+    # Run-major, so that a sweep cut short holds whole runs over every start; CMA-ES (no thesis figure)
+    # repeats after the thesis's methods.
     kwargs = [
         {"model": model, "start": starts[i], "method": m, "budget": budgets[m], "setting": name}
         for name, m, i, _ in plan

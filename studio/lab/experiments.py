@@ -28,9 +28,8 @@ from studio.lab import (
     exp_stirring,
 )
 from studio.lab.report import Section, write_report, write_section
-from studio.lab.run_cache import reused_cpu_s
 from studio.lab.settings import differences
-from studio.lab.sweep import default_workers
+from studio.lab.sweep import default_workers, outside_cpu_s
 
 Runner = Callable[[Path, bool, int, "str | None", int], Section]
 
@@ -114,9 +113,9 @@ def run_experiments(
 
 
 def _cpu_s() -> float:
-    """CPU seconds of this process, its finished children (the pools' workers) and the cached runs reused."""
+    """CPU seconds of this process, its finished children and its jobs run elsewhere or taken from a cache."""
     t = os.times()
-    return t.user + t.system + t.children_user + t.children_system + reused_cpu_s()
+    return t.user + t.system + t.children_user + t.children_system + outside_cpu_s()
 
 
 def main_experiment(args: argparse.Namespace) -> int:

@@ -185,15 +185,19 @@ def write_report(
     sections: Sequence[Section],
     title: str = "RbD Studio: the lab report",
     settings: Sequence[Sequence[str]] = (),
+    note: str = "",
 ) -> Path:
-    """Assemble the sections into ``out_dir / "report.md"`` with a summary table of wall times and, first,
-    the table of ``settings`` where ours differ from the thesis's (:func:`settings_table`).
+    """Assemble the sections into ``out_dir / "report.md"`` with a summary table of wall and CPU times and,
+    first, a ``note`` on how the run went and the table of ``settings`` where ours differ from the thesis's
+    (:func:`settings_table`).
 
     Returns the path of report.md.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     lines = [f"# {title}", ""]
+    if note:
+        lines += [note, ""]
     if settings:
         lines += [
             "Where our settings differ from the thesis's, an experiment runs both: *thesis settings here* "

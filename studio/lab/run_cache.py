@@ -18,7 +18,6 @@ import numpy as np
 
 CACHE_NAME = "runs.jsonl"
 """The cache's file name inside an experiment's output folder."""
-_reused = [0.0]
 
 
 def _plain(value: Any) -> Any:
@@ -43,11 +42,6 @@ def job_key(fn: Any, kwargs: dict, seed: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def reused_cpu_s() -> float:
-    """CPU seconds [s] of the cached jobs this process reused so far (they ran in an earlier invocation)."""
-    return _reused[0]
-
-
 class RunCache:
     """The cache of finished jobs at ``path`` (created on the first :meth:`add`)."""
 
@@ -67,11 +61,8 @@ class RunCache:
         return len(self._done)
 
     def get(self, key: str) -> dict | None:
-        """The record of the job with ``key`` (value, wall_s, cpu_s), or None; counts its CPU as reused."""
-        record = self._done.get(key)
-        if record is not None:
-            _reused[0] += record["cpu_s"]
-        return record
+        """The record of the job with ``key`` (value, wall_s, cpu_s), or None."""
+        return self._done.get(key)
 
     def add(self, key: str, name: str, seed: int, value: Any, wall_s: float, cpu_s: float) -> None:
         """Append one finished job, on disk before this returns."""

@@ -5,7 +5,9 @@ A :class:`Job` is a picklable callable, its keyword arguments and its own seed; 
 same seeds give the same results whichever runner computes them, and a run can be repeated job by job.
 
 With a :class:`~studio.lab.run_cache.RunCache` every finished job is kept on disk and a rerun reuses it, so an
-interrupted sweep continues. The pool uses the ``spawn`` start method, so it is safe with threads and numba.
+interrupted sweep continues. The pool's workers are forked from a fresh single-threaded server process (the
+``forkserver`` start method, its jobs picklable as with ``spawn``), so it is safe with threads and numba and
+a pool starts in well under a second once the server has imported the job's module.
 
 Progress goes through one callback, ``on_progress(done, total, info)`` (../DESIGN.md); :class:`ProgressBar` is
 the plain-text bar the command line puts on stderr.
@@ -28,6 +30,7 @@ from studio.exceptions import InvalidInput
 from studio.lab.run_cache import RunCache, as_json, job_key
 
 ProgressCallback = Callable[[int, int, str], None]
+_OUTSIDE = [0.0]
 
 
 @dataclass(frozen=True)
@@ -115,6 +118,12 @@ class ProgressBar:
         stream.flush()
 
 
+def outside_cpu_s() -> float:
+    """CPU seconds [s] of the jobs this process had run elsewhere so far (pool workers, Dask, or an earlier
+    invocation whose cached results it reused): not in its own or its children's CPU times."""
+    return _OUTSIDE[0]
+
+
 def _one_thread() -> None:
     """Pool initializer: one BLAS/OpenMP thread per worker, so ``workers`` processes use ``workers`` cores."""
     from threadpoolctl import threadpool_limits
@@ -169,13 +178,17 @@ def run_jobs(
         record = cache.get(key) if cache is not None else None
         if record is not None:
             outputs[i] = (record["value"], record["wall_s"], record["cpu_s"], True)
+            _OUTSIDE[0] += record["cpu_s"]
     todo = [i for i in range(total) if outputs[i] is None and run_missing]
     state = {"done": sum(o is not None for o in outputs), "cpu": sum(o[2] for o in outputs if o is not None)}
     if state["done"]:
         report(state["done"], total, f"{state['done']} from the cache")
 
+    serial = scheduler is None and (workers == 1 or len(todo) <= 1)
+
     def finish(i: int, out: tuple[Any, float, float]) -> None:
         value, wall, cpu = out
+        _OUTSIDE[0] += 0.0 if serial else cpu
         if cache is not None:
             value = as_json(value)
             cache.add(keys[i], jobs[i].name, jobs[i].seed, value, wall, cpu)
@@ -186,11 +199,12 @@ def run_jobs(
 
     if scheduler is not None:
         _run_dask([jobs[i] for i in todo], scheduler, lambda k, out: finish(todo[k], out))
-    elif workers == 1 or len(todo) <= 1:
+    elif serial:
         for i in todo:
             finish(i, _call(jobs[i]))
     else:
-        context = multiprocessing.get_context("spawn")
+        context = multiprocessing.get_context("forkserver")
+        context.set_forkserver_preload(sorted({jobs[i].fn.__module__ for i in todo}))
         with ProcessPoolExecutor(min(workers, len(todo)), context, initializer=_one_thread) as pool:
             pending = {pool.submit(_call, jobs[i]): i for i in todo}
             while pending:
