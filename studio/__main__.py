@@ -4,4 +4,5 @@ import sys
 
 from studio.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":  # the lab's pool workers import the main module again (as __mp_main__)
+    sys.exit(main())

@@ -7,7 +7,9 @@ same seeds give the same results whichever runner computes them, and a run can b
 With a :class:`~studio.lab.run_cache.RunCache` every finished job is kept on disk and a rerun reuses it, so an
 interrupted sweep continues. The pool's workers are forked from a fresh single-threaded server process (the
 ``forkserver`` start method, its jobs picklable as with ``spawn``), so it is safe with threads and numba and
-a pool starts in well under a second once the server has imported the job's module.
+a pool starts in well under a second once the server has imported the job's module. As with ``spawn``, each
+worker imports the main module again: a script that runs a sweep keeps its work under
+``if __name__ == "__main__":``.
 
 Progress goes through one callback, ``on_progress(done, total, info)`` (../DESIGN.md); :class:`ProgressBar` is
 the plain-text bar the command line puts on stderr.
