@@ -1,7 +1,8 @@
 """The chapter-3 experiments' sweep jobs (3.4.1, 3.4.3, 3.4.5), on HOAP-2 (the thesis's robot) and HOAP-3.
 
-Each job makes its own demonstrations with the task's teacher (:mod:`studio.tasks`) and fits its own task
-model from its seed, so it gives the same result in a process pool, on a Dask cluster or serially.
+Each job makes its own demonstrations, with the task's teacher (:mod:`studio.tasks`; reaching: the private
+demonstrator of :mod:`studio.lab.ch3_demos`), and fits its own task model from its seed, so it gives the
+same result in a process pool, on a Dask cluster or serially.
 """
 
 from __future__ import annotations
@@ -10,12 +11,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from studio.lab.ch3_demos import anatomical
+from studio.lab.ch3_demos import anatomical, reaching_demos
 from studio.lab.settings import setting as named_setting
 from studio.learn.reproduce import Reproduction, reproduce
 from studio.learn.task_model import TaskModel, fit_task_model
 from studio.sim.robot import load_robot
-from studio.tasks import bucket, chess, dots, stirring, sugar
+from studio.tasks import bucket, chess, stirring, sugar
 
 ROBOTS_CH3 = ("hoap2", "hoap3")
 """The chapter-3 experiments run on HOAP-2, the thesis's robot there, and on HOAP-3."""
@@ -42,13 +43,10 @@ def smallest_sufficient_gamma(curve: Sequence[tuple[float, float]], tolerance: f
 
 def reaching_job(robot: str, dot: bool, n_demos: int, seed: int, setting: str = "ours") -> dict:
     """H(gamma) of the right arm (the contralateral gesture as shown) and of the left arm (ipsilateral), by
-    the ``setting``'s gamma IK: the dots task's teacher reaches across for the dot (recorded with the dot
-    or, without, as the same reaches and no object, :func:`studio.tasks.dots.demonstrate`); the dot is
-    then at the thesis's place across the table (:func:`studio.tasks.dots.default_scene`)."""
+    the ``setting``'s gamma IK, on the private demonstrator's reaches (:mod:`studio.lab.ch3_demos`)."""
     ik = named_setting(setting).gamma_ik
     r = load_robot(robot)
-    demos = dots.demonstrate(robot, "right", n_demos, seed, reach="contralateral", dots=dot)
-    target = dots.default_scene(robot, "right", reach="contralateral")["dot"].position
+    demos, target = reaching_demos(robot, dot, n_demos, seed)
     objects = {"dot": target} if dot else {}
     out: dict = {"robot": robot, "dot": dot, "setting": setting, "target": target.tolist(), "arms": {}}
     for side, arm_demos in (("right", demos), ("left", anatomical(demos))):

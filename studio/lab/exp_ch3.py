@@ -86,17 +86,16 @@ def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None
             why = "" if h_ok == o_ok else "gamma_ik"
             comparisons.append(Comparison(f"{robot}: {quantity}", text, o_text, h_ok, h_text, why))
     summary = (
-        f"A right-hand reach across the body to the left side ({n_demos} demonstrations per condition, "
-        "made by the dots task's teacher on the robot itself, `studio/tasks/dots.py`: the dot lies 1 cm "
-        "inside where the right hand still reaches across), recorded with the dot, and without it as the "
-        "same reaches with no object. The dot is then at the thesis's place, (0.13, 0.10) m, beyond the "
-        "right hand's reach across. alpha = (1/7, 2/7, 4/7) as in the thesis (without the dot the object "
-        "term is missing and the others are rescaled). The right arm reproduces the demonstrated "
-        "(contralateral) gesture; the left arm keeps the Cartesian goals and maps the joint angles "
-        "anatomically (roll and yaw change sign). gamma-ik (3.33) with the search of (3.34)-(3.40), by "
-        "(3.30) open loop (thesis settings) and by ours (20 % feedback, rest pull 0.1); crosses are the "
-        "points the search evaluated. gamma* is the smallest gamma within 0.03 of the lowest H (the "
-        "search's own minimum is in the CSV)."
+        f"A right-hand reach from the middle of the body to the left side ({n_demos} demonstrations per "
+        "condition, made by the private demonstrator of `studio/lab/ch3_demos.py` with a human shoulder "
+        "roll of 45 deg inward, where the robots stop at 0), with the dot aimed at, and without it as a "
+        "joint-space gesture. alpha = (1/7, 2/7, 4/7) as in the thesis (without the dot the object term is "
+        "missing and the others are rescaled). The right arm reproduces the demonstrated (contralateral) "
+        "gesture; the left arm keeps the Cartesian goals and maps the joint angles anatomically (roll and "
+        "yaw change sign). gamma-ik (3.33) with the search of (3.34)-(3.40), by (3.30) open loop (thesis "
+        "settings) and by ours (20 % feedback, rest pull 0.1); crosses are the points the search "
+        "evaluated. gamma* is the smallest gamma within 0.03 of the lowest H (the search's own minimum is "
+        "in the CSV)."
     )
     verdict = verdict_of(
         comparisons,
