@@ -81,6 +81,18 @@ class BatchExploringProblem(ExploringProblem, Protocol):
 
 
 @runtime_checkable
+class RewindableExploringProblem(BatchExploringProblem, Protocol):
+    """A batch-exploring problem that says where each episode's draws end in the rng, so that eNAC can roll
+    episodes ahead of its regressions and rewind the draws of those an update leaves unused."""
+
+    def explore_ahead(
+        self, params: np.ndarray, count: int, rng: np.random.Generator
+    ) -> list[tuple[Rollout, np.ndarray, dict[str, Any]]]:
+        """``explore_batch``, each episode with ``rng.bit_generator.state`` right after its draws."""
+        ...
+
+
+@runtime_checkable
 class BatchProblem(RelearningProblem, Protocol):
     """A problem that evaluates a population at once (Taguchi's rows, CMA-ES's population)."""
 

@@ -12,12 +12,19 @@ from __future__ import annotations
 import numpy as np
 
 from studio.exceptions import InvalidInput
-from studio.learn.improve.base import BatchExploringProblem, BatchProblem, ExploringProblem
+from studio.learn.improve.base import (
+    BatchExploringProblem,
+    BatchProblem,
+    ExploringProblem,
+    RewindableExploringProblem,
+)
 from studio.learn.improve.recorder import Recorder
 from studio.learn.improve.rprop import Rprop
 
 UPDATES: tuple[str, ...] = ("rprop", "gradient")
 EXPLORATIONS: tuple[str, ...] = ("action", "parameter")
+AHEAD = 16
+"""Episodes rolled in one batch ahead of the regressions that consume them one by one (:class:`Ahead`)."""
 
 
 def enac_regression(phi_outer: np.ndarray, phi_reward: np.ndarray, ridge: float) -> tuple[np.ndarray, float]:
@@ -82,6 +89,36 @@ def _episodes(
     return [recorder.explore(theta, lambda sample=sample: sample) for sample in samples]
 
 
+class Ahead:
+    """Action-exploring episodes (4.12) rolled ahead around one theta in batches of at least ``ahead``, handed
+    out in order; when theta moves, the draws of those not handed out are rewound, so the rng gives the
+    same draws as episodes rolled one at a time (the problem is a :class:`RewindableExploringProblem`)."""
+
+    def __init__(self, recorder: Recorder, ahead: int) -> None:
+        self.recorder, self.ahead = recorder, ahead
+        self.rolled: list[tuple] = []
+        self.resume: dict | None = None
+
+    def take(self, theta: np.ndarray, count: int, limit: int) -> list[np.ndarray]:
+        """Record the next ``count`` episodes around ``theta`` as exploratory trials and return their psi;
+        ``limit``: the most episodes theta can still be given before it must move (>= ``count``)."""
+        if len(self.rolled) < count:
+            more = min(max(count - len(self.rolled), self.ahead), limit - len(self.rolled))
+            self.rolled += self.recorder.problem.explore_ahead(theta, more, self.recorder.rng)
+        taken, self.rolled = self.rolled[:count], self.rolled[count:]
+        psis = []
+        for rollout, psi, state in taken:
+            psis.append(self.recorder.explore(theta, lambda sample=(rollout, psi): sample))
+            self.resume = state
+        return psis
+
+    def rewind(self) -> None:
+        """Forget the episodes not handed out, and the rng draws they made."""
+        if self.rolled:
+            self.recorder.rng.bit_generator.state = self.resume
+            self.rolled = []
+
+
 def run_nac(
     recorder: Recorder,
     *,
@@ -100,6 +137,7 @@ def run_nac(
     slope_tolerance: float = 1e-3,
     per_component: int | None = None,
     batch: int = 1,
+    ahead: int = AHEAD,
 ) -> str:
     """eNAC with Rprop or plain-gradient updates, until a stopping rule ends the run.
 
@@ -131,6 +169,10 @@ def run_nac(
     batch : int, default=1
         Episodes rolled together between regressions; the first batch after an update holds at least the
         episodes the regression needs (P + 1, or P / K + 1), so most of an update's episodes are one batch.
+    ahead : int, default=AHEAD
+        With action exploration on a :class:`RewindableExploringProblem`: episodes rolled in one batch ahead
+        of the regressions that take them one by one (:class:`Ahead`); the same draws and trials as rolled
+        one at a time, to the rounding of the batch's reward sums (:func:`studio.learn.rewards.reward_batch`).
 
     Returns
     -------
@@ -156,6 +198,8 @@ def run_nac(
         raise InvalidInput(f"window must be >= 1, got {window!r}", field="window")
     if batch < 1:
         raise InvalidInput(f"batch must be >= 1 (episodes), got {batch!r}", field="batch")
+    if ahead < 1:
+        raise InvalidInput(f"ahead must be >= 1 (episodes), got {ahead!r}", field="ahead")
     size = len(span)
     blocks = 1 if per_component is None else int(per_component)
     if blocks < 1 or size % blocks:
@@ -172,6 +216,9 @@ def run_nac(
         delta_max=0.1 * span if delta_max is None else delta_max,
     )
     batched = isinstance(problem, BatchExploringProblem if exploration == "action" else BatchProblem)
+    pool = None
+    if exploration == "action" and isinstance(problem, RewindableExploringProblem):
+        pool = Ahead(recorder, ahead)
     tolerance = np.deg2rad(angle_tolerance)
     phi_outer = np.zeros((size + 1, size + 1))
     phi_reward = np.zeros(size + 1)
@@ -186,7 +233,14 @@ def run_nac(
             count = max(1, min(count, max_episodes - since_update))
         count = min(count, recorder.remaining)
         first = len(recorder.history)
-        for k, psi in enumerate(_episodes(recorder, theta, count, exploration, sigma, batched)):
+        if pool is None:
+            psis = _episodes(recorder, theta, count, exploration, sigma, batched)
+        else:
+            limit = recorder.remaining
+            if max_episodes is not None:
+                limit = min(limit, max_episodes - since_update)
+            psis = pool.take(theta, count, limit)
+        for k, psi in enumerate(psis):
             phi = np.append(psi, 1.0)
             phi_outer += np.outer(phi, phi)  # (4.26)
             phi_reward += phi * recorder.history[first + k].reward  # (4.27)
@@ -202,6 +256,8 @@ def run_nac(
         if not steady and (max_episodes is None or since_update < max_episodes):
             continue
         since_update = 0
+        if pool is not None:
+            pool.rewind()
         step = rprop.step(w) if update == "rprop" else learning_rate * w  # (4.30-4.31) or (4.29)
         theta = np.clip(theta + step, lower, upper)
         phi_outer *= forgetting  # (4.32)

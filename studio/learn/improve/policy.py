@@ -11,6 +11,7 @@ import abc
 import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -168,9 +169,18 @@ class ProfileRollouts(abc.ABC):
     ) -> list[tuple[Rollout, np.ndarray]]:
         """``count`` noisy profiles (4.12) integrated together, with their psi; the same draws as ``count``
         calls of :meth:`explore`."""
-        samples = [self.policy.sample(params, rng) for _ in range(count)]
+        return [(rollout, psi) for rollout, psi, _ in self.explore_ahead(params, count, rng)]
+
+    def explore_ahead(
+        self, params: np.ndarray, count: int, rng: np.random.Generator
+    ) -> list[tuple[Rollout, np.ndarray, dict[str, Any]]]:
+        """:meth:`explore_batch`, each episode with the rng's state right after its draws (to rewind)."""
+        samples, states = [], []
+        for _ in range(count):
+            samples.append(self.policy.sample(params, rng))
+            states.append(rng.bit_generator.state)
         rollouts = self.simulate(np.stack([noisy for noisy, _ in samples], axis=1))
-        return list(zip(rollouts, [psi for _, psi in samples], strict=True))
+        return [(r, psi, state) for r, (_, psi), state in zip(rollouts, samples, states, strict=True)]
 
 
 @dataclass(frozen=True)
