@@ -198,3 +198,61 @@ def test_action_exploration_of_4_12_needs_more_trials_than_taguchi_over_10_start
         taguchi.append(b.trials_to_threshold or budget)
     assert np.mean(nac) > np.mean(taguchi)
     assert sum(t < budget for t in taguchi) >= 5  # Taguchi reaches R_t from most starts within the budget
+
+
+class _OneByOne:
+    """The toy problem seen through explore only: eNAC rolls its episodes one at a time."""
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+
+    def initial_parameters(self) -> np.ndarray:
+        return self.inner.initial_parameters()
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.inner.bounds()
+
+    def rollout(self, params, rng):
+        return self.inner.rollout(params, rng)
+
+    def explore(self, params, rng):
+        return self.inner.explore(params, rng)
+
+
+@pytest.mark.parametrize("ahead", [1, 3, 8])
+def test_episodes_rolled_ahead_equal_episodes_rolled_one_by_one(ahead: int) -> None:
+    from studio.learn.improve.policy import toy_reaching_problem
+
+    problem = toy_reaching_problem(n_components=2)
+    settings = dict(stop="convergence", exploration="action", window=2, max_episodes=12)
+    ahead_run = run("nac", problem, 160, seed=3, ahead=ahead, **settings)
+    single_run = run("nac", _OneByOne(problem), 160, seed=3, **settings)
+    assert len(ahead_run.history) == len(single_run.history)
+    assert sum(not t.exploratory for t in ahead_run.history) > 3  # several updates, so rewinds happened
+    for rolled, single in zip(ahead_run.history, single_run.history, strict=True):
+        assert rolled.exploratory == single.exploratory
+        np.testing.assert_array_equal(rolled.params, single.params)  # the same draws and updates, bit for bit
+        assert rolled.reward == pytest.approx(single.reward, abs=1e-9)  # reward_batch sums in another order
+
+
+def test_sample_batch_equals_samples_one_by_one_bit_for_bit() -> None:
+    from studio.learn.improve.policy import toy_reaching_problem
+
+    policy = toy_reaching_problem(n_components=3).policy
+    theta = policy.means0.ravel() + 0.1
+    rng = np.random.default_rng(9)
+    noisy, psis, states = policy.sample_batch(theta, 5, rng)
+    single = np.random.default_rng(9)
+    for k in range(5):
+        profile, psi = policy.sample(theta, single)
+        np.testing.assert_array_equal(noisy[:, k], profile)
+        np.testing.assert_array_equal(psis[k], psi)
+        assert states[k] == single.bit_generator.state
+    assert rng.standard_normal() == single.standard_normal()
+
+
+def test_ahead_must_be_positive() -> None:
+    from studio.learn.improve.policy import toy_reaching_problem
+
+    with pytest.raises(InvalidInput, match="ahead"):
+        run("nac", toy_reaching_problem(n_components=2), 10, seed=0, ahead=0)

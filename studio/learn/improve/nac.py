@@ -23,7 +23,7 @@ from studio.learn.improve.rprop import Rprop
 
 UPDATES: tuple[str, ...] = ("rprop", "gradient")
 EXPLORATIONS: tuple[str, ...] = ("action", "parameter")
-AHEAD = 16
+AHEAD = 8
 """Episodes rolled in one batch ahead of the regressions that consume them one by one (:class:`Ahead`)."""
 
 
@@ -99,11 +99,12 @@ class Ahead:
         self.rolled: list[tuple] = []
         self.resume: dict | None = None
 
-    def take(self, theta: np.ndarray, count: int, limit: int) -> list[np.ndarray]:
-        """Record the next ``count`` episodes around ``theta`` as exploratory trials and return their psi;
-        ``limit``: the most episodes theta can still be given before it must move (>= ``count``)."""
+    def take(self, theta: np.ndarray, count: int, certain: int, limit: int) -> list[np.ndarray]:
+        """Record the next ``count`` episodes around ``theta`` as exploratory trials and return their psi.
+        ``certain`` (>= ``count``): episodes theta will surely be given before it can move, ``limit``: the
+        most it can be given; a batch rolls ``certain`` episodes, or ``ahead`` more than are left."""
         if len(self.rolled) < count:
-            more = min(max(count - len(self.rolled), self.ahead), limit - len(self.rolled))
+            more = min(limit, max(certain, len(self.rolled) + self.ahead)) - len(self.rolled)
             self.rolled += self.recorder.problem.explore_ahead(theta, more, self.recorder.rng)
         taken, self.rolled = self.rolled[:count], self.rolled[count:]
         psis = []
@@ -239,7 +240,10 @@ def run_nac(
             limit = recorder.remaining
             if max_episodes is not None:
                 limit = min(limit, max_episodes - since_update)
-            psis = pool.take(theta, count, limit)
+            certain = count  # and, once regressions start, a batch per estimate the angle test awaits
+            if episodes + count >= needed:
+                certain += batch * max(0, window - len(gradients))
+            psis = pool.take(theta, count, min(certain, limit), limit)
         for k, psi in enumerate(psis):
             phi = np.append(psi, 1.0)
             phi_outer += np.outer(phi, phi)  # (4.26)

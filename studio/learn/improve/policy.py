@@ -88,6 +88,22 @@ class GMRPolicy:
         scaled = np.linalg.solve(exploration, noise[..., None])[..., 0]  # S^-1 (u - xi^m)
         return mean + noise, (self.responsibilities.T @ scaled).ravel()
 
+    def sample_batch(
+        self, params: np.ndarray, count: int, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        """``count`` calls of :meth:`sample` as arrays, bit for bit: the noisy profiles (T, count, o), their
+        psi (count, P) and the rng's state right after each one's draws."""
+        mean = self.profile(params)
+        exploration, chol = self._exploration
+        draws, states = [], []
+        for _ in range(count):
+            draws.append(rng.standard_normal(mean.shape))
+            states.append(rng.bit_generator.state)
+        noise = np.einsum("tij,btj->bti", chol, np.array(draws))
+        scaled = np.linalg.solve(exploration, noise[..., None])[..., 0]  # one (o, o) system per (b, t)
+        psis = (self.responsibilities.T @ scaled).reshape(count, -1)
+        return (mean + noise).transpose(1, 0, 2), psis, states
+
 
 def sphere_collision(obstacles: Sequence[Repulsor]) -> Callable[[np.ndarray], np.ndarray]:
     """Collision test ``blocked(position (..., d)) -> bool (...)`` against the obstacles' spheres."""
@@ -175,12 +191,8 @@ class ProfileRollouts(abc.ABC):
         self, params: np.ndarray, count: int, rng: np.random.Generator
     ) -> list[tuple[Rollout, np.ndarray, dict[str, Any]]]:
         """:meth:`explore_batch`, each episode with the rng's state right after its draws (to rewind)."""
-        samples, states = [], []
-        for _ in range(count):
-            samples.append(self.policy.sample(params, rng))
-            states.append(rng.bit_generator.state)
-        rollouts = self.simulate(np.stack([noisy for noisy, _ in samples], axis=1))
-        return [(r, psi, state) for r, (_, psi), state in zip(rollouts, samples, states, strict=True)]
+        noisy, psis, states = self.policy.sample_batch(params, count, rng)
+        return list(zip(self.simulate(noisy), psis, states, strict=True))
 
 
 @dataclass(frozen=True)
