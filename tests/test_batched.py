@@ -117,3 +117,31 @@ def test_the_bound_test_skips_only_postures_without_a_contact() -> None:
         touching += contact
     assert touching >= 20 and skipped >= 50  # both kinds of posture are met
     assert Bounds.of(m, collision._arm, collision._touchable).margin[0] >= CONTACT_MARGIN
+
+
+def test_the_threaded_sweep_equals_the_one_thread_sweep_exactly() -> None:
+    from studio.sim.compiled_sweep import CompiledSweep
+
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    collision = ArmCollision(world)
+    for o in world.scene:  # objects away from the model's own positions: each MjData must hold them
+        collision.move(o.name, np.asarray(o.position) + [0.0, 0.04, 0.03])
+    rng = np.random.default_rng(7)
+    a, b = rng.uniform(world.arm.lower, world.arm.upper, (2, 9, world.arm.n))
+    rows = np.ascontiguousarray(a + np.linspace(0.0, 1.0, 80)[:, None, None] * (b - a))  # (80, 9, n)
+    test = rng.random(80) < 0.8
+    start = rng.integers(0, 20, 9)
+    bounds = Bounds.of(collision.model, collision._arm, collision._touchable)
+    where = (collision.model, collision.data, collision._qslice.start, collision._site, bounds)
+    swept = []
+    for threads in (1, 2, 3):
+        sweep = CompiledSweep(*where, threads)
+        hands = np.full((80, 9, 3), np.nan)
+        swept.append((sweep.run(rows, test, hands, start), hands))
+    found = swept[0][0]
+    assert 0 < np.count_nonzero(found >= 0) < 9  # systems with and without a contact
+    for other, hands in swept[1:]:
+        np.testing.assert_array_equal(other, found)
+        np.testing.assert_array_equal(hands, swept[0][1])  # NaN where unwritten, in the same places
+    with pytest.raises(ValueError, match="threads"):
+        CompiledSweep(*where, 0)

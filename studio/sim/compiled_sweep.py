@@ -21,6 +21,7 @@ import glob
 import os
 import threading
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import mujoco
@@ -126,9 +127,9 @@ def kernels() -> dict[str, Callable[..., object]]:
     """The compiled functions of :mod:`studio.sim.sweep_kernels` (machine code cached on disk):
     ``clear(xpos, xmat, *bounds)``, the bound test on the geom frames ``xpos`` (ngeom, 3) and ``xmat``
     (ngeom, 9) (True: no contact of the arm is possible), and the loop ``sweep(mj_kinematics, mj_collision,
-    model address, data address, qpos, first, rows, test, start, site, ncon, hands, found, xpos, xmat,
-    *bounds)``: for each system i, rows ``rows[start[i]:, i]`` in turn; ``found[i]`` is the first row in
-    contact, or -1. Imported on first use."""
+    model address, data address, qpos, first, rows, test, start, part, parts, site, ncon, hands, found,
+    xpos, xmat, *bounds)``: for each system i = part, part + parts, ..., rows ``rows[start[i]:, i]`` in
+    turn; ``found[i]`` is the first row in contact, or -1. Imported on first use."""
     with _LOCK:
         if "sweep" not in _COMPILED:
             from studio.sim import sweep_kernels  # imports numba (0.3 s): only when the first sweep runs
@@ -137,8 +138,23 @@ def kernels() -> dict[str, Callable[..., object]]:
     return _COMPILED  # type: ignore[return-value]
 
 
+THREADS = max(1, min(4, os.cpu_count() or 1))
+"""Threads one sweep's systems are shared among, each on its own ``MjData`` (the loop runs without the
+GIL): the cores, at most 4."""
+_POOLS: dict[int, ThreadPoolExecutor] = {}
+
+
+def _workers(count: int) -> ThreadPoolExecutor:
+    """The process's ``count`` threads that run the parts of sweeps beyond the caller's own."""
+    with _LOCK:
+        if count not in _POOLS:
+            _POOLS[count] = ThreadPoolExecutor(count, thread_name_prefix="sweep")
+        return _POOLS[count]
+
+
 class CompiledSweep:
-    """The compiled posture-by-posture loop over one ``MjData`` of ``model``.
+    """The compiled posture-by-posture loop over one ``MjData`` of ``model`` and, with ``threads`` > 1, as
+    many copies: a batch's systems are dealt out in turn among them and swept at once in threads.
 
     Parameters
     ----------
@@ -149,26 +165,52 @@ class CompiledSweep:
         The hand site.
     bounds : Bounds
         Of the bound test before each collision pass.
+    threads : int, default=THREADS
+        Threads (and ``MjData``) a batch of several systems is shared among; 1: the caller's thread only.
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int, bounds: Bounds):
+    def __init__(
+        self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int, bounds: Bounds,
+        threads: int = THREADS,
+    ):  # fmt: skip
+        if threads < 1:
+            raise ValueError(f"threads: {threads}, expected >= 1")
         self._kernel = kernels()["sweep"]
         library = _library()
         self._functions = (library.mj_kinematics, library.mj_collision)
-        self._model, self._data = model, data
-        self._qpos, self._site, self._first = data.qpos, data.site_xpos[site], first
-        self._ncon = ncon_view(data)
-        self._frames = (data.geom_xpos, data.geom_xmat)
+        self._model, self._first = model, first
+        self._datas = [data] + [mujoco.MjData(model) for _ in range(threads - 1)]
+        self._views = [
+            (d.qpos, d.site_xpos[site], ncon_view(d), d.geom_xpos, d.geom_xmat) for d in self._datas
+        ]
         self._bounds = bounds.arrays()
 
     def run(self, rows: np.ndarray, test: np.ndarray, hands: np.ndarray, start: np.ndarray) -> np.ndarray:
         """Put the arm of each system i at ``rows[start[i]:, i]`` (S, N, n) in turn, writing the hand
         positions into ``hands`` (S, N, 3), with a collision pass where ``test`` (S,) holds (and the bound
         test leaves a pair); stop a system at its first pass that finds a contact. Returns that row for each
-        system (N,) (its hand is not written), or -1."""
+        system (N,) (its hand is not written), or -1. Each system is swept alone on an ``MjData`` holding
+        ``data``'s other joints and objects, so the result does not depend on the threads."""
         found = np.empty(rows.shape[1], dtype=np.int64)
-        self._kernel(
-            *self._functions, self._model._address, self._data._address, self._qpos, self._first, rows,
-            test, start, self._site, self._ncon, hands, found, *self._frames, *self._bounds,
-        )  # fmt: skip
+        parts = min(len(self._datas), rows.shape[1])
+        if parts == 1:
+            self._part(0, 1, rows, test, hands, start, found)
+            return found
+        data = self._datas[0]
+        for copy in self._datas[1:parts]:
+            copy.qpos[:], copy.mocap_pos[:], copy.mocap_quat[:] = data.qpos, data.mocap_pos, data.mocap_quat
+        pool = _workers(len(self._datas) - 1)
+        others = [pool.submit(self._part, k, parts, rows, test, hands, start, found) for k in range(1, parts)]
+        self._part(0, parts, rows, test, hands, start, found)
+        for other in others:
+            other.result()
         return found
+
+    def _part(self, part: int, parts: int, rows: np.ndarray, test: np.ndarray, hands: np.ndarray,
+              start: np.ndarray, found: np.ndarray) -> None:  # fmt: skip
+        """Sweep the systems part, part + parts, ... on ``MjData`` number ``part``."""
+        qpos, site, ncon, xpos, xmat = self._views[part]
+        self._kernel(
+            *self._functions, self._model._address, self._datas[part]._address, qpos, self._first, rows,
+            test, start, part, parts, site, ncon, hands, found, xpos, xmat, *self._bounds,
+        )  # fmt: skip

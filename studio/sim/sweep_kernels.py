@@ -66,11 +66,11 @@ def clear(xpos, xmat, arm, arm_box, arm_radius, touchable, kind, box, radius, ma
 
 
 @numba.njit(cache=True, nogil=True)
-def sweep(kinematics, collision, model, data, qpos, first, rows, test, start, site, ncon, hands,
-          found, xpos, xmat, arm, arm_box, arm_radius, touchable, kind, box, radius,
+def sweep(kinematics, collision, model, data, qpos, first, rows, test, start, part, parts, site, ncon,
+          hands, found, xpos, xmat, arm, arm_box, arm_radius, touchable, kind, box, radius,
           margin):  # fmt: skip
     n = rows.shape[2]
-    for i in range(rows.shape[1]):
+    for i in range(part, rows.shape[1], parts):
         found[i] = -1
         for j in range(start[i], rows.shape[0]):
             for k in range(n):
