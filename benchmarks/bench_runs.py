@@ -6,11 +6,12 @@
 Each run prints its wall and CPU time and trials, beside its floor: the trials it made times the per-trial
 cost of the same ``mj_kinematics`` + ``mj_collision`` calls made with nothing around them (one Taguchi batch's
 calls in a bare compiled loop, :mod:`bench_batch`). That floor is low for trials that reach the box: most of
-that batch's rollouts stop at an early contact, a successful one sweeps all its steps near the box. The load
-average is printed: on a shared machine read the
-CPU times and the ratios.
+that batch's rollouts stop at an early contact, a successful one sweeps all its steps near the box. Each run
+is made with the sweep's threads (:data:`~studio.sim.compiled_sweep.THREADS`) and with one. The load average
+is printed: on a shared machine read the CPU times and the ratios.
 
-Run: ``.venv/bin/python benchmarks/bench_runs.py``. Prints figures; asserts nothing.
+Run: ``.venv/bin/python benchmarks/bench_runs.py`` (from a worktree, with ``PYTHONPATH=.``). Prints figures;
+asserts nothing.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 from bench_batch import ROWS, batch, collision_floors, cpu_ms, ds_floor, the_ds, visited
 
 from studio.learn.improve.registry import run
+from studio.sim import compiled_sweep
 
 
 def timed(function) -> tuple[object, float, float]:
@@ -50,12 +52,17 @@ def main() -> None:
     run("nac", problem, 60, 0, stop="convergence", exploration="action")
     print(f"load average {os.getloadavg()[0]:.1f}; floor per trial {1e3 * per_trial:.3f} ms CPU (one Taguchi "
           f"batch's DS loop + MuJoCo calls, bare, / {ROWS})")  # fmt: skip
-    for name, (make, target) in runs.items():
-        result, wall, cpu = timed(make)
-        trials = len(result.history)
-        print(f"{name}: {trials} trials ({result.reason}), {wall:.2f} s wall, {cpu:.2f} s CPU "
-              f"(target < {target} s wall) | floor {trials * per_trial:.2f} s CPU, "
-              f"{cpu / (trials * per_trial):.2f}x")  # fmt: skip
+    threads = compiled_sweep.THREADS
+    for count in sorted({threads, 1}, reverse=True):
+        compiled_sweep.THREADS = count
+        problem.setup.collision._compiled = None  # rebuilt on the next sweep with `count` threads
+        for name, (make, target) in runs.items():
+            result, wall, cpu = timed(make)
+            trials = len(result.history)
+            print(f"{name}, {count} sweep thread(s): {trials} trials ({result.reason}), {wall:.2f} s wall, "
+                  f"{cpu:.2f} s CPU (target < {target} s wall) | floor {trials * per_trial:.2f} s CPU, "
+                  f"{cpu / (trials * per_trial):.2f}x")  # fmt: skip
+    compiled_sweep.THREADS = threads
 
 
 if __name__ == "__main__":

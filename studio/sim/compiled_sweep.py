@@ -165,14 +165,16 @@ class CompiledSweep:
         The hand site.
     bounds : Bounds
         Of the bound test before each collision pass.
-    threads : int, default=THREADS
+    threads : int, optional
         Threads (and ``MjData``) a batch of several systems is shared among; 1: the caller's thread only.
+        Default :data:`THREADS`, read when the sweep is built.
     """
 
     def __init__(
         self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int, bounds: Bounds,
-        threads: int = THREADS,
+        threads: int | None = None,
     ):  # fmt: skip
+        threads = THREADS if threads is None else threads
         if threads < 1:
             raise ValueError(f"threads: {threads}, expected >= 1")
         self._kernel = kernels()["sweep"]
