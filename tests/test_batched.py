@@ -145,3 +145,36 @@ def test_the_threaded_sweep_equals_the_one_thread_sweep_exactly() -> None:
         np.testing.assert_array_equal(hands, swept[0][1])  # NaN where unwritten, in the same places
     with pytest.raises(ValueError, match="threads"):
         CompiledSweep(*where, 0)
+
+
+def _sweep_in_a_child(queue) -> None:
+    from studio.sim import compiled_sweep
+
+    compiled_sweep.THREADS = 2
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    rows = np.linspace(world.arm.lower, world.arm.upper, 40)[:, None, :].repeat(4, axis=1)
+    queue.put(ArmCollision(world).sweep_batch(rows, np.ones(40, dtype=bool))[1])
+
+
+def test_a_forked_child_sweeps_in_threads_after_its_parent_did() -> None:
+    import multiprocessing
+
+    from studio.sim import compiled_sweep
+
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    rows = np.linspace(world.arm.lower, world.arm.upper, 40)[:, None, :].repeat(4, axis=1)
+    sweep = compiled_sweep.CompiledSweep
+    collision = ArmCollision(world)
+    bounds = Bounds.of(collision.model, collision._arm, collision._touchable)
+    collision._compiled = sweep(collision.model, collision.data, collision._qslice.start, collision._site,
+                                bounds, 2)  # fmt: skip
+    expected = collision.sweep_batch(rows, np.ones(40, dtype=bool))[1]  # the parent's sweep threads start
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=_sweep_in_a_child, args=(queue,))
+    child.start()
+    child.join(60)
+    if child.is_alive():
+        child.kill()
+    assert child.exitcode == 0  # not stuck waiting on the parent's threads, absent in the child
+    assert queue.get(timeout=5) == expected

@@ -95,10 +95,14 @@ class ProgressBar:
 
 
 def _one_thread() -> None:
-    """Pool initializer: one BLAS/OpenMP thread per worker, so ``workers`` processes use ``workers`` cores."""
+    """Pool initializer: one BLAS/OpenMP thread and one collision-sweep thread per worker, so ``workers``
+    processes use ``workers`` cores."""
     from threadpoolctl import threadpool_limits
 
+    from studio.sim import compiled_sweep
+
     threadpool_limits(1)
+    compiled_sweep.THREADS = 1
 
 
 def _call(job: Job) -> tuple[Any, float]:

@@ -152,6 +152,14 @@ def _workers(count: int) -> ThreadPoolExecutor:
         return _POOLS[count]
 
 
+def _forget_workers() -> None:
+    """In a forked child: the parent's sweep threads do not run there, so the child starts its own."""
+    _POOLS.clear()
+
+
+os.register_at_fork(after_in_child=_forget_workers)
+
+
 class CompiledSweep:
     """The compiled posture-by-posture loop over one ``MjData`` of ``model`` and, with ``threads`` > 1, as
     many copies: a batch's systems are dealt out in turn among them and swept at once in threads.
