@@ -104,8 +104,15 @@ class SetupCommands(SessionState):
                 self._emit("preferences_changed", {"record_each_drag": on})
             return self.summary()
 
+    def has_scene(self, objects: Sequence[Mapping[str, Any]]) -> bool:
+        """True if ``objects`` is the scene on the table now, exactly as :meth:`scene_view` gives it, and no
+        demonstration is being recorded: putting it again changes nothing (not even the arm's posture)."""
+        with self._lock:
+            return not self._recording and [dict(o) for o in objects] == self.scene_view()["objects"]
+
     def set_scene(self, objects: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-        """Replace the objects on the table (validated and snapped by :mod:`studio.sim.scene`)."""
+        """Replace the objects on the table (validated and snapped by :mod:`studio.sim.scene`). A scene equal
+        to the current one once snapped writes nothing and records nothing: it is on disk already."""
         with self._lock:
             self._idle("changing the scene")
             if not isinstance(objects, Sequence) or len(objects) > 32:
@@ -123,7 +130,10 @@ class SetupCommands(SessionState):
                 world.rearrange(scene)  # Only positions changed: no recompilation (PUT scene stays fast).
             else:
                 world = World(self.robot, self.arm, scene)
+            unchanged = world.scene.to_dict() == self.scene.to_dict()
             self.scene, self._world = world.scene, world
+            if unchanged:
+                return self.scene_view()
             if self.practice is not None and not same_scene(self.practice["scene"], self.scene.to_dict()):
                 self.practice = None  # the practice was for the table as it was
             self._save()
