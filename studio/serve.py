@@ -2,7 +2,8 @@
 
 The studio listens on 127.0.0.1 by default; another ``--host`` prints a warning and requires a token,
 given as ``--token`` or, kept out of the process list, in ``$STUDIO_TOKEN``
-(:class:`~studio.api.security.Settings` refuses it otherwise). One server per sessions folder: a second
+(:class:`~studio.api.security.Settings` refuses it otherwise); the administrator's own credential comes
+from ``$STUDIO_ADMIN_TOKEN`` (or ``--admin-token``). One server per sessions folder: a second
 ``studio serve`` on the same folder says which process holds it and exits with status 2. A request whose
 headers do not all arrive within ``header_timeout`` seconds is dropped (uvicorn has no such limit). Once
 the server answers, a background thread loads numba's compiled kernels (:func:`warm_kernels`).
@@ -33,7 +34,7 @@ _log = logging.getLogger(__name__)
 
 
 def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Add ``--port --viser-port --sessions --host --token`` and make ``serve`` the parser's handler."""
+    """Add ``--port --viser-port --sessions --host --token --admin-token``; ``serve`` handles the parser."""
     parser.add_argument("--port", type=int, default=8000, help="port of the API (default 8000; 0 = free)")
     parser.add_argument(
         "--viser-port",
@@ -53,6 +54,12 @@ def add_serve_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
         "--token",
         default=None,
         help="bearer token every request must carry (default $STUDIO_TOKEN, which keeps it out of ps)",
+    )
+    parser.add_argument(
+        "--admin-token",
+        default=None,
+        help="the administrator's credential for /admin and /api/admin/ (default $STUDIO_ADMIN_TOKEN, "
+        "which keeps it out of ps; not the students' --token)",
     )
     parser.add_argument(
         "--access-log", action="store_true", help="print one line per HTTP request (uvicorn's access log)"
@@ -77,6 +84,7 @@ def settings_from_args(args: argparse.Namespace) -> Settings:
         viser_port=args.viser_port,
         sessions=args.sessions if args.sessions is not None else default_root(),
         token=args.token if args.token is not None else os.environ.get("STUDIO_TOKEN") or None,
+        admin_token=args.admin_token or os.environ.get("STUDIO_ADMIN_TOKEN") or None,
     )
 
 
@@ -100,11 +108,22 @@ def listening_socket(settings: Settings) -> socket.socket:
 
 
 def header_timeout_protocol(timeout: float) -> type:
-    """uvicorn's h11 protocol, closing a connection whose request headers take over ``timeout`` seconds
-    (counted from the request's first byte; an idle keep-alive connection is uvicorn's to close)."""
-    import uvicorn.protocols.http.h11_impl as h11_impl
+    """uvicorn's HTTP protocol, closing a connection whose request headers take over ``timeout`` seconds
+    (counted from the request's first byte; an idle keep-alive connection is uvicorn's to close).
 
-    class HeaderTimeoutProtocol(h11_impl.H11Protocol):
+    Built on uvicorn's httptools protocol (the C parser: about a third less CPU per request than h11's pure
+    Python one) when ``httptools`` is installed, else on h11's.
+    """
+    try:
+        import uvicorn.protocols.http.httptools_impl as httptools_impl
+
+        base: type = httptools_impl.HttpToolsProtocol
+    except ImportError:
+        import uvicorn.protocols.http.h11_impl as h11_impl
+
+        base = h11_impl.H11Protocol
+
+    class HeaderTimeoutProtocol(base):  # type: ignore[misc, valid-type]
         _header_timer: asyncio.TimerHandle | None = None
 
         def data_received(self, data: bytes) -> None:
@@ -113,10 +132,18 @@ def header_timeout_protocol(timeout: float) -> type:
                 self._header_timer = self.loop.call_later(timeout, self._headers_late)
             super().data_received(data)
 
-        def handle_events(self) -> None:
+        def handle_events(self) -> None:  # h11: the headers are in once a new cycle exists
             cycle = self.cycle
             super().handle_events()
-            if self.cycle is not cycle and self._header_timer is not None:  # the headers are in
+            if self.cycle is not cycle:
+                self._headers_in()
+
+        def on_headers_complete(self) -> None:  # httptools' parser callback
+            super().on_headers_complete()
+            self._headers_in()
+
+        def _headers_in(self) -> None:
+            if self._header_timer is not None:
                 self._header_timer.cancel()
                 self._header_timer = None
 
@@ -126,9 +153,7 @@ def header_timeout_protocol(timeout: float) -> type:
                 self.transport.close()
 
         def connection_lost(self, exc: Exception | None) -> None:
-            if self._header_timer is not None:
-                self._header_timer.cancel()
-                self._header_timer = None
+            self._headers_in()
             super().connection_lost(exc)
 
     return HeaderTimeoutProtocol

@@ -11,8 +11,8 @@ import pytest
 
 from studio.learn.dynamics import ModulatedDS
 from studio.learn.modulation import GAMMA_TIME_SCALE, gamma_v2_step
-from studio.sim.arm_collision import ArmCollision
-from studio.sim.compiled_sweep import ncon_view
+from studio.sim.arm_collision import CONTACT_MARGIN, ArmCollision
+from studio.sim.compiled_sweep import Bounds, kernels, ncon_view
 from studio.sim.world import World
 from studio.tasks.box import default_scene
 
@@ -96,3 +96,85 @@ def test_a_collision_test_that_has_swept_can_be_pickled() -> None:
     again = copy.sweep(rows, test)
     assert again[1:] == swept[1:]
     np.testing.assert_array_equal(again[0][: swept[1]], swept[0][: swept[1]])
+
+
+def test_the_bound_test_skips_only_postures_without_a_contact() -> None:
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    collision = ArmCollision(world)
+    m, d = collision.model, collision.data
+    clear, bounds = kernels()["clear"], Bounds.of(m, collision._arm, collision._touchable).arrays()
+    rng = np.random.default_rng(4)
+    a, b = rng.uniform(world.arm.lower, world.arm.upper, (2, 300, world.arm.n))
+    postures = a + rng.random((300, 1)) * (b - a)  # points between random pairs: many graze an object
+    skipped = touching = 0
+    for q in postures:
+        collision.place(q)
+        skip = clear(d.geom_xpos, d.geom_xmat, *bounds)
+        mujoco.mj_collision(m, d)
+        contact = d.ncon > 0 and collision._found() is not None
+        assert not (skip and contact), q
+        skipped += skip
+        touching += contact
+    assert touching >= 20 and skipped >= 50  # both kinds of posture are met
+    assert Bounds.of(m, collision._arm, collision._touchable).margin[0] >= CONTACT_MARGIN
+
+
+def test_the_threaded_sweep_equals_the_one_thread_sweep_exactly() -> None:
+    from studio.sim.compiled_sweep import CompiledSweep
+
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    collision = ArmCollision(world)
+    for o in world.scene:  # objects away from the model's own positions: each MjData must hold them
+        collision.move(o.name, np.asarray(o.position) + [0.0, 0.04, 0.03])
+    rng = np.random.default_rng(7)
+    a, b = rng.uniform(world.arm.lower, world.arm.upper, (2, 9, world.arm.n))
+    rows = np.ascontiguousarray(a + np.linspace(0.0, 1.0, 80)[:, None, None] * (b - a))  # (80, 9, n)
+    test = rng.random(80) < 0.8
+    start = rng.integers(0, 20, 9)
+    bounds = Bounds.of(collision.model, collision._arm, collision._touchable)
+    where = (collision.model, collision.data, collision._qslice.start, collision._site, bounds)
+    swept = []
+    for threads in (1, 2, 3):
+        sweep = CompiledSweep(*where, threads)
+        hands = np.full((80, 9, 3), np.nan)
+        swept.append((sweep.run(rows, test, hands, start), hands))
+    found = swept[0][0]
+    assert 0 < np.count_nonzero(found >= 0) < 9  # systems with and without a contact
+    for other, hands in swept[1:]:
+        np.testing.assert_array_equal(other, found)
+        np.testing.assert_array_equal(hands, swept[0][1])  # NaN where unwritten, in the same places
+    with pytest.raises(ValueError, match="threads"):
+        CompiledSweep(*where, 0)
+
+
+def _sweep_in_a_child(queue) -> None:
+    from studio.sim import compiled_sweep
+
+    compiled_sweep.THREADS = 2
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    rows = np.linspace(world.arm.lower, world.arm.upper, 40)[:, None, :].repeat(4, axis=1)
+    queue.put(ArmCollision(world).sweep_batch(rows, np.ones(40, dtype=bool))[1])
+
+
+def test_a_forked_child_sweeps_in_threads_after_its_parent_did() -> None:
+    import multiprocessing
+
+    from studio.sim import compiled_sweep
+
+    world = World("hoap3", "right", default_scene("hoap3", "right"))
+    rows = np.linspace(world.arm.lower, world.arm.upper, 40)[:, None, :].repeat(4, axis=1)
+    sweep = compiled_sweep.CompiledSweep
+    collision = ArmCollision(world)
+    bounds = Bounds.of(collision.model, collision._arm, collision._touchable)
+    collision._compiled = sweep(collision.model, collision.data, collision._qslice.start, collision._site,
+                                bounds, 2)  # fmt: skip
+    expected = collision.sweep_batch(rows, np.ones(40, dtype=bool))[1]  # the parent's sweep threads start
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    child = context.Process(target=_sweep_in_a_child, args=(queue,))
+    child.start()
+    child.join(60)
+    if child.is_alive():
+        child.kill()
+    assert child.exitcode == 0  # not stuck waiting on the parent's threads, absent in the child
+    assert queue.get(timeout=5) == expected

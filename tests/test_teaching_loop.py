@@ -13,6 +13,7 @@ import pytest
 from test_api import OBSTACLE, Api, new_session, ok
 from test_session import synthetic_demo
 
+from studio.session.checks import contact_words, start_refusal
 from studio.sim.robot import load_robot
 from studio.tasks import box
 from studio.tasks.lessons import LESSONS
@@ -185,3 +186,42 @@ def test_practice_is_kept_for_its_situation_and_across_a_reload(tmp_path: Path) 
         assert ok(api("GET", url(sid)))["practice"] is None
     finally:
         api.close()
+
+
+def test_an_obstacle_at_the_start_is_said_plainly_and_the_studio_starts_clear_of_it(api: Api) -> None:
+    sid = new_session(api, task="box")
+    ok(api("POST", url(sid, "/demonstrations/auto"), json={"count": 3, "seed": 1}), 201)
+    ok(api("POST", url(sid, "/model"), json={"components": 2}), 201)
+    firsts = [ok(api("GET", url(sid, f"/demonstrations/{k}")))["joint_angles"][0] for k in range(3)]
+    start = np.mean(firsts, axis=0)  # the DS's start (4.3): where the demonstrations start on average
+    hand = load_robot("hoap3").arm("right").hand_position(start)
+    wall = {"name": "wall", "kind": "obstacle", "position": hand.tolist(), "size": [0.06, 0.06, 0.28]}
+    table = [*ok(api("GET", url(sid, "/scene")))["objects"], wall]
+    ok(api("PUT", url(sid, "/scene"), json={"objects": table}))
+    given = {"method": "ds", "start": {"joint_angles": start.tolist()}}
+    refused = api("POST", url(sid, "/reproductions"), json=given)
+    assert refused.status_code == 422 and refused.json()["field"] == "start"
+    assert "the obstacle 'wall' is where the right hand starts: move it" in refused.json()["detail"]
+    assert "collision" not in refused.json()["detail"]  # no MuJoCo geom names
+    for method in ("ds", "gamma-ik"):  # no start given: the studio picks one clear of the wall
+        reproduce(api, sid, method)
+    job = ok(api("POST", url(sid, "/relearning"), json={"method": "taguchi", "budget": 2, "seed": 1}), 202)
+    api("GET", url(sid, f"/relearning/{job['id']}/events"))
+    assert ok(api("GET", url(sid, f"/relearning/{job['id']}")))["status"] != "failed"
+
+
+def test_a_contact_is_said_in_the_learners_words() -> None:
+    scene = box.default_scene("hoap3", "right")
+    assert contact_words("r_hand_collision/object_obstacle_solid", scene) == (
+        "the obstacle 'obstacle'",
+        "right hand",
+    )
+    assert contact_words("r_forearm_collision/object_box_wall_nx", scene) == (
+        "the box 'box'",
+        "right forearm",
+    )
+    assert contact_words("r_forearm_collision/table_top", scene) == ("the table", "right forearm")
+    refusal = str(start_refusal("r_hand_collision/chest_collision", scene))
+    assert refusal.startswith(
+        "start: the robot's chest is where the right hand starts: start elsewhere"
+    )

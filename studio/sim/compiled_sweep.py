@@ -1,10 +1,16 @@
 """The inner loop of :meth:`studio.sim.arm_collision.ArmCollision.sweep`, compiled (thesis 4.6, 5.3).
 
 A numba loop (numba: BSD-2-Clause) calls MuJoCo's own ``mj_kinematics`` and ``mj_collision`` from its C
-library (the one the ``mujoco`` bindings load) on the ``MjData``'s memory: per posture it writes the joint
-angles, runs the kinematics, copies the hand site and, where asked, runs the collision pass and reads the
-contact count, without going back to Python. The result equals the same calls made one by one from
-Python. numba is imported, and the loop compiled (or read from numba's cache), on first use.
+library (the one the ``mujoco`` bindings load) on the ``MjData``'s memory: for each of N systems, per
+posture it writes the joint angles, runs the kinematics, copies the hand site and, where asked, runs the
+collision pass and reads the contact count, without going back to Python.
+
+Before a collision pass a bound test (:class:`Bounds`) asks whether any arm geom can be within the contact
+margin of a touchable geom: the arm geom lies inside its bounding sphere (``geom_rbound`` about
+``geom_xpos``, the sphere MuJoCo's own filter uses), the touchable one inside its box (``geom_aabb`` in its
+frame) or below its plane. When every such distance exceeds the margin, ``mj_collision`` could find no
+contact of the arm and is skipped. The result equals the same calls made one by one from Python. numba is
+imported, and the loop compiled (or read from numba's cache), on first use.
 """
 
 from __future__ import annotations
@@ -15,6 +21,8 @@ import glob
 import os
 import threading
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -67,35 +75,94 @@ def ncon_view(data: mujoco.MjData) -> np.ndarray:
     return np.ctypeslib.as_array((ctypes.c_int32 * 1).from_address(data._address + ncon_offset()))
 
 
-def _sweep_kernel() -> Callable[..., int]:
-    """The compiled loop ``kernel(mj_kinematics, mj_collision, model address, data address, qpos, first,
-    rows, test, site, ncon, hands, start) -> index of the first row in contact, or -1`` (machine code
-    cached on disk)."""
+SLACK = 1e-6
+"""Added to the margin [m], so that rounding in MuJoCo's distance computations cannot beat the test."""
+PLANE, BOX, ANY = 0, 1, 2
+"""How a touchable geom is bounded: its plane (a half-space), its box (``geom_aabb``), or not at all (a
+height field or SDF: the collision pass always runs)."""
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """What the bound test reads: arm geoms ``arm`` (A,) and touchable geoms ``touchable`` (O,), each with
+    its box in its frame (``geom_aabb``: centre, half sizes) ``arm_box`` (A, 6), ``box`` (O, 6) and its
+    bounding radius ``arm_radius`` (A,), ``radius`` (O,) [m]; ``kind`` (O,) (:data:`PLANE`, :data:`BOX`,
+    :data:`ANY`); ``margin`` (1,): the largest contact margin + :data:`SLACK` [m]."""
+
+    arm: np.ndarray
+    arm_box: np.ndarray
+    arm_radius: np.ndarray
+    touchable: np.ndarray
+    kind: np.ndarray
+    box: np.ndarray
+    radius: np.ndarray
+    margin: np.ndarray
+
+    def arrays(self) -> tuple[np.ndarray, ...]:
+        """The arrays in the order the compiled functions take them (:func:`kernels`)."""
+        return (self.arm, self.arm_box, self.arm_radius, self.touchable, self.kind, self.box, self.radius,
+                self.margin)  # fmt: skip
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, arm: np.ndarray, touchable: np.ndarray) -> Bounds:
+        """The bounds of the pairs (arm geom, touchable geom) of ``model`` (boolean masks (ngeom,)); the
+        margin is the largest any pair may have (geom margins, explicit pairs, the override)."""
+        margins = [float(model.geom_margin.max(initial=0.0))]
+        if model.npair:
+            margins.append(float(model.pair_margin.max()))
+        if model.opt.enableflags & mujoco.mjtEnableBit.mjENBL_OVERRIDE:
+            margins.append(float(model.opt.o_margin))
+        a, o = np.flatnonzero(arm), np.flatnonzero(touchable)
+        types = model.geom_type[o]
+        kind = np.where(types == mujoco.mjtGeom.mjGEOM_PLANE, PLANE, BOX)
+        kind[np.isin(types, [mujoco.mjtGeom.mjGEOM_HFIELD, mujoco.mjtGeom.mjGEOM_SDF])] = ANY
+        if np.any(model.geom_rbound[a] <= 0):
+            kind[:] = ANY  # an arm geom without a bounding sphere
+        aabb, rbound = model.geom_aabb, model.geom_rbound
+        return cls(a, aabb[a].copy(), rbound[a].copy(), o, kind.astype(np.int64), aabb[o].copy(),
+                   rbound[o].copy(), np.array([max(margins) + SLACK]))  # fmt: skip
+
+
+def kernels() -> dict[str, Callable[..., object]]:
+    """The compiled functions of :mod:`studio.sim.sweep_kernels` (machine code cached on disk):
+    ``clear(xpos, xmat, *bounds)``, the bound test on the geom frames ``xpos`` (ngeom, 3) and ``xmat``
+    (ngeom, 9) (True: no contact of the arm is possible), and the loop ``sweep(mj_kinematics, mj_collision,
+    model address, data address, qpos, first, rows, test, start, part, parts, site, ncon, hands, found,
+    xpos, xmat, *bounds)``: for each system i = part, part + parts, ..., rows ``rows[start[i]:, i]`` in
+    turn; ``found[i]`` is the first row in contact, or -1. Imported on first use."""
     with _LOCK:
         if "sweep" not in _COMPILED:
-            import numba  # 0.3 s to import: only when the first sweep runs
+            from studio.sim import sweep_kernels  # imports numba (0.3 s): only when the first sweep runs
 
-            @numba.njit(cache=True, nogil=True)
-            def sweep(kinematics, collision, model, data, qpos, first, rows, test, site, ncon, hands, start):
-                n = rows.shape[1]
-                for j in range(start, rows.shape[0]):
-                    for k in range(n):
-                        qpos[first + k] = rows[j, k]
-                    kinematics(model, data)
-                    if test[j]:
-                        collision(model, data)
-                        if ncon[0] > 0:
-                            return j
-                    for k in range(3):
-                        hands[j, k] = site[k]
-                return -1
+            _COMPILED.update(clear=sweep_kernels.clear, sweep=sweep_kernels.sweep)
+    return _COMPILED  # type: ignore[return-value]
 
-            _COMPILED["sweep"] = sweep
-    return _COMPILED["sweep"]  # type: ignore[return-value]
+
+THREADS = max(1, min(4, os.cpu_count() or 1))
+"""Threads one sweep's systems are shared among, each on its own ``MjData`` (the loop runs without the
+GIL): the cores, at most 4."""
+_POOLS: dict[int, ThreadPoolExecutor] = {}
+
+
+def _workers(count: int) -> ThreadPoolExecutor:
+    """The process's ``count`` threads that run the parts of sweeps beyond the caller's own."""
+    with _LOCK:
+        if count not in _POOLS:
+            _POOLS[count] = ThreadPoolExecutor(count, thread_name_prefix="sweep")
+        return _POOLS[count]
+
+
+def _forget_workers() -> None:
+    """In a forked child: the parent's sweep threads do not run there, so the child starts its own."""
+    _POOLS.clear()
+
+
+os.register_at_fork(after_in_child=_forget_workers)
 
 
 class CompiledSweep:
-    """The compiled posture-by-posture loop over one ``MjData`` of ``model``.
+    """The compiled posture-by-posture loop over one ``MjData`` of ``model`` and, with ``threads`` > 1, as
+    many copies: a batch's systems are dealt out in turn among them and swept at once in threads.
 
     Parameters
     ----------
@@ -104,22 +171,56 @@ class CompiledSweep:
         Address in qpos of the first of the arm's joints, which are contiguous.
     site : int
         The hand site.
+    bounds : Bounds
+        Of the bound test before each collision pass.
+    threads : int, optional
+        Threads (and ``MjData``) a batch of several systems is shared among; 1: the caller's thread only.
+        Default :data:`THREADS`, read when the sweep is built.
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int) -> None:
-        self._kernel = _sweep_kernel()
+    def __init__(
+        self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int, bounds: Bounds,
+        threads: int | None = None,
+    ):  # fmt: skip
+        threads = THREADS if threads is None else threads
+        if threads < 1:
+            raise ValueError(f"threads: {threads}, expected >= 1")
+        self._kernel = kernels()["sweep"]
         library = _library()
         self._functions = (library.mj_kinematics, library.mj_collision)
-        self._model, self._data = model, data
-        self._qpos, self._site, self._first = data.qpos, data.site_xpos[site], first
-        self._ncon = ncon_view(data)
+        self._model, self._first = model, first
+        self._datas = [data] + [mujoco.MjData(model) for _ in range(threads - 1)]
+        self._views = [
+            (d.qpos, d.site_xpos[site], ncon_view(d), d.geom_xpos, d.geom_xmat) for d in self._datas
+        ]
+        self._bounds = bounds.arrays()
 
-    def run(self, rows: np.ndarray, test: np.ndarray, hands: np.ndarray, start: int) -> int | None:
-        """Put the arm at ``rows[start:]`` (S, n) in turn, writing the hand positions into ``hands`` (S, 3),
-        with a collision pass where ``test`` (S,) holds; stop at the first pass that finds a contact and
-        return its row (that row's hand is not written), or None."""
-        found = self._kernel(
-            *self._functions, self._model._address, self._data._address, self._qpos, self._first, rows,
-            test, self._site, self._ncon, hands, start,
+    def run(self, rows: np.ndarray, test: np.ndarray, hands: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """Put the arm of each system i at ``rows[start[i]:, i]`` (S, N, n) in turn, writing the hand
+        positions into ``hands`` (S, N, 3), with a collision pass where ``test`` (S,) holds (and the bound
+        test leaves a pair); stop a system at its first pass that finds a contact. Returns that row for each
+        system (N,) (its hand is not written), or -1. Each system is swept alone on an ``MjData`` holding
+        ``data``'s other joints and objects, so the result does not depend on the threads."""
+        found = np.empty(rows.shape[1], dtype=np.int64)
+        parts = min(len(self._datas), rows.shape[1])
+        if parts == 1:
+            self._part(0, 1, rows, test, hands, start, found)
+            return found
+        data = self._datas[0]
+        for copy in self._datas[1:parts]:
+            copy.qpos[:], copy.mocap_pos[:], copy.mocap_quat[:] = data.qpos, data.mocap_pos, data.mocap_quat
+        pool = _workers(len(self._datas) - 1)
+        others = [pool.submit(self._part, k, parts, rows, test, hands, start, found) for k in range(1, parts)]
+        self._part(0, parts, rows, test, hands, start, found)
+        for other in others:
+            other.result()
+        return found
+
+    def _part(self, part: int, parts: int, rows: np.ndarray, test: np.ndarray, hands: np.ndarray,
+              start: np.ndarray, found: np.ndarray) -> None:  # fmt: skip
+        """Sweep the systems part, part + parts, ... on ``MjData`` number ``part``."""
+        qpos, site, ncon, xpos, xmat = self._views[part]
+        self._kernel(
+            *self._functions, self._model._address, self._datas[part]._address, qpos, self._first, rows,
+            test, start, part, parts, site, ncon, hands, found, xpos, xmat, *self._bounds,
         )  # fmt: skip
-        return None if found < 0 else int(found)

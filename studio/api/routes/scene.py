@@ -2,8 +2,10 @@
 
 from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Response
+from starlette.concurrency import run_in_threadpool
 
+from studio.api.answers import json_answer, without_waiting
 from studio.api.deps import SessionDep
 from studio.api.schemas import SceneIn, ScenePublic
 
@@ -11,12 +13,16 @@ router = APIRouter(prefix="/sessions/{session_id}/scene", tags=["scene"])
 
 
 @router.get("", response_model=ScenePublic)
-def read_scene(session: SessionDep) -> dict[str, Any]:
-    """The objects on the table."""
-    return session.scene_view()
+async def read_scene(session: SessionDep) -> Response:
+    """The objects on the table (read without the session's lock: the scene is replaced whole)."""
+    return json_answer(session.scene_view())
 
 
 @router.put("", response_model=ScenePublic)
-def set_scene(body: SceneIn, session: SessionDep) -> dict[str, Any]:
-    """Replace the objects (checked against the table and the robot; resting kinds snap onto the table)."""
-    return session.set_scene([o.model_dump() for o in body.objects])
+async def set_scene(body: SceneIn, session: SessionDep) -> Any:
+    """Replace the objects (checked against the table and the robot; resting kinds snap onto the table).
+    The scene as it is already answers at once, from the event loop: nothing to write or to check."""
+    objects = [o.model_dump() for o in body.objects]
+    if await without_waiting(session, lambda: session.has_scene(objects)):
+        return json_answer(session.scene_view())
+    return await run_in_threadpool(session.set_scene, objects)

@@ -8,8 +8,10 @@ responsibilities h_k(t) depend on time only, so the profile is linear in them, d
 from __future__ import annotations
 
 import abc
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -71,15 +73,36 @@ class GMRPolicy:
         profiles = flat.reshape(len(flat), n, o)
         return profiles[:, 0] if np.ndim(params) == 1 else profiles
 
+    @functools.cached_property
+    def _exploration(self) -> tuple[np.ndarray, np.ndarray]:
+        """The exploration covariance (T, o, o) of (4.12) and its Cholesky factor, computed once."""
+        exploration = self.exploration_scale**2 * self.covariance
+        return exploration, np.linalg.cholesky(exploration)
+
     def sample(self, params: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         r"""A noisy profile xi.^r ~ N(xi.^m(t), S(t)) (4.12) and its score
         :math:`\psi = \sum_t \nabla_\mu \ln\rho = \sum_t h_k(t) S(t)^{-1}(\dot\xi^r_t - \dot\xi^m_t)` (P,)."""
         mean = self.profile(params)
-        exploration = self.exploration_scale**2 * self.covariance  # (T, o, o)
-        chol = np.linalg.cholesky(exploration)
+        exploration, chol = self._exploration
         noise = np.einsum("tij,tj->ti", chol, rng.standard_normal(mean.shape))
         scaled = np.linalg.solve(exploration, noise[..., None])[..., 0]  # S^-1 (u - xi^m)
         return mean + noise, (self.responsibilities.T @ scaled).ravel()
+
+    def sample_batch(
+        self, params: np.ndarray, count: int, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        """``count`` calls of :meth:`sample` as arrays, bit for bit: the noisy profiles (T, count, o), their
+        psi (count, P) and the rng's state right after each one's draws."""
+        mean = self.profile(params)
+        exploration, chol = self._exploration
+        draws, states = [], []
+        for _ in range(count):
+            draws.append(rng.standard_normal(mean.shape))
+            states.append(rng.bit_generator.state)
+        noise = np.einsum("tij,btj->bti", chol, np.array(draws))
+        scaled = np.linalg.solve(exploration, noise[..., None])[..., 0]  # one (o, o) system per (b, t)
+        psis = (self.responsibilities.T @ scaled).reshape(count, -1)
+        return (mean + noise).transpose(1, 0, 2), psis, states
 
 
 def sphere_collision(obstacles: Sequence[Repulsor]) -> Callable[[np.ndarray], np.ndarray]:
@@ -162,9 +185,14 @@ class ProfileRollouts(abc.ABC):
     ) -> list[tuple[Rollout, np.ndarray]]:
         """``count`` noisy profiles (4.12) integrated together, with their psi; the same draws as ``count``
         calls of :meth:`explore`."""
-        samples = [self.policy.sample(params, rng) for _ in range(count)]
-        rollouts = self.simulate(np.stack([noisy for noisy, _ in samples], axis=1))
-        return list(zip(rollouts, [psi for _, psi in samples], strict=True))
+        return [(rollout, psi) for rollout, psi, _ in self.explore_ahead(params, count, rng)]
+
+    def explore_ahead(
+        self, params: np.ndarray, count: int, rng: np.random.Generator
+    ) -> list[tuple[Rollout, np.ndarray, dict[str, Any]]]:
+        """:meth:`explore_batch`, each episode with the rng's state right after its draws (to rewind)."""
+        noisy, psis, states = self.policy.sample_batch(params, count, rng)
+        return list(zip(self.simulate(noisy), psis, states, strict=True))
 
 
 @dataclass(frozen=True)
