@@ -130,6 +130,7 @@ def _experiment(args: argparse.Namespace) -> int:
     """Rerun thesis experiments; write CSV, PNG and markdown (report.md for `all`, with an overall bar)."""
     from studio.lab.experiments import EXPERIMENTS, main_experiment, run_experiments
     from studio.lab.report import write_report
+    from studio.lab.settings import differences
 
     if args.name != "all":
         return main_experiment(args)
@@ -143,7 +144,7 @@ def _experiment(args: argparse.Namespace) -> int:
             judged = [c.agrees for c in section.comparisons if c.agrees is not None]
             bar.write(f"{name}: {sum(judged)}/{len(judged)} agree with the thesis, {section.wall_s:.1f} s")
             bar.show(k + 1, len(EXPERIMENTS), f"{name} done")
-    print(f"wrote {write_report(out, sections)}", file=sys.stderr)
+    print(f"wrote {write_report(out, sections, settings=differences())}", file=sys.stderr)
     return 0
 
 
