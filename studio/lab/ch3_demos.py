@@ -1,14 +1,15 @@
-"""A private scripted demonstrator for the chapter-3 experiments that do not use a task's teacher yet: dots,
-chess, sugar and bucket (stirring uses :func:`studio.tasks.stirring.demonstrate`).
+"""A private scripted demonstrator for the reaching experiment (figs. 3.7-3.8), the one chapter-3 experiment
+that does not use its task's teacher. The dots teacher (:mod:`studio.tasks.dots`) starts each reach near the
+arm's rest posture; on its demonstrations the left arm's H is 0.63-0.78 against the right arm's 0.22-0.45
+with the dot, so the ipsilateral substitution of fig. 3.8 does not appear. This demonstrator, like the
+thesis's, reaches from the middle of the body.
 
-The demonstrations are made here by
-pure kinematics through :class:`studio.sim.robot.Arm`: minimum-jerk hand paths
-(:func:`studio.tasks.teacher.minimum_jerk_via`) turned into joint angles by damped least squares with a
-null-space
-pull to rest (3.30)-(3.32), plus a millimetre of noise. For the reaching experiment the demonstrator has a
-person's shoulder (the roll may swing 45 deg inward, where the robots stop at 0): the thesis's human
-demonstrator could cross the arms further than HOAP-2.
-Demonstration sets depend on (robot, task, n, seed) only.
+The demonstrations are made by pure kinematics through :class:`studio.sim.robot.Arm`: minimum-jerk hand
+paths (:func:`studio.tasks.teacher.minimum_jerk_via`) turned into joint angles by damped least squares with
+a null-space pull to rest (3.30)-(3.32), plus a millimetre of noise. The demonstrator has a person's shoulder
+(the roll may swing 45 deg inward, where the robots stop at 0): the thesis's human demonstrator could cross
+the arms further than HOAP-2.
+Demonstration sets depend on (robot, dot, n, seed) only.
 """
 
 from __future__ import annotations
@@ -114,52 +115,3 @@ def anatomical(demos: Sequence[DemoArrays]) -> list[DemoArrays]:
         DemoArrays(d.t, d.joint_angles * HOAP_MIRROR_SIGN, d.hand_path, d.objects, d.gripper, "left")
         for d in demos
     ]
-
-
-def task_layout(robot: str, task: str) -> dict:
-    """Where the object is demonstrated and where it is carried to, for chess, sugar and bucket (3.4.5)."""
-    r = load_robot(robot)
-    right = r.arm("right")
-    reach, half = _reach_length(right), float(abs(right.shoulder[1]))
-    front = right.shoulder[0] + 0.55 * reach
-    table = r.table_height + 0.01
-    if task == "chess":  # a piece in front of the right arm, moved one square forward-left
-        return {
-            "object": np.array([front, -half, table]),
-            "carry": np.array([0.03, 0.04, 0.0]),
-            "spread": 0.02,
-        }
-    if task == "sugar":  # a box in the middle; the sugar on its right half, brought up to the mouth
-        mouth = np.array([right.shoulder[0] + 0.35 * reach, 0.0, right.shoulder[2] + 0.02])
-        return {"object": np.array([front, -0.4 * half, table]), "to": mouth, "spread": 0.015}
-    return {"object": np.array([front, 0.0, table]), "carry": np.array([-0.02, 0.0, 0.06]), "spread": 0.02}
-
-
-def carry_demos(robot: str, task: str, side: str, n: int, seed: int) -> list[DemoArrays]:
-    """Grasp an object (closing the hand at 1.5 s) and carry it (until 3 s), one arm (3.4.5).
-
-    The bucket is held by both hands at its handles, 0.7 shoulder half-widths either side of its centre, so
-    each arm's demonstration is this function with its own side and the same seed.
-    """
-    r = load_robot(robot)
-    arm = r.arm(side)
-    layout = task_layout(robot, task)
-    flip = np.array([1.0, -1.0, 1.0]) if side == "left" else np.ones(3)
-    handle = np.array([0.0, -0.7 * abs(arm.shoulder[1]), 0.0])  # the right hand's handle, from the centre
-    rng = np.random.default_rng(seed)
-    t = np.linspace(0.0, 3.0, SAMPLES)
-    demos = []
-    for _ in range(n):
-        centre = layout["object"] if task == "bucket" else layout["object"] * flip
-        o = centre + np.r_[rng.normal(0, layout["spread"], 2), 0.0]
-        grasp = o + (handle * flip if task == "bucket" else 0.0)
-        goal = layout["to"] * flip if "to" in layout else grasp + layout["carry"] * flip
-        q0 = np.clip(arm.rest + rng.normal(0, 0.05, arm.n), arm.lower, arm.upper)
-        p0 = arm.hand_position(q0)
-        take = minimum_jerk_via(p0, grasp + np.array([0, 0, 0.04]), grasp, 1.0, 1.5)
-        bring = minimum_jerk_via(grasp, grasp + np.array([0, 0, 0.04]), goal, 0.5, 1.5)
-        path = np.where((t <= 1.5)[:, None], take(t), bring(t - 1.5)) + rng.normal(0, 0.001, (SAMPLES, 3))
-        q = follow(arm, q0, path, np.asarray(arm.lower), np.asarray(arm.upper))
-        grip = (t >= 1.5).astype(float)
-        demos.append(_demo(arm, t, q, {task: np.repeat(o[None], SAMPLES, axis=0)}, grip))
-    return demos
