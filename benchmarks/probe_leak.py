@@ -6,7 +6,7 @@ delete) through :class:`~studio.session.manager.SessionManager` for ``--seconds`
     .venv/bin/python benchmarks/probe_leak.py [--threads 6] [--seconds 60] [--recording on|off]
 
 Run with ``MALLOC_ARENA_MAX=2`` in the environment to test the fragmentation hypothesis. With one thread
-RSS is flat; with several it grows by some MB per cycle (issue 12's note has the figures).
+RSS is flat; with six it grew by about 6 MB per cycle, malloc_trim or not.
 """
 
 from __future__ import annotations
