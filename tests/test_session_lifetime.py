@@ -25,20 +25,28 @@ def live(kind: type) -> int:
 
 
 def test_create_delete_cycles_leave_no_session_recorder_or_world_alive(tmp_path: Path) -> None:
+    """Freed by reference counting at delete, without the cyclic collector: its full passes grow rare as
+    the heap grows, and a World's MuJoCo model and data (native memory) then pile up (issue 12's soak)."""
     m = SessionManager(Store(tmp_path), recording=True, rollout=toy_rollout())
     worlds, recorders = live(World), live(Recorder)
     gone: list[weakref.ref] = []
-    for k in range(4):
-        s = m.create()
-        s.upload_demonstration(synthetic_demo(0.1 + 0.05 * k))
-        s.upload_demonstration(synthetic_demo(0.2 + 0.05 * k))
-        s.train(components=1)
-        assert len(s.recording_snapshot()) > 1000
-        gone += [weakref.ref(s), weakref.ref(s.recorder)]
-        m.delete(s.id)
-        del s
-    gc.collect()
-    assert [r for r in gone if r() is not None] == []
+    gc.disable()
+    try:
+        for k in range(4):
+            s = m.create()
+            s.upload_demonstration(synthetic_demo(0.1 + 0.05 * k))
+            s.upload_demonstration(synthetic_demo(0.2 + 0.05 * k))
+            s.train(components=1)
+            objects = s.scene_view()["objects"]
+            objects[0]["position"][1] += 0.01
+            s.set_scene(objects)  # builds the session's World
+            assert len(s.recording_snapshot()) > 1000
+            gone += [weakref.ref(s), weakref.ref(s.recorder), weakref.ref(s._world)]
+            m.delete(s.id)
+            del s
+        assert [r for r in gone if r() is not None] == []
+    finally:
+        gc.enable()
     assert live(World) <= worlds + 1 and live(Recorder) == recorders  # at most one World cached per robot
     m.close()
 

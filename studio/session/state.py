@@ -19,6 +19,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable, Mapping
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -114,7 +115,9 @@ class SessionState:
         from studio.store.record import Recorder  # rerun (0.6 s) imported with the first session
 
         self.recorder = Recorder(store.path_of(session_id, "recording.rrd"), session_id, enabled=recording)
-        self.events.subscribe(lambda event: record_event(self.recorder, event))
+        # The recorder, not ``self``: a callback holding the session would make a cycle (session -> bus ->
+        # callback -> session) that only the cyclic collector frees, and deleted sessions piled up.
+        self.events.subscribe(partial(record_event, self.recorder))
         self._snapshot = self._summary_now()
 
     # --- state -----------------------------------------------------------------------------------------
