@@ -3,10 +3,11 @@
 delete) through :class:`~studio.session.manager.SessionManager` for ``--seconds``; RSS (and RSS after
 ``malloc_trim``) is printed every ``--every`` seconds, the live objects of the suspect types at the end.
 
-    .venv/bin/python benchmarks/probe_leak.py [--threads 6] [--seconds 60] [--recording on|off]
+    PYTHONPATH=. .venv/bin/python benchmarks/probe_leak.py [--threads 6] [--seconds 60] [--recording on|off]
 
-Run with ``MALLOC_ARENA_MAX=2`` in the environment to test the fragmentation hypothesis. With one thread
-RSS is flat; with six it grew by about 6 MB per cycle, malloc_trim or not.
+Run with ``MALLOC_ARENA_MAX=2`` in the environment to test the fragmentation hypothesis. While a deleted
+session waited for the cyclic collector (before 4074acb), six threads grew RSS by about 6 MB per cycle,
+with ``MALLOC_ARENA_MAX=2`` too; one thread stayed flat.
 """
 
 from __future__ import annotations
