@@ -213,8 +213,8 @@ def test_after_a_practice_only_the_configured_number_of_trials_is_drawn(
         session, client, view = open_studio(page, address, ui)
         session.auto_demonstrate(2, seed=2)
         session.train(components=2)
-        job = session.start_relearning(method="taguchi", budget=40, seed=0, stop_on_success=False)
-        deadline = time.monotonic() + 120.0
+        job = session.start_relearning(method="taguchi", budget=200, seed=0, stop_on_success=False)
+        deadline = time.monotonic() + 300.0
         while session.job(job["id"])["status"] == "running" and time.monotonic() < deadline:
             page.wait_for_timeout(200)
         trials = len(session.job(job["id"])["trials"])
