@@ -69,3 +69,33 @@ def test_a_job_times_out_reports_progress_and_ends_with_its_session(tmp_path: Pa
         result = job.wait(timeout=120)
         assert result.status == "cancelled" and 1 <= result.rewards.size < 2000
         assert result.rewards.dtype == float and result.successes.shape == result.rewards.shape
+
+
+def test_the_previous_jobs_late_end_does_not_end_the_next_job() -> None:
+    """The headless example's second relearning returned at once with no trials (seen in a fresh clone): the
+    first job's ``job_done`` came after its state read as ended, while the next job's id was still unknown."""
+    from studio.client.job import Job
+    from studio.session.events import Event
+
+    class Announcer:  # the two calls Job makes on a session
+        def __init__(self) -> None:
+            self.subscribers: list = []
+
+        def subscribe(self, callback):  # noqa: ANN001, ANN202
+            self.subscribers.append(callback)
+            return lambda: self.subscribers.remove(callback)
+
+        def job(self, job_id: str) -> dict:
+            return {"id": job_id, "status": "running", "trials": []}
+
+    session = Announcer()
+
+    def start() -> dict:
+        for callback in list(session.subscribers):  # the first job's end, announced late
+            callback(Event("job_done", "s", {"id": "first"}))
+        return {"id": "second", "method": "taguchi", "status": "running"}
+
+    job = Job(session, start, budget=10, progress=None)  # type: ignore[arg-type]
+    assert not job.done and session.subscribers  # still listening for its own end
+    session.subscribers[0](Event("job_done", "s", {"id": "second"}))
+    assert job._done.is_set() and not session.subscribers

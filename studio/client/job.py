@@ -32,14 +32,17 @@ class Job:
         self._trials: list[dict[str, Any]] = []
         self._listeners: list[Progress] = [progress] if progress is not None else []
         self._done = threading.Event()
+        self._ended: set[str] = set()  # jobs whose end was announced before start() gave this one's id
         self._unsubscribe = session.subscribe(self._on_event)
         try:
             state = start()
         except BaseException:
             self._unsubscribe()
             raise
-        self.id, self.method = str(state["id"]), str(state["method"])
-        if state["status"] != "running":
+        with self._lock:
+            self.id, self.method = str(state["id"]), str(state["method"])
+            ended = self.id in self._ended
+        if ended or state["status"] != "running":
             self._finish()
 
     def _on_event(self, event: Event) -> None:
@@ -51,8 +54,16 @@ class Job:
                 done, listeners = len(self._trials), list(self._listeners)
             for listener in listeners:
                 listener(done, self.budget, dict(event.data))
-        elif event.kind == "job_done" and self.id in (None, event.data.get("id")):
-            self._finish()
+        elif event.kind == "job_done":
+            # The previous job's end can be announced after its state reads as ended, while this one's id
+            # is not known yet: only this job's own end finishes it.
+            with self._lock:
+                if self.id is None:
+                    self._ended.add(str(event.data.get("id")))
+                    return
+                mine = self.id == event.data.get("id")
+            if mine:
+                self._finish()
 
     def _finish(self) -> None:
         self._unsubscribe()
