@@ -150,7 +150,7 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
     )
     verdict = verdict_of(
         comparisons,
-        "Taguchi to convergence takes the thesis's order of trials and ends better than eNAC",
+        "the thesis has Taguchi converge in about 1,700 trials and end better than eNAC",
         "the settings named in the last column explain it",
     )
     return section("methods-60", summary, comparisons, verdict, tables, figures, start, seed, quick)
