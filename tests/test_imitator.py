@@ -144,18 +144,23 @@ def test_the_api_takes_an_imitator_and_rejects_an_unknown_one(tmp_path: Path) ->
         api.close()
 
 
+def teach_robota_and_try_it_on_hoap3(browser, session) -> None:  # noqa: ANN001
+    """In the studio: Robota II taught with :func:`robota_demos`, then Try it with HOAP-3 as the imitator."""
+    browser.set_gui_value("Robot", "Robota II")
+    wait_for(lambda: session.robot == "robota2")
+    browser.wait_for_gui("Record")
+    for payload in robota_demos(session.scene["box"].position):
+        session.upload_demonstration(payload)
+    session.train(components=2)
+    browser.set_gui_value("Imitator robot", "HOAP-3")
+    browser.click_button("Try it")  # whatever method is shown, HOAP-3 imitates with gamma-IK
+    wait_for(lambda: len(session.reproductions) == 1, timeout=30.0)
+
+
 def test_the_studio_imitator_dropdown_reproduces_on_hoap3(studio: StudioUI) -> None:  # noqa: F811
     with open_browser(studio) as browser:
         session = session_of(studio, browser)
-        browser.set_gui_value("Robot", "Robota II")
-        wait_for(lambda: session.robot == "robota2")
-        browser.wait_for_gui("Record")
-        for payload in robota_demos(session.scene["box"].position):
-            session.upload_demonstration(payload)
-        session.train(components=2)
-        browser.set_gui_value("Imitator robot", "HOAP-3")
-        browser.click_button("Try it")  # the method shown is the potential field: HOAP-3 uses gamma-IK
-        wait_for(lambda: len(session.reproductions) == 1, timeout=30.0)
+        teach_robota_and_try_it_on_hoap3(browser, session)
         assert session.reproductions[0]["robot"] == "hoap3"
         assert session.reproductions[0]["method"] == "gamma-ik"
         browser.wait_until(

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import viser.transforms as vtf
-from test_imitator import robota_demos
+from test_imitator import teach_robota_and_try_it_on_hoap3
 from test_ui_studio import manager, open_browser, session_of, studio, wait_for  # noqa: F401
 from ui_client import FakeBrowser
 
@@ -37,15 +37,7 @@ def _drawn_hand(browser: FakeBrowser, body: int, site_pos: np.ndarray) -> np.nda
 def test_an_imitators_try_it_draws_its_body_where_its_joint_angles_put_it(studio: StudioUI) -> None:  # noqa: F811
     with open_browser(studio) as browser:
         session = session_of(studio, browser)
-        browser.set_gui_value("Robot", "Robota II")
-        wait_for(lambda: session.robot == "robota2")
-        browser.wait_for_gui("Record")
-        for payload in robota_demos(session.scene["box"].position):
-            session.upload_demonstration(payload)
-        session.train(components=2)
-        browser.set_gui_value("Imitator robot", "HOAP-3")
-        browser.click_button("Try it")
-        wait_for(lambda: len(session.reproductions) == 1, timeout=30.0)
+        teach_robota_and_try_it_on_hoap3(browser, session)
         reproduction = session.reproduction(session.reproductions[0]["id"])
         assert reproduction["imitator"] == "hoap3"
 
