@@ -9,7 +9,9 @@ Prints, each against its target:
 2. ``downloads``: 100 ``GET .../recording.rrd`` of one recorded session through the real app: threads and
    RSS before and after (targets: threads back to baseline +-2, RSS growth < 50 MB).
 3. ``reads``: a real ``studio serve`` on 127.0.0.1; one client auto-demonstrates 50 demonstrations in one
-   session while 50 client threads read the listing and another session (p50/p95; target p95 < 100 ms).
+   session while 50 client threads read the listing, that session and another (p50/p95; target p95 < 100
+   ms), after the floor: the same reads for 10 s with no command. ``--client lean`` (default) sends them on
+   raw keep-alive sockets, ``--client httpx`` through httpx, whose own cost the earlier figures included.
 
 Bounded: every part stops after ``--seconds`` (default 60) and the sessions live in a temporary folder.
 
@@ -23,6 +25,7 @@ import asyncio
 import json
 import os
 import shutil
+import socket
 import subprocess
 import sys
 import tempfile
@@ -168,53 +171,115 @@ def start_server(folder: Path) -> tuple[subprocess.Popen, str]:
     raise RuntimeError("studio serve did not answer /api/health within 60 s")
 
 
-def part_reads(clients: int, seconds: float, count: int = 50) -> None:
+class LeanClient:
+    """GETs on one keep-alive HTTP/1.1 connection with no client library, so that the reads time the server:
+    httpx costs about 1.3 ms of the client's CPU per request, more than the server's 0.5 ms (2 cores), and 50
+    httpx threads in one process time their own GIL."""
+
+    def __init__(self, base: str) -> None:
+        address = httpx.URL(base)
+        self.host = f"{address.host}:{address.port}"
+        self.sock = socket.create_connection((address.host, address.port), timeout=60)
+        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.file = self.sock.makefile("rb")
+
+    def get(self, path: str) -> int:
+        """The status of ``GET path`` (its body read and dropped)."""
+        self.sock.sendall(f"GET {path} HTTP/1.1\r\nHost: {self.host}\r\n\r\n".encode())
+        status, length = int(self.file.readline().split()[1]), 0
+        while (line := self.file.readline()) not in (b"\r\n", b""):
+            name, _, value = line.partition(b":")
+            if name.strip().lower() == b"content-length":
+                length = int(value)
+        self.file.read(length)
+        return status
+
+    def close(self) -> None:
+        self.file.close()
+        self.sock.close()
+
+
+class HttpxClient:
+    """The same GETs through httpx (what the figures before the lean client were measured with)."""
+
+    def __init__(self, base: str) -> None:
+        self.http = httpx.Client(base_url=base, timeout=60)
+
+    def get(self, path: str) -> int:
+        return self.http.get(path).status_code
+
+    def close(self) -> None:
+        self.http.close()
+
+
+def read_phase(
+    base: str, urls: list[str], clients: int, client: type, seconds: float, command: object
+) -> str:
+    """``clients`` threads read ``urls`` in turn while ``command()`` runs (or for ``seconds`` when it is
+    None); the latencies' p50/p95/max and the command's time."""
+    finished, lock, latencies, took = threading.Event(), threading.Lock(), [], {}
+
+    def run_command() -> None:
+        started = time.perf_counter()
+        if callable(command):
+            command()
+        else:
+            finished.wait(seconds)
+        took["seconds"] = time.perf_counter() - started
+        finished.set()
+
+    def read() -> None:
+        mine: list[float] = []
+        connection = client(base)
+        try:
+            while not finished.is_set():
+                for url in urls:
+                    started = time.perf_counter()
+                    assert connection.get(url) == 200, url
+                    mine.append(time.perf_counter() - started)
+        finally:
+            connection.close()
+        with lock:
+            latencies.extend(mine)
+
+    workers = [threading.Thread(target=read) for _ in range(clients)]
+    writer = threading.Thread(target=run_command)
+    load = os.getloadavg()[0]
+    writer.start()
+    for worker in workers:
+        worker.start()
+    finished.wait(seconds + 600)
+    finished.set()
+    for thread in (*workers, writer):
+        thread.join(seconds + 60)
+    ms = np.array(latencies) * 1000
+    return (
+        f"{len(ms)} reads by {clients} clients in {took.get('seconds', float('nan')):.1f} s: "
+        f"p50 {np.percentile(ms, 50):.1f} ms, p95 {np.percentile(ms, 95):.1f} ms, max {ms.max():.0f} ms "
+        f"(load {load:.1f}-{os.getloadavg()[0]:.1f})"
+    )
+
+
+def part_reads(clients: int, seconds: float, count: int = 50, client: str = "lean") -> None:
     folder = Path(tempfile.mkdtemp(prefix="bench-hardening-"))
     server, base = start_server(folder)
+    kind = {"lean": LeanClient, "httpx": HttpxClient}[client]
     try:
         with httpx.Client(base_url=base, timeout=120) as http:
             busy = http.post("/api/sessions", json={}).json()["id"]
             other = http.post("/api/sessions", json={}).json()["id"]
-        finished = threading.Event()
-        latencies: list[float] = []
-        lock = threading.Lock()
-        auto: dict[str, float] = {}
+        urls = ["/api/sessions", f"/api/sessions/{other}", f"/api/sessions/{busy}"]
 
         def demonstrate() -> None:
-            started = time.perf_counter()
-            with httpx.Client(base_url=base, timeout=seconds + 60) as http:
-                if count:
-                    http.post(f"/api/sessions/{busy}/demonstrations/auto", json={"count": count, "seed": 1})
-                else:  # the baseline: the same reads with no command running, for 10 s
-                    time.sleep(10)
-            auto["seconds"] = time.perf_counter() - started
-            finished.set()
+            with httpx.Client(base_url=base, timeout=seconds + 600) as http:
+                auto = {"count": count, "seed": 1}
+                http.post(f"/api/sessions/{busy}/demonstrations/auto", json=auto).raise_for_status()
 
-        def read() -> None:
-            mine: list[float] = []
-            with httpx.Client(base_url=base, timeout=60) as http:
-                while not finished.is_set() and len(mine) < 2000:
-                    for url in ("/api/sessions", f"/api/sessions/{other}", f"/api/sessions/{busy}"):
-                        started = time.perf_counter()
-                        http.get(url).raise_for_status()
-                        mine.append(time.perf_counter() - started)
-            with lock:
-                latencies.extend(mine)
-
-        workers = [threading.Thread(target=read) for _ in range(clients)]
-        writer = threading.Thread(target=demonstrate)
-        writer.start()
-        for worker in workers:
-            worker.start()
-        finished.wait(seconds)
-        finished.set()
-        for thread in (*workers, writer):
-            thread.join(seconds + 60)
-        ms = np.array(latencies) * 1000
+        floor = read_phase(base, urls, clients, kind, min(seconds, 10.0), None)
+        print(f"reads ({client} client), floor, no command: {floor}", flush=True)
+        loaded = read_phase(base, urls, clients, kind, seconds, demonstrate if count else None)
         print(
-            f"reads: {len(ms)} reads by {clients} clients while {count} demonstrations were made "
-            f"({auto.get('seconds', float('nan')):.1f} s): p50 {np.percentile(ms, 50):.1f} ms, "
-            f"p95 {np.percentile(ms, 95):.1f} ms (target < 100 ms), max {ms.max():.0f} ms"
+            f"reads ({client} client), while {count} demonstrations were made: {loaded} (target p95 < 100 ms)"
         )
     finally:
         server.terminate()
@@ -230,6 +295,7 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--auto", type=int, default=50, help="demonstrations made during the reads (0: none)")
     parser.add_argument("--part", choices=("all", "startup", "downloads", "reads"), default="all")
+    parser.add_argument("--client", choices=("lean", "httpx"), default="lean", help="how the reads are sent")
     args = parser.parse_args()
     print(f"load average: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     if args.part in ("all", "startup"):
@@ -237,7 +303,7 @@ def main() -> None:
     if args.part in ("all", "downloads"):
         part_downloads(args.downloads, args.seconds)
     if args.part in ("all", "reads"):
-        part_reads(args.clients, args.seconds, args.auto)
+        part_reads(args.clients, args.seconds, args.auto, args.client)
 
 
 if __name__ == "__main__":

@@ -34,7 +34,10 @@ WARM_DELAY = 0.5
 MALLOC_ARENAS = 2
 """glibc malloc arenas of the server (``MALLOC_ARENA_MAX``; glibc's default is 8 per core), see
 :func:`cap_malloc_arenas`."""
-_M_ARENA_MAX = -8  # mallopt's parameter number, from glibc's malloc.h
+MMAP_THRESHOLD = 1 << 20
+"""Bytes from which glibc's malloc maps a block of its own, unmapped when freed (``MALLOC_MMAP_THRESHOLD_``),
+see :func:`fix_mmap_threshold`."""
+_M_MMAP_THRESHOLD, _M_ARENA_MAX = -3, -8  # mallopt's parameter numbers, from glibc's malloc.h
 _log = logging.getLogger(__name__)
 
 
@@ -175,6 +178,7 @@ def serve(settings: Settings, *, log_level: str = "warning", access_log: bool = 
     from studio.api.app import create_app
 
     cap_malloc_arenas()
+    fix_mmap_threshold()
     lock = folder_lock(settings.sessions)
     warning = settings.exposure_warning()
     if warning is not None:
@@ -217,6 +221,23 @@ def cap_malloc_arenas(arenas: int = MALLOC_ARENAS) -> bool:
     except (OSError, AttributeError):
         return False
     return mallopt(_M_ARENA_MAX, arenas) == 1
+
+
+def fix_mmap_threshold(threshold: int = MMAP_THRESHOLD) -> bool:
+    """Let glibc's malloc map every block of ``threshold`` bytes or more on its own, and unmap it when it is
+    freed (issue 12's soak). A session's MuJoCo data is two such blocks (a 14 MB arena and a 5 MB buffer for
+    HOAP-3, and its model another 5 MB). By default glibc raises the threshold to the size of the last large
+    block freed, up to 32 MB, so after the first session is deleted these blocks come from the heap; freed
+    in its middle they stay mapped, and a new one that fits no gap grows the heap by about 20 MB (the soak's
+    steps). Setting the threshold also ends its raising. ``$MALLOC_MMAP_THRESHOLD_``, when set, is left to
+    rule. Returns True when the threshold was set (False off glibc, or when the environment sets it)."""
+    if os.environ.get("MALLOC_MMAP_THRESHOLD_"):
+        return False
+    try:
+        mallopt = ctypes.CDLL("libc.so.6").mallopt
+    except (OSError, AttributeError):
+        return False
+    return mallopt(_M_MMAP_THRESHOLD, threshold) == 1
 
 
 def warm_kernels(server: object | None = None) -> float:

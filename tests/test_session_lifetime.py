@@ -1,5 +1,6 @@
 """Issue 12's soak: a session's objects (the session, its recorder, its simulated worlds) die with it, so
-create/delete cycles keep nothing alive; and ``studio serve`` caps glibc's malloc arenas."""
+create/delete cycles keep nothing alive; and ``studio serve`` caps glibc's malloc arenas and maps large
+blocks on their own, so a deleted session's MuJoCo data goes back to the system."""
 
 from __future__ import annotations
 
@@ -86,3 +87,39 @@ def test_serve_caps_the_malloc_arenas_that_worker_threads_spread_memory_over() -
     assert heaps("cap") == ("True", 2)
     capped, uncapped = heaps("none")
     assert capped == "False" and uncapped > 4  # glibc's default: one arena per thread, up to 8 per core
+
+
+FREED = """
+import ctypes, sys
+from studio.serve import fix_mmap_threshold
+fixed = fix_mmap_threshold() if sys.argv[1] == "fix" else False
+libc = ctypes.CDLL("libc.so.6")
+libc.malloc.restype, libc.malloc.argtypes = ctypes.c_void_p, [ctypes.c_size_t]
+libc.free.argtypes, libc.memset.argtypes = [ctypes.c_void_p], [ctypes.c_void_p, ctypes.c_int, ctypes.c_size_t]
+def rss():
+    with open("/proc/self/status") as status:
+        return int(next(x for x in status if x.startswith("VmRSS:")).split()[1]) / 1024
+size = 20 << 20  # about a HOAP-3 session's MjData (a 14 MB arena, a 5 MB buffer)
+first = libc.malloc(size); libc.memset(first, 1, size); libc.free(first)  # a first session, deleted
+before = rss()
+block = libc.malloc(size); libc.memset(block, 1, size)  # the next session's
+pin = libc.malloc(4096)  # anything allocated after it, still alive
+libc.free(block)
+print(fixed, round(rss() - before, 1))
+"""
+
+
+def kept_mb(mode: str) -> tuple[str, float]:
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    run = subprocess.run([sys.executable, "-c", FREED, mode], capture_output=True, text=True, env=env,
+                         cwd=Path(__file__).resolve().parents[1], timeout=120, check=True)  # fmt: skip
+    fixed, kept = run.stdout.split()
+    return fixed, float(kept)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc")
+def test_serve_gives_a_freed_session_world_back_to_the_system() -> None:
+    fixed, kept = kept_mb("fix")
+    assert fixed == "True" and kept < 2  # mapped on its own, unmapped when freed
+    fixed, kept = kept_mb("none")
+    assert fixed == "False" and kept > 15  # glibc's default: from the heap, below a live block: kept

@@ -3,10 +3,11 @@
 ``create_app(settings)`` builds the app; its lifespan takes the sessions folder's lock (one server per
 folder), opens the :class:`~studio.session.manager.SessionManager` on ``settings.sessions`` (reading what
 the listing needs) and, on shutdown, stops running jobs (reported ``interrupted``) and closes the Rerun
-recordings. A 405 (and an ``OPTIONS``, answered 204) lists in ``Allow`` every method of the address, from
-all the routes that share it. While the app
-runs, BLAS uses one thread: sessions already run in parallel threads, and BLAS's own threads on top
-oversubscribe the cores (measured on 2 cores: one GMM training took 0.5-1.5 s instead of 0.06 s).
+recordings. Long commands run in their own bounded pool (:mod:`studio.api.commands`). A 405 (and an
+``OPTIONS``, answered 204) lists in ``Allow`` every method of the address, from all the routes that share
+it. While the app runs, BLAS uses one thread: sessions already run in parallel threads, and BLAS's own
+threads on top oversubscribe the cores (measured on 2 cores: one GMM training took 0.5-1.5 s instead of
+0.06 s).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from starlette.routing import Match
 from threadpoolctl import threadpool_limits
 
 from studio import __version__
+from studio.api.commands import CommandPool
 from studio.api.docs import mount_docs
 from studio.api.errors import bad_field, describe
 from studio.api.openapi import install_openapi
@@ -124,6 +126,7 @@ def create_app(
         lock = folder_lock(settings.sessions) if lock_folder else None
         try:
             with threadpool_limits(limits=1, user_api="blas"):
+                app.state.commands = CommandPool()
                 app.state.manager = SessionManager(settings.sessions, recording, rollout=rollout)
                 # The 3-D studio: viser on an internal loopback port, reached only through the gate's
                 # relay, which sits behind the same security middleware as the API (studio/ui/gate.py).

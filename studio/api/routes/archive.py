@@ -1,11 +1,10 @@
 """Downloads and uploads of whole sessions: the session archive and the Rerun recording."""
 
-from functools import partial
 from typing import Any
 
 from fastapi import APIRouter, Request, Response
-from starlette.concurrency import run_in_threadpool
 
+from studio.api.commands import run_command
 from studio.api.deps import ManagerDep, SessionDep
 from studio.api.owners import new_owner_key, owner_of_key, presented_key
 from studio.api.teaching_schemas import TeachingSessionPublic
@@ -31,7 +30,7 @@ async def import_session(request: Request, manager: ManagerDep) -> dict[str, Any
     it belongs to the caller, as a created session does (``owner_key``)."""
     data = await request.body()
     key = presented_key(request.headers, request.cookies) or new_owner_key()
-    session = await run_in_threadpool(partial(manager.import_archive, data, owner=owner_of_key(key)))
+    session = await run_command(request, None, manager.import_archive, data, owner=owner_of_key(key))
     return {**session.summary(), "owner_key": key}
 
 

@@ -1,13 +1,13 @@
 """Demonstrations of a session: scripted (auto), uploaded (JSON arrays, CSV, a ``studio teach`` folder
 zipped), listed, read (JSON or CSV), deleted."""
 
-from functools import partial
 from typing import Any
 
 from fastapi import APIRouter, Path, Query, Request, Response
 from starlette.concurrency import run_in_threadpool
 
 from studio.api.answers import without_waiting
+from studio.api.commands import run_command
 from studio.api.deps import SessionDep
 from studio.api.schemas import AutoDemonstrationsIn, DemonstrationIn
 from studio.api.teaching_schemas import CheckedDemonstrationPublic, DemonstrationUpdate
@@ -36,17 +36,21 @@ _CSV_EXAMPLE = (
 
 
 @router.post("/auto", response_model=list[CheckedDemonstrationPublic], status_code=201)
-def auto_demonstrate(body: AutoDemonstrationsIn, session: SessionDep) -> list[dict[str, Any]]:
+async def auto_demonstrate(
+    body: AutoDemonstrationsIn, session: SessionDep, request: Request
+) -> list[dict[str, Any]]:
     """Show me: ``count`` demonstrations of the session's task by its scripted teacher, each checked."""
-    return session.auto_demonstrate(body.count, body.seed)
+    return await run_command(request, session, session.auto_demonstrate, body.count, body.seed)
 
 
 @router.post("", response_model=CheckedDemonstrationPublic, status_code=201)
-def upload_demonstration(body: DemonstrationIn, session: SessionDep) -> dict[str, Any]:
+async def upload_demonstration(
+    body: DemonstrationIn, session: SessionDep, request: Request
+) -> dict[str, Any]:
     """Add a demonstration given as arrays (joint names of the session's arm in any order)."""
     payload = body.model_dump()
     payload["objects"] = {name: obj["position"] for name, obj in payload["objects"].items()}
-    return session.upload_demonstration(payload)
+    return await run_command(request, session, session.upload_demonstration, payload)
 
 
 @router.post(
@@ -63,7 +67,7 @@ async def upload_csv(request: Request, session: SessionDep, keep: bool | None = 
     except UnicodeDecodeError as error:
         raise InvalidInput(f"csv: not UTF-8 text ({error})", field="csv") from None
     demo = await run_in_threadpool(demonstration_from_csv, text)
-    return await run_in_threadpool(partial(session.import_demonstration, demo, keep))
+    return await run_command(request, session, session.import_demonstration, demo, keep)
 
 
 @router.post(
@@ -78,7 +82,7 @@ async def import_folder(
     """Add every demonstration of a ``studio teach`` folder sent as a zip of its ``.npz`` + ``.json``
     files, in the order of their names (all checked before any is added)."""
     demos = await run_in_threadpool(demonstrations_from_zip, await request.body())
-    return await run_in_threadpool(partial(_import_all, session, demos, keep))
+    return await run_command(request, session, _import_all, session, demos, keep)
 
 
 def _import_all(session: Session, demos: list[Demonstration], keep: bool | None) -> list[dict[str, Any]]:

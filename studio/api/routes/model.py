@@ -2,8 +2,9 @@
 
 from typing import Any
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Request
 
+from studio.api.commands import run_command
 from studio.api.deps import SessionDep
 from studio.api.schemas import ModelIn, ModelPublic
 from studio.api.teaching_schemas import ModelParametersPublic, ModelUpdate
@@ -14,9 +15,10 @@ router = APIRouter(prefix="/sessions/{session_id}/model", tags=["model"])
 
 
 @router.post("", response_model=ModelPublic, status_code=201)
-def train(body: ModelIn, session: SessionDep) -> dict[str, Any]:
+async def train(body: ModelIn, session: SessionDep, request: Request) -> dict[str, Any]:
     """Encode the demonstrations per frame (GMM, BIC) and weight the frames (K, BIC, weights)."""
-    return session.train(body.components, body.frames, body.alphas, body.seed)
+    args = (body.components, body.frames, body.alphas, body.seed)
+    return await run_command(request, session, session.train, *args)
 
 
 def model_parameters(model: TaskModel) -> dict[str, dict[str, Any]]:

@@ -6,11 +6,12 @@ import asyncio
 from collections.abc import AsyncIterator
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, Header
+from fastapi import APIRouter, Depends, Header, Request
 from fastapi.sse import EventSourceResponse, ServerSentEvent
 from starlette.concurrency import run_in_threadpool
 
 from studio.api.answers import without_waiting
+from studio.api.commands import run_command
 from studio.api.deps import SessionDep
 from studio.api.schemas import JobPublic, RelearningIn
 from studio.session.job import Event
@@ -19,10 +20,11 @@ router = APIRouter(prefix="/sessions/{session_id}/relearning", tags=["relearning
 
 
 @router.post("", response_model=JobPublic, status_code=202)
-def start_relearning(body: RelearningIn, session: SessionDep) -> dict[str, Any]:
+async def start_relearning(body: RelearningIn, session: SessionDep, request: Request) -> dict[str, Any]:
     """Start relearning in the background (NAC, Taguchi or CMA-ES); 409 while another job runs."""
     start = None if body.start is None else body.start.model_dump()
-    return session.start_relearning(
+    return await run_command(
+        request, session, session.start_relearning,
         body.method, body.budget, body.seed, start, body.stop_on_success, body.reward_threshold,
         stop=body.stop, threshold=body.threshold,
     )  # fmt: skip

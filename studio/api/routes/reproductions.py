@@ -2,8 +2,9 @@
 
 from typing import Any
 
-from fastapi import APIRouter, Path
+from fastapi import APIRouter, Path, Request
 
+from studio.api.commands import run_command
 from studio.api.deps import SessionDep
 from studio.api.schemas import ReproductionIn, ReproductionPublic, ReproductionSummary
 
@@ -12,14 +13,14 @@ Index = Path(ge=0, le=10**9, description="reproduction id")
 
 
 @router.post("", response_model=ReproductionPublic, status_code=201)
-def reproduce(body: ReproductionIn, session: SessionDep) -> dict[str, Any]:
+async def reproduce(body: ReproductionIn, session: SessionDep, request: Request) -> dict[str, Any]:
     """Reproduce with a method from a start, play it on the simulated arm: trajectory, H, success.
 
     With ``imitator`` another robot than the session's reproduces the task demonstrated on the session's
     robot (the correspondence problem, 3.4.1), in the scene rescaled to its workspace.
     """
     start = None if body.start is None else body.start.model_dump()
-    return session.reproduce(body.method, start, imitator=body.imitator)
+    return await run_command(request, session, session.reproduce, body.method, start, imitator=body.imitator)
 
 
 @router.get("", response_model=list[ReproductionSummary])

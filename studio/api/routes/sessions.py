@@ -4,10 +4,12 @@ from typing import Any
 
 from fastapi import APIRouter, Request, Response
 
+from studio.api.commands import run_command
 from studio.api.deps import ManagerDep, SessionDep, SessionIdDep, SettingsDep
 from studio.api.owners import caller_owner, new_owner_key, owner_of_key, presented_key
 from studio.api.schemas import SessionCreate, SessionUpdate
 from studio.api.teaching_schemas import TeachingSessionPublic
+from studio.session.session import Session
 
 router = APIRouter(prefix="/sessions", tags=["sessions"])
 
@@ -41,10 +43,14 @@ async def read_session(session_id: SessionIdDep, manager: ManagerDep) -> dict[st
 
 
 @router.patch("/{session_id}", response_model=TeachingSessionPublic)
-def update_session(body: SessionUpdate, session: SessionDep) -> dict[str, Any]:
+async def update_session(body: SessionUpdate, session: SessionDep, request: Request) -> dict[str, Any]:
     """Choose another robot or arm (the demonstrations stay; ``teaching`` says whether the robot learns
     from its own or imitates another's), task ("none" for a free task) or variant, and whether each drag
-    of the hand in the studio records a demonstration."""
+    of the hand in the studio records a demonstration (a long command: a new robot builds a new world)."""
+    return await run_command(request, session, _update, session, body)
+
+
+def _update(session: Session, body: SessionUpdate) -> dict[str, Any]:
     summary = session.summary()
     if (body.robot, body.arm, body.task, body.variant) != (None, None, None, None):
         task = "keep" if body.task is None else None if body.task == "none" else body.task
