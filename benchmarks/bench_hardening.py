@@ -268,6 +268,9 @@ def part_reads(clients: int, seconds: float, count: int = 50, client: str = "lea
         with httpx.Client(base_url=base, timeout=120) as http:
             busy = http.post("/api/sessions", json={}).json()["id"]
             other = http.post("/api/sessions", json={}).json()["id"]
+            warm = http.post("/api/sessions", json={}).json()["id"]  # numba's kernels, the teacher: loaded
+            http.post(f"/api/sessions/{warm}/demonstrations/auto", json={"count": 1}).raise_for_status()
+            http.delete(f"/api/sessions/{warm}").raise_for_status()
         urls = ["/api/sessions", f"/api/sessions/{other}", f"/api/sessions/{busy}"]
 
         def demonstrate() -> None:

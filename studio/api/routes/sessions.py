@@ -5,7 +5,7 @@ from typing import Any
 from fastapi import APIRouter, Request, Response
 
 from studio.api.commands import run_command
-from studio.api.deps import ManagerDep, SessionDep, SessionIdDep, SettingsDep
+from studio.api.deps import ManagerDep, SessionDep, SessionIdDep, get_session_id
 from studio.api.owners import caller_owner, new_owner_key, owner_of_key, presented_key
 from studio.api.schemas import SessionCreate, SessionUpdate
 from studio.api.teaching_schemas import TeachingSessionPublic
@@ -25,10 +25,10 @@ def create_session(body: SessionCreate, request: Request, manager: ManagerDep) -
 
 
 @router.get("", response_model=list[TeachingSessionPublic])
-async def list_sessions(request: Request, manager: ManagerDep, settings: SettingsDep) -> list[dict[str, Any]]:
+async def list_sessions(request: Request) -> list[dict[str, Any]]:
     """Every session, oldest first; with a token, the caller's own (those of its ``X-Owner-Key``).
     Answered from snapshots on the event loop: it waits for no command and no worker."""
-    sessions = manager.list()
+    settings, sessions = request.app.state.settings, request.app.state.manager.list()
     if settings.token is None:
         return sessions
     owner = caller_owner(request.headers, request.cookies)
@@ -36,10 +36,10 @@ async def list_sessions(request: Request, manager: ManagerDep, settings: Setting
 
 
 @router.get("/{session_id}", response_model=TeachingSessionPublic)
-async def read_session(session_id: SessionIdDep, manager: ManagerDep) -> dict[str, Any]:
+async def read_session(session_id: str, request: Request) -> dict[str, Any]:
     """The session's robot, scene, demonstrations, model and jobs (a damaged one: why it is damaged).
     Answered from the session's snapshot on the event loop: it waits for no command and no worker."""
-    return manager.summary(session_id)
+    return request.app.state.manager.summary(await get_session_id(session_id, request))
 
 
 @router.patch("/{session_id}", response_model=TeachingSessionPublic)
