@@ -82,6 +82,7 @@ def classroom_client(base: str, seed: int, stop: threading.Event, done: Counter,
                 assert len(recording.content) > 1000
                 http.delete(api).raise_for_status()
                 done["cycles"] += 1
+                done[seed] += 1
             except (httpx.HTTPError, AssertionError, KeyError) as error:
                 errors[type(error).__name__ + ": " + str(error)[:120]] += 1
                 time.sleep(1)
@@ -101,6 +102,7 @@ def main() -> None:
         for k in range(args.clients)
     ]
     rows: list[tuple[float, int, int]] = []
+    warm = 0  # the first minute by whose end every client had finished a cycle (all warmed up)
     try:
         print("minute  cycles  errors  RSS [MB]  threads  fds  open  load")
         rows.append(process_figures(server.pid))
@@ -118,6 +120,7 @@ def main() -> None:
             except httpx.HTTPError:
                 opened = "-"
             rss, threads, fds = rows[-1]
+            warm = warm or (minute if min(done[k] for k in range(args.clients)) > 0 else 0)
             print(
                 f"{minute:6d}  {done['cycles']:6d}  {sum(errors.values()):6d}  {rss:8.0f}  {threads:7d}  "
                 f"{fds:3d}  {opened:>4s}  {os.getloadavg()[0]:4.1f}",
@@ -136,7 +139,14 @@ def main() -> None:
                 f"RSS after minute 1: {first[0]:.0f} MB -> {last[0]:.0f} MB at the end ({growth:+.1f} %, "
                 f"target < 5 %), peak {peak:.0f} MB; threads {first[1]} -> {last[1]}, fds {first[2]} -> "
                 f"{last[2]}; {done['cycles']} cycles; once the clients stopped: {rows[-1][1]} threads, "
-                f"{rows[-1][2]} fds"
+                f"{rows[-1][2]} fds, {rows[-1][0]:.0f} MB"
+            )
+        if 1 < warm < len(rows) - 2:  # on a busy machine the first minute may end before any cycle
+            base = rows[warm][0]
+            print(
+                f"RSS after minute {warm}, the first by which every client had finished a cycle: "
+                f"{base:.0f} MB -> {rows[-2][0]:.0f} MB ({100 * (rows[-2][0] - base) / base:+.1f} %), peak "
+                f"{max(r[0] for r in rows[warm:-1]):.0f} MB"
             )
         for reason, count in errors.most_common(5):
             print(f"  error x{count}: {reason}")
