@@ -121,7 +121,7 @@ def test_record_stop_slider_dropdown_and_relearn(studio: StudioUI) -> None:
         session = session_of(studio, browser)
         browser.click_button("Record")
         wait_for(lambda: session.recording_state()["recording"])
-        browser.set_gui_value("elbow [deg]", -60.0)  # a joint slider moves the hand
+        browser.set_gui_value("elbow [deg]", -30.0)  # a joint slider moves the hand (it starts at -60)
         time.sleep(0.6)
         browser.click_button("Stop")
         wait_for(lambda: len(session.demonstrations) == 1)

@@ -56,6 +56,17 @@ def new_start(world: World, seed: int) -> np.ndarray:
     return np.asarray(arm.rest, float)
 
 
+def default_start(world: World) -> np.ndarray:
+    """Set ``world``'s arm at the demonstrations' default start, the scripted teacher's mean start posture
+    (rest + :data:`studio.tasks.teacher.START_OFFSETS`: the arm lifted, the hand above the table where it
+    can be grabbed), and return it (n,) [rad]. When that posture touches the table or an object, the first
+    clear one :func:`new_start` draws (seed 0) is taken instead."""
+    arm = world.arm
+    q = np.clip(arm.rest + start_offset(world.robot.name, arm.side), arm.lower, arm.upper)
+    world.set_joint_positions(q)
+    return q if not world.arm_contacts() else new_start(world, 0)
+
+
 def _numbers(value: Any, name: str) -> np.ndarray:
     try:
         return np.asarray(value, dtype=float)

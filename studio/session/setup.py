@@ -14,9 +14,7 @@ import numpy as np
 
 from studio.exceptions import InvalidInput, SceneError
 from studio.session.checks import check_choice
-from studio.session.data import (
-    task_scene,
-)
+from studio.session.data import default_start, task_scene
 from studio.session.practice import same_scene
 from studio.session.state import TASKS, SessionState
 from studio.sim.robot import ROBOTS, load_robot
@@ -83,6 +81,7 @@ class SetupCommands(SessionState):
                 kept, left_out = replaced(kept, robot, mirrored=arm != self.arm)
                 scene = Scene((*ours, *kept))
             world = World(robot, arm, scene)
+            default_start(world)
             self.robot, self.arm, self.task, self.scene, self._world = robot, arm, task, world.scene, world
             self.variant = variant
             if (robot, arm, task, variant) != old:
@@ -130,6 +129,7 @@ class SetupCommands(SessionState):
                 world.rearrange(scene)  # Only positions changed: no recompilation (PUT scene stays fast).
             else:
                 world = World(self.robot, self.arm, scene)
+            default_start(world)  # a new table: the arm back at the start, its hand above the table
             unchanged = world.scene.to_dict() == self.scene.to_dict()
             self.scene, self._world = world.scene, world
             if unchanged:

@@ -29,6 +29,7 @@ from studio.arm.imitation import Imitations
 from studio.exceptions import Conflict, InvalidInput
 from studio.learn.reproduce import TaskModel
 from studio.session.checks import check_choice
+from studio.session.data import default_start
 from studio.session.files import (
     load_demonstrations,
     load_models,
@@ -163,6 +164,7 @@ class SessionState:
         """The session's simulated world (built on first use); call it only while holding :attr:`lock`."""
         if self._world is None:
             self._world = World(self.robot, self.arm, self.scene)
+            default_start(self._world)  # the hand above the table, not the hanging home pose
         return self._world
 
     @property
