@@ -3,16 +3,22 @@ imitator's Try it its body is drawn in place of the demonstrator, posed by its r
 
 from __future__ import annotations
 
+import inspect
+from pathlib import Path
+
 import numpy as np
 import viser.transforms as vtf
 from test_imitator import teach_robota_and_try_it_on_hoap3
 from test_ui_studio import manager, open_browser, session_of, studio, wait_for  # noqa: F401
 from ui_client import FakeBrowser
 
+from studio import ui as studio_ui
 from studio.sim.robot import load_robot
 from studio.ui import render
-from studio.ui.imitator_body import OBJECTS, ROOT, imitator_objects, imitator_poses
+from studio.ui.imitator_body import OBJECTS, ROOT, ImitatorBody, imitator_objects, imitator_poses
 from studio.ui.studio import StudioUI
+from studio.ui.teach import HANDLE
+from studio.ui.view_protocol import StudioView
 
 
 def _last(browser: FakeBrowser, kind: str, name: str) -> dict | None:
@@ -20,6 +26,11 @@ def _last(browser: FakeBrowser, kind: str, name: str) -> dict | None:
     with browser._lock:
         found = [m for m in browser.messages if m["type"] == kind and m.get("name") == name]
     return found[-1] if found else None
+
+
+def _visible(browser: FakeBrowser, name: str) -> bool | None:
+    """The visibility the browser was last told for the scene node ``name`` (None: never told)."""
+    return (_last(browser, "SetSceneNodeVisibilityMessage", name) or {}).get("visible")
 
 
 def _drawn_hand(browser: FakeBrowser, body: int, site_pos: np.ndarray) -> np.ndarray | None:
@@ -66,6 +77,7 @@ def test_an_imitators_try_it_draws_its_body_where_its_joint_angles_put_it(studio
                 is False
             )
         )  # the demonstrator's box is hidden with it
+        browser.wait_until(lambda: _visible(browser, HANDLE) is False, timeout=10.0)  # no handle in mid-air
 
         arm = hoap3.arm(reproduction["arm"])
         q = np.asarray(reproduction["joint_angles"])
@@ -88,8 +100,9 @@ def test_an_imitators_try_it_draws_its_body_where_its_joint_angles_put_it(studio
         with open_browser(studio, f"/{studio.secret}/s/{session.id}") as reloaded:  # a reload: final posture
             reloaded.wait_until(lambda: shells <= set(reloaded.nodes), timeout=20.0)
             reloaded.wait_until(lambda: at_final(reloaded), timeout=20.0)
+            reloaded.wait_until(lambda: _visible(reloaded, HANDLE) is False, timeout=10.0)
 
-        session.reproduce("gamma-ik")  # the demonstrator reproduces: it comes back, the imitator goes
+        browser.click_button("New start")  # the demonstrator's hand moves: it comes back, the imitator goes
         browser.wait_until(
             lambda: not any(n.startswith((ROOT + "/", OBJECTS)) for n in browser.nodes), timeout=20.0
         )
@@ -104,3 +117,14 @@ def test_an_imitators_try_it_draws_its_body_where_its_joint_angles_put_it(studio
             ),
             timeout=10.0,
         )
+        browser.wait_until(lambda: _visible(browser, HANDLE) is True, timeout=10.0)  # back on the hand
+
+
+def test_the_imitator_body_is_typed_with_the_view_protocol() -> None:
+    """Nothing in studio/ui takes its view as ``Any``; what the body uses of it is in ``StudioView``."""
+    annotation = inspect.signature(ImitatorBody.__init__).parameters["view"].annotation
+    assert annotation in (StudioView, "StudioView")
+    assert {"object_nodes", "robot_view", "session", "client"} <= set(StudioView.__annotations__)
+    assert "show_handle" in vars(StudioView)
+    sources = {p.name: p.read_text() for p in Path(studio_ui.__file__).parent.glob("*.py")}
+    assert [name for name, text in sources.items() if "view: Any" in text] == []

@@ -26,6 +26,7 @@ from studio.session.job import Event
 from studio.sim.robot import load_robot
 from studio.sim.scene import Scene
 from studio.ui import overlays, render
+from studio.ui.view_protocol import StudioView
 
 ROOT = "/imitator"
 """Scene-tree name of the imitator's body frames (``/imitator/body{b}``)."""
@@ -76,17 +77,19 @@ class ImitatorBody:
     Parameters
     ----------
     view : studio.ui.view.ClientView
-        The browser's view: its ``client`` scene, the session's own robot ``robot_view`` and objects
-        ``object_nodes`` (hidden while the imitator is shown) and its ``session`` (scene, robot, arm).
+        The browser's view: its ``client`` scene, the session's own robot ``robot_view``, objects
+        ``object_nodes`` and hand handle (``show_handle``), hidden while the imitator is shown, and its
+        ``session`` (scene, robot, arm).
     """
 
-    def __init__(self, view: Any) -> None:
+    def __init__(self, view: StudioView) -> None:
         self.owner, self.target, self.demonstrator = view, view.client, view.robot_view
         self.view: render.RobotView | None = None
         self.robot: str | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
-        self._hand: np.ndarray | None = None  # the demonstrator's hand when the imitator appeared
+        self._hand: np.ndarray | None = None
+        """The demonstrator's hand when the imitator appeared [m]."""
 
     @property
     def shown(self) -> bool:
@@ -115,6 +118,7 @@ class ImitatorBody:
         session = self.owner.session
         with session.lock:
             scene, demonstrator, side = session.scene, session.robot, session.arm
+            hand = session.world().hand_position()
         try:
             objects: Scene | None = imitator_objects(scene, demonstrator, robot, side)
         except StudioError:  # the scene no longer fits the imitator's table: the demonstrator's is shown
@@ -129,7 +133,7 @@ class ImitatorBody:
                 self.view = render.RobotView(self.target, load_robot(robot).mj_model, root=ROOT)
                 self.robot = robot
             view = self.view
-            self._hand = None
+            self._hand = hand  # the demonstrator's first move away from here brings it back
             self._set_demonstrator_visible(False, objects is not None)
             if objects is not None:
                 overlays.draw_objects(self.target, objects, root=OBJECTS)
@@ -142,10 +146,7 @@ class ImitatorBody:
         """The demonstrator's hand is at ``hand`` [m]: once it has moved, the demonstrator comes back."""
         if self.view is None:
             return
-        hand = np.asarray(hand, dtype=float)
-        if self._hand is None:
-            self._hand = hand.copy()
-        elif np.linalg.norm(hand - self._hand) > MOVED:
+        if self._hand is None or np.linalg.norm(np.asarray(hand, dtype=float) - self._hand) > MOVED:
             self.hide()
 
     def hide(self) -> None:
@@ -168,12 +169,14 @@ class ImitatorBody:
         self.view, self.robot = None, None
 
     def _set_demonstrator_visible(self, visible: bool, objects: bool) -> None:
-        """Show or hide the session's robot and (with ``objects``) its objects."""
+        """Show or hide the session's robot, its hand's handle (it would float where no robot is drawn)
+        and (with ``objects``) its objects."""
         frames = list(self.demonstrator.frames)
         if objects:
             frames += [frame for frame, _ in self.owner.object_nodes.values()]
         for frame in frames:
             frame.visible = visible
+        self.owner.show_handle(visible)
 
     def _play(
         self, view: render.RobotView, stop: threading.Event, xpos: np.ndarray, xquat: np.ndarray,

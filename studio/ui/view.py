@@ -177,6 +177,12 @@ class ClientView:
     def select_object(self, name: str) -> None:
         self.actions.select_object(name)
 
+    def show_handle(self, visible: bool) -> None:
+        """Show or hide the ball on the hand (hidden while the imitator stands in the demonstrator's
+        place)."""
+        if self.teaching is not None:
+            self.teaching.handle.visible = visible
+
     # --- events -------------------------------------------------------------------------------------------
     def on_event(self, event: Event) -> None:
         if self.closed:  # replaced by a rebuilt view while this event was being fanned out

@@ -1,5 +1,6 @@
 """What the controllers of one browser's panel (:mod:`studio.ui.actions`, :mod:`studio.ui.practise`,
-:mod:`studio.ui.teach`) use of the view that owns them (``studio.ui.view.ClientView``).
+:mod:`studio.ui.teach`, :mod:`studio.ui.imitator_body`) use of the view that owns them
+(``studio.ui.view.ClientView``).
 
 The view imports its controllers, so they cannot import it back (``tests/test_imports.py`` forbids the
 circle even under ``TYPE_CHECKING``); they are typed with these protocols instead, which the view meets.
@@ -17,6 +18,7 @@ from studio.session.manager import SessionManager
 from studio.session.session import Session
 from studio.sim.robot import Arm
 from studio.ui.live import SessionLive
+from studio.ui.overlays import ObjectNodes
 from studio.ui.panels import Panels
 from studio.ui.render import RobotView
 
@@ -43,6 +45,7 @@ class StudioView(Protocol):
     panels: Panels
     controls: dict[str, Any]
     robot_view: RobotView
+    object_nodes: dict[str, ObjectNodes]
     actions: TryIt
 
     def guarded(self, action: Callable[..., Any]) -> Callable[..., None]: ...
@@ -50,3 +53,4 @@ class StudioView(Protocol):
     def place_kind(self) -> str | None: ...
     def move_object(self, name: str, position: np.ndarray) -> None: ...
     def select_object(self, name: str) -> None: ...
+    def show_handle(self, visible: bool) -> None: ...

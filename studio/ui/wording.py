@@ -79,7 +79,8 @@ def result_words(data: dict[str, Any], teacher: str) -> str:
         costs = ", ".join(f"{frame_words(f)} {h:.2f}" for f, h in data["H_per_frame"].items())
         text = (
             f"**{who} imitated the teacher** ({label_of(IMITATOR_LABELS, teacher)}); its "
-            f"hand path is drawn. {text} How far it is from each view (0 = as taught): {costs}."
+            f"hand path is drawn. {text} How far it is from each view (0 = as taught): {costs}. "
+            "**New start** or **Record** brings the teacher back."
         )
     if not data["success"] and not data.get("out_of_reach"):
         text += " Press **Let it practise** (Practise tab)."
