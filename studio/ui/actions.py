@@ -17,6 +17,7 @@ from studio.session.practice import PRACTISED_METHOD, TAUGHT
 from studio.session.session import IMITATOR_METHODS
 from studio.session.teaching_summary import ALPHA_METHODS
 from studio.sim.scene import SceneObject
+from studio.tasks.lessons import get_lesson
 from studio.ui.bic_chart import show_bic
 from studio.ui.panels import (
     COMPONENT_OPTIONS,
@@ -30,8 +31,9 @@ from studio.ui.panels import (
     plural,
     relative_weights,
 )
+from studio.ui.verdict import goal_noun
 from studio.ui.view_protocol import StudioView
-from studio.ui.wording import label_of, played_words, result_words
+from studio.ui.wording import label_of, played_words, result_words, task_hint, variant_words
 
 
 class Actions:
@@ -50,6 +52,7 @@ class Actions:
         """Whether Try it ran since the start was chosen, and from where: Practise starts there too."""
 
     def wire(self) -> None:
+        self.view.panels.hint = task_hint(self.session.task)
         if self.view.watch:
             return
         c, g = self.c, self.view.guarded
@@ -65,7 +68,12 @@ class Actions:
         c["robot"].value = label_of(ROBOT_LABELS, self.session.robot)
         c["arm"].value = self.session.arm
         c["task"].value = label_of(TASK_LABELS, self.session.task)
-        for name in ("robot", "arm", "task"):
+        variants = get_lesson(self.session.task).variants if self.session.task else ()
+        c["variant"].options = tuple(variant_words(v) for v in variants) or ("-",)
+        c["variant"].visible = bool(variants)
+        if self.session.variant in variants:
+            c["variant"].value = variant_words(self.session.variant)
+        for name in ("robot", "arm", "task", "variant"):
             c[name].on_update(g(lambda _: self.configure()))
         c["object"].on_update(g(lambda _: self.select_object(c["object"].value)))
         c["size"].on_update(g(lambda _: self.resize()))
@@ -142,8 +150,11 @@ class Actions:
     def configure(self) -> None:
         robot, arm = ROBOT_LABELS[self.c["robot"].value], self.c["arm"].value
         task = TASK_LABELS[self.c["task"].value]
-        if (robot, arm, task) != (self.session.robot, self.session.arm, self.session.task):
-            self.session.configure(robot=robot, arm=arm, task=task)
+        variants = get_lesson(task).variants if task is not None and task == self.session.task else ()
+        variant = next((v for v in variants if variant_words(v) == self.c["variant"].value), "keep")
+        chosen = (self.session.robot, self.session.arm, self.session.task)
+        if (robot, arm, task) != chosen or variant not in ("keep", self.session.variant):
+            self.session.configure(robot=robot, arm=arm, task=task, variant=variant)
 
     # --- scene ----------------------------------------------------------------------------------------------
     def objects_changed(self, objects: list[SceneObject]) -> None:
@@ -272,7 +283,7 @@ class Actions:
         return self.tried_from if self.tried else self.start()
 
     def show_result(self, data: dict[str, Any]) -> None:
-        text = result_words(data, self.session.robot)
+        text = result_words(data, self.session.robot, goal_noun(self.session.task))
         if not data.get("imitator"):
             alphas = (self.session.model_info or {}).get("alphas")
             text += " " + played_words(data.get("played"), data["method"], alphas)

@@ -13,13 +13,17 @@ from typing import Any
 import numpy as np
 import viser
 
+from studio.tasks.lessons import LESSONS
 from studio.ui.bic_chart import add_bic_chart
 from studio.ui.overlays import legend_html
 
 ROBOT_LABELS = {"HOAP-3": "hoap3", "HOAP-2": "hoap2", "Robota II": "robota2"}
 IMITATOR_LABELS = {"same as the teacher": None, **ROBOT_LABELS}
 """The robot that reproduces (3.4.1): the demonstrator, or another robot the task is retargeted to."""
-TASK_LABELS = {"Put the hand in the box": "box", "Free (no task)": None}
+TASK_LABELS = {**{lesson.title: task for task, lesson in LESSONS.items()}, "Free (no task)": None}
+"""The six thesis tasks by their lessons' titles (appendix A, 4.6), and the free table."""
+VARIANT_WORDS = {"contralateral": "across the body", "ipsilateral": "on the hand's own side"}
+"""A task variant in plain words (stirring's locations are shown as "place A"...)."""
 PLACE_LABELS = {
     "nothing (move the view)": None,
     "box": "box",
@@ -156,6 +160,7 @@ def _teach_tab(gui: viser.GuiApi, c: dict[str, Any], joints: tuple, q: np.ndarra
         c["robot"] = gui.add_dropdown("Robot", tuple(ROBOT_LABELS))
         c["arm"] = gui.add_dropdown("Arm", ("right", "left"))
         c["task"] = gui.add_dropdown("Task", tuple(TASK_LABELS))
+        c["variant"] = gui.add_dropdown("Where", ("-",), hint="The task's variant (appendix A)")
         c["imitator"] = gui.add_dropdown(
             "Imitator robot", tuple(IMITATOR_LABELS),
             hint="Teach on one robot, let another reproduce (Try it): the posture is mapped to its "

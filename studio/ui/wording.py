@@ -14,7 +14,8 @@ import numpy as np
 from studio.session.practice import TAUGHT
 from studio.session.teaching_summary import ALPHA_METHODS
 from studio.sim.contacts import part_words
-from studio.ui.panels import IMITATOR_LABELS, RELEARNING_LABELS, frame_words, plural
+from studio.tasks.lessons import get_lesson
+from studio.ui.panels import HINT, IMITATOR_LABELS, RELEARNING_LABELS, VARIANT_WORDS, frame_words, plural
 
 OUT_OF_REACH = "The box is out of the arm's reach: move it closer to the robot."
 REACHED = 0.02
@@ -60,18 +61,34 @@ def touched_words(touched: list[str] | tuple[str, ...]) -> str:
     return text
 
 
-def result_words(data: dict[str, Any], teacher: str) -> str:
+def task_hint(task: str | None) -> str:
+    """The first status line: what to teach for ``task`` (its lesson's words) and how."""
+    if task in (None, "box"):
+        return HINT
+    lesson = get_lesson(task)
+    return (
+        f"**{lesson.title}.** {lesson.teach} **Grab the robot's hand** (the white ball on it) and move it: "
+        "each drag is one demonstration. Or press **Show me** to watch the robot's teacher do it."
+    )
+
+
+def variant_words(variant: str) -> str:
+    """A task variant in plain words ("across the body", "place A")."""
+    return VARIANT_WORDS.get(variant, f"place {variant}")
+
+
+def result_words(data: dict[str, Any], teacher: str, goal: str = "the box") -> str:
     """A reproduction's result ``data`` in plain words, numbered ("Try 3: ...") so that a repeated Try it
-    shows that it ran; ``teacher`` is the demonstrator robot's name."""
+    shows that it ran; ``teacher`` is the demonstrator robot's name, ``goal`` what the task reaches."""
     touched = data.get("collided_with") or []
     if data.get("out_of_reach"):
         verdict = OUT_OF_REACH
     elif data["success"]:
         verdict = "It worked."
     elif data["reached_distance"] < REACHED and any(not t.startswith("box") for t in touched):
-        verdict = "It got to the box, but not cleanly."  # the contact that failed it comes next
+        verdict = f"It got to {goal}, but not cleanly."  # the contact that failed it comes next
     else:
-        verdict = f"It missed the box by {100 * data['reached_distance']:.1f} cm."
+        verdict = f"It missed {goal} by {100 * data['reached_distance']:.1f} cm."
     number = f"Try {int(data['id']) + 1}: " if isinstance(data.get("id"), int) else ""
     text = f"{number}**{verdict}**{touched_words(touched)}"
     if data.get("imitator"):

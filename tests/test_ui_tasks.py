@@ -1,0 +1,54 @@
+"""The six thesis tasks in the studio's panel (fake browser): each is offered by its lesson's title, brings
+its scene and its lesson's words, a variant is chosen in the panel, and a non-box task goes through
+Show me -> Teach -> Try it with words about its goal, not the box."""
+
+from __future__ import annotations
+
+from test_ui_studio import manager, open_browser, session_of, status_text, studio, wait_for  # noqa: F401
+
+from studio.tasks.lessons import LESSONS
+from studio.ui.panels import TASK_LABELS
+from studio.ui.studio import StudioUI
+from studio.ui.wording import task_hint, variant_words
+
+
+def test_the_panel_offers_the_six_tasks_with_their_scenes_words_and_variants(studio: StudioUI) -> None:  # noqa: F811
+    assert set(TASK_LABELS.values()) == {*LESSONS, None}
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        for task, lesson in LESSONS.items():
+            browser.set_gui_value("Task", lesson.title)
+            wait_for(lambda task=task: session.task == task, timeout=60.0)
+            browser.wait_for_gui("Record")
+            wanted = {o.name for o in lesson.scene(session.robot, session.arm, session.variant)}
+            assert {o.name for o in session.scene} <= wanted  # the task's table (the box without obstacle)
+            hint = task_hint(task)  # the box keeps its drag instructions; the others say the lesson's words
+            assert task == "box" or lesson.teach in hint
+            browser.wait_until(lambda hint=hint: hint in status_text(browser), timeout=30.0)
+            variant = browser.gui[browser.gui_uuid("Where")]
+            assert variant.get("visible", True) is bool(lesson.variants), task
+            if lesson.variants:
+                assert session.variant == lesson.variants[0]
+                last = lesson.variants[-1]
+                browser.set_gui_value("Where", variant_words(last))
+                wait_for(lambda last=last: session.variant == last, timeout=60.0)
+                browser.wait_for_gui("Record")
+                assert session.task == task
+
+
+def test_a_non_box_task_shows_teaches_and_tries_with_words_about_its_goal(studio: StudioUI) -> None:  # noqa: F811
+    with open_browser(studio) as browser:
+        session = session_of(studio, browser)
+        browser.set_gui_value("Task", LESSONS["dots"].title)
+        wait_for(lambda: session.task == "dots", timeout=60.0)
+        browser.wait_for_gui("Record")
+        browser.click_button("Show me (auto-demonstrate)")
+        wait_for(lambda: len(session.demonstrations) == 4, timeout=120.0)
+        browser.click_button("Teach")
+        wait_for(lambda: session.model is not None, timeout=120.0)
+        browser.click_button("Try it")
+        wait_for(lambda: len(session.reproductions) == 1, timeout=120.0)
+        browser.wait_until(lambda: "Try 1:" in status_text(browser), timeout=30.0)
+        words = status_text(browser)
+        assert "box" not in words, words
+        assert "It worked." in words or "the goal" in words, words
