@@ -5,11 +5,27 @@ Show me -> Teach -> Try it with words about its goal, not the box."""
 from __future__ import annotations
 
 from test_ui_studio import manager, open_browser, session_of, status_text, studio, wait_for  # noqa: F401
+from ui_client import FakeBrowser
 
+from studio.session.manager import SessionManager
 from studio.tasks.lessons import LESSONS
 from studio.ui.panels import TASK_LABELS
 from studio.ui.studio import StudioUI
 from studio.ui.wording import task_hint, variant_words
+
+
+def rebuilt(browser: FakeBrowser, label: str, value: str) -> None:
+    """Set the dropdown ``label`` to ``value`` and wait for the panel rebuilt for the new choice (its
+    buttons are new: a click on the old ones would be lost)."""
+    start = len(browser.messages)
+    browser.set_gui_value(label, value)
+    browser.wait_for(
+        lambda m: m.get("props", {}).get("label") == "Show me (auto-demonstrate)", timeout=90.0, start=start
+    )
+    labels = ("Record", "Show me (auto-demonstrate)", "Task", "Where", "Teach", "Try it")
+    browser.wait_until(
+        lambda: all(sum(e.get("label") == k for e in browser.gui.values()) == 1 for k in labels), timeout=60.0
+    )
 
 
 def test_the_panel_offers_the_six_tasks_with_their_scenes_words_and_variants(studio: StudioUI) -> None:  # noqa: F811
@@ -17,9 +33,9 @@ def test_the_panel_offers_the_six_tasks_with_their_scenes_words_and_variants(stu
     with open_browser(studio) as browser:
         session = session_of(studio, browser)
         for task, lesson in LESSONS.items():
-            browser.set_gui_value("Task", lesson.title)
-            wait_for(lambda task=task: session.task == task, timeout=60.0)
-            browser.wait_for_gui("Record")
+            if session.task != task:
+                rebuilt(browser, "Task", lesson.title)
+            assert session.task == task
             wanted = {o.name for o in lesson.scene(session.robot, session.arm, session.variant)}
             assert {o.name for o in session.scene} <= wanted  # the task's table (the box without obstacle)
             hint = task_hint(task)  # the box keeps its drag instructions; the others say the lesson's words
@@ -30,18 +46,15 @@ def test_the_panel_offers_the_six_tasks_with_their_scenes_words_and_variants(stu
             if lesson.variants:
                 assert session.variant == lesson.variants[0]
                 last = lesson.variants[-1]
-                browser.set_gui_value("Where", variant_words(last))
-                wait_for(lambda last=last: session.variant == last, timeout=60.0)
-                browser.wait_for_gui("Record")
-                assert session.task == task
+                rebuilt(browser, "Where", variant_words(last))
+                assert (session.task, session.variant) == (task, last)
 
 
 def test_a_non_box_task_shows_teaches_and_tries_with_words_about_its_goal(studio: StudioUI) -> None:  # noqa: F811
     with open_browser(studio) as browser:
         session = session_of(studio, browser)
-        browser.set_gui_value("Task", LESSONS["dots"].title)
-        wait_for(lambda: session.task == "dots", timeout=60.0)
-        browser.wait_for_gui("Record")
+        rebuilt(browser, "Task", LESSONS["dots"].title)
+        assert session.task == "dots"
         browser.click_button("Show me (auto-demonstrate)")
         wait_for(lambda: len(session.demonstrations) == 4, timeout=120.0)
         browser.click_button("Teach")
@@ -52,3 +65,16 @@ def test_a_non_box_task_shows_teaches_and_tries_with_words_about_its_goal(studio
         words = status_text(browser)
         assert "box" not in words, words
         assert "It worked." in words or "the goal" in words, words
+
+
+def test_a_new_task_judges_the_demonstrations_by_its_own_success_test(manager: SessionManager) -> None:  # noqa: F811
+    session = manager.create(task="box")
+    session.auto_demonstrate(2, seed=1)
+    session.keep_demonstration(1, True)
+    assert all(c["reached"] for c in session.checks.values())
+    session.configure(task="stirring")  # the box's demonstrations do not stir the saucepan
+    assert [c["reached"] for c in session.checks.values()] == [False, False]
+    assert [c["keep"] for c in session.checks.values()] == [None, None]  # the keep was for the box
+    assert sorted(session.demonstrations) == [0, 1]  # kept in the list, left out of training
+    session.configure(task="box")
+    assert all(c["reached"] for c in session.checks.values())

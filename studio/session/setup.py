@@ -17,6 +17,7 @@ from studio.session.checks import check_choice
 from studio.session.data import default_start, task_scene
 from studio.session.practice import same_scene
 from studio.session.state import TASKS, SessionState
+from studio.session.verdicts import check_demonstration
 from studio.sim.robot import ROBOTS, load_robot
 from studio.sim.scene import Scene, SceneObject, place, place_object
 from studio.sim.world import World
@@ -55,7 +56,9 @@ class SetupCommands(SessionState):
         from its own once it has some, and until then imitates the others through the correspondence map
         (the answer's ``teaching`` says which). The task's objects are put where the new arm reaches them
         and the learner's own objects are re-placed on the new robot's table (mirrored for the other arm;
-        ``left_out_objects`` names those that do not fit there); a practice is forgotten.
+        ``left_out_objects`` names those that do not fit there); a practice is forgotten. A new task or
+        variant judges every demonstration by its success test again (a keep or leave-out chosen for the
+        old task is dropped), so another task's demonstrations are left out of training.
         """
         with self._lock:
             self._idle("changing the robot")
@@ -86,6 +89,10 @@ class SetupCommands(SessionState):
             self.variant = variant
             if (robot, arm, task, variant) != old:
                 self.practice = None
+            if (task, variant) != old[2:]:  # each demonstration judged by the new task's success test
+                self.checks = {
+                    k: check_demonstration(d, task, self.scene) for k, d in self.demonstrations.items()
+                }
             self._save()
             self._emit("session_configured", {"robot": robot, "arm": arm, "task": task, "variant": variant})
             self._emit("scene_changed", self.scene_view())
