@@ -4,14 +4,18 @@ Show me -> Teach -> Try it with words about its goal, not the box."""
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 from test_ui_studio import manager, open_browser, session_of, status_text, studio, wait_for  # noqa: F401
 from ui_client import FakeBrowser
 
 from studio.session.manager import SessionManager
 from studio.tasks.lessons import LESSONS
+from studio.ui import panels
 from studio.ui.panels import TASK_LABELS
 from studio.ui.studio import StudioUI
-from studio.ui.wording import task_hint, variant_words
+from studio.ui.wording import practice_words, task_hint, variant_words
 
 
 def rebuilt(browser: FakeBrowser, label: str, value: str) -> None:
@@ -78,3 +82,10 @@ def test_a_new_task_judges_the_demonstrations_by_its_own_success_test(manager: S
     assert sorted(session.demonstrations) == [0, 1]  # kept in the list, left out of training
     session.configure(task="box")
     assert all(c["reached"] for c in session.checks.values())
+
+
+def test_the_words_name_the_tabs_the_panel_has() -> None:
+    """A first-try success sends the learner to the tab where the obstacle is placed, by its name."""
+    tabs = re.findall(r"add_tab\(\"(\w+)\"\)", Path(panels.__file__).read_text())
+    words = practice_words({"status": "done", "trials": [{"index": 0, "success": True}], "reason": None})
+    assert "Table" in tabs and "**Table** tab" in words and "(Scene)" not in words

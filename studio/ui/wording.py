@@ -144,7 +144,7 @@ def practice_words(job: dict[str, Any]) -> str:
     if first == 0 and len(job["trials"]) == 1:
         return (
             "**It already works from here**: the first try, without practice, reached the goal. Put an "
-            "obstacle in its way (Scene) and practise again."
+            "obstacle in its way (**Table** tab) and practise again."
         )
     if first is not None:
         return f"{head} **It succeeded** first at trial {first + 1}; the robot now plays its best trial."
