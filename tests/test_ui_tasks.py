@@ -15,7 +15,7 @@ from studio.tasks.lessons import LESSONS
 from studio.ui import panels
 from studio.ui.panels import TASK_LABELS
 from studio.ui.studio import StudioUI
-from studio.ui.wording import practice_words, task_hint, variant_words
+from studio.ui.wording import plain_error, practice_words, result_words, task_hint, variant_words
 
 
 def rebuilt(browser: FakeBrowser, label: str, value: str) -> None:
@@ -89,3 +89,14 @@ def test_the_words_name_the_tabs_the_panel_has() -> None:
     tabs = re.findall(r"add_tab\(\"(\w+)\"\)", Path(panels.__file__).read_text())
     words = practice_words({"status": "done", "trials": [{"index": 0, "success": True}], "reason": None})
     assert "Table" in tabs and "**Table** tab" in words and "(Scene)" not in words
+
+
+def test_a_failed_try_that_got_there_is_not_said_to_have_missed() -> None:
+    """Stirring failed by its own test 4 mm from the goal: not "It missed the goal by 0.4 cm"."""
+    data = {"id": 3, "success": False, "reached_distance": 0.004, "collided_with": [], "H_per_frame": {}}
+    words = result_words(data, "hoap3", "the goal")
+    assert "missed" not in words and "did not do the task as taught" in words
+    words = result_words({**data, "entered_forbidden": ["V_left"]}, "hoap3", "the goal")
+    assert "red zone (V_left)" in words
+    error = "ModelError: model: the task model lacks frame(s) ['object:box']; fit it with frames [...]"
+    assert "ModelError" not in plain_error(error) and "box" in plain_error(error)

@@ -43,6 +43,8 @@ def plain_error(error: str | None) -> str:
     text = str(error or "")
     if "out of reach" in text:
         return OUT_OF_REACH
+    if "lacks frame(s) ['object:box']" in text:  # the practised motion is pulled to a box (4.3)
+        return "Practice needs a box to aim at; this task has none, so it cannot practise yet."
     if "touches" in text or "enclose" in text:
         detail = text.split(": ", 1)[-1]
         return f"The arm cannot start from here ({detail}): press **New start** or move the obstacle."
@@ -87,6 +89,10 @@ def result_words(data: dict[str, Any], teacher: str, goal: str = "the box") -> s
         verdict = "It worked."
     elif data["reached_distance"] < REACHED and any(not t.startswith("box") for t in touched):
         verdict = f"It got to {goal}, but not cleanly."  # the contact that failed it comes next
+    elif data.get("entered_forbidden"):
+        verdict = f"It went through the red zone ({', '.join(data['entered_forbidden'])})."
+    elif data["reached_distance"] < REACHED:  # there, but the task's own test failed (a stir, a grasp)
+        verdict = f"It got to {goal}, but did not do the task as taught."
     else:
         verdict = f"It missed {goal} by {100 * data['reached_distance']:.1f} cm."
     number = f"Try {int(data['id']) + 1}: " if isinstance(data.get("id"), int) else ""
