@@ -45,6 +45,8 @@ def test_the_panel_offers_the_six_tasks_with_their_scenes_words_and_variants(stu
             hint = task_hint(task)  # the box keeps its drag instructions; the others say the lesson's words
             assert task == "box" or lesson.teach in hint
             browser.wait_until(lambda hint=hint: hint in status_text(browser), timeout=30.0)
+            detail = browser.gui[browser.gui_uuid("Model detail")]
+            assert detail["value"] == str(lesson.components), task  # the K that suits the task
             variant = browser.gui[browser.gui_uuid("Where")]
             assert variant.get("visible", True) is bool(lesson.variants), task
             if lesson.variants:

@@ -68,7 +68,12 @@ class Actions:
         c["robot"].value = label_of(ROBOT_LABELS, self.session.robot)
         c["arm"].value = self.session.arm
         c["task"].value = label_of(TASK_LABELS, self.session.task)
-        variants = get_lesson(self.session.task).variants if self.session.task else ()
+        lesson = get_lesson(self.session.task) if self.session.task else None
+        variants = lesson.variants if lesson is not None else ()
+        if (
+            lesson is not None
+        ):  # the detail that suits the task (a circle needs more Gaussians than BIC picks)
+            c["components"].value = str(lesson.components)
         c["variant"].options = tuple(variant_words(v) for v in variants) or ("-",)
         c["variant"].visible = bool(variants)
         if self.session.variant in variants:
