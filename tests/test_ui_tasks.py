@@ -11,6 +11,7 @@ from test_ui_studio import manager, open_browser, session_of, status_text, studi
 from ui_client import FakeBrowser
 
 from studio.session.manager import SessionManager
+from studio.session.session import Session
 from studio.tasks.lessons import LESSONS
 from studio.ui import panels
 from studio.ui.panels import TASK_LABELS
@@ -18,14 +19,12 @@ from studio.ui.studio import StudioUI
 from studio.ui.wording import plain_error, practice_words, result_words, task_hint, variant_words
 
 
-def rebuilt(browser: FakeBrowser, label: str, value: str) -> None:
-    """Set the dropdown ``label`` to ``value`` and wait for the panel rebuilt for the new choice (its
-    buttons are new: a click on the old ones would be lost)."""
-    start = len(browser.messages)
+def rebuilt(ui: StudioUI, session: Session, browser: FakeBrowser, label: str, value: str) -> None:
+    """Set the dropdown ``label`` to ``value`` and wait for the view rebuilt for the new choice and wired
+    (attached to the session's live worker): a change sent before then would be lost."""
+    old = ui.lives[session.id].views[0]
     browser.set_gui_value(label, value)
-    browser.wait_for(
-        lambda m: m.get("props", {}).get("label") == "Show me (auto-demonstrate)", timeout=90.0, start=start
-    )
+    wait_for(lambda: ui.lives[session.id].views and ui.lives[session.id].views[0] is not old, timeout=90.0)
     labels = ("Record", "Show me (auto-demonstrate)", "Task", "Where", "Teach", "Try it")
     browser.wait_until(
         lambda: all(sum(e.get("label") == k for e in browser.gui.values()) == 1 for k in labels), timeout=60.0
@@ -38,7 +37,7 @@ def test_the_panel_offers_the_six_tasks_with_their_scenes_words_and_variants(stu
         session = session_of(studio, browser)
         for task, lesson in LESSONS.items():
             if session.task != task:
-                rebuilt(browser, "Task", lesson.title)
+                rebuilt(studio, session, browser, "Task", lesson.title)
             assert session.task == task
             wanted = {o.name for o in lesson.scene(session.robot, session.arm, session.variant)}
             assert {o.name for o in session.scene} <= wanted  # the task's table (the box without obstacle)
@@ -52,14 +51,14 @@ def test_the_panel_offers_the_six_tasks_with_their_scenes_words_and_variants(stu
             if lesson.variants:
                 assert session.variant == lesson.variants[0]
                 last = lesson.variants[-1]
-                rebuilt(browser, "Where", variant_words(last))
+                rebuilt(studio, session, browser, "Where", variant_words(last))
                 assert (session.task, session.variant) == (task, last)
 
 
 def test_a_non_box_task_shows_teaches_and_tries_with_words_about_its_goal(studio: StudioUI) -> None:  # noqa: F811
     with open_browser(studio) as browser:
         session = session_of(studio, browser)
-        rebuilt(browser, "Task", LESSONS["dots"].title)
+        rebuilt(studio, session, browser, "Task", LESSONS["dots"].title)
         assert session.task == "dots"
         browser.click_button("Show me (auto-demonstrate)")
         wait_for(lambda: len(session.demonstrations) == 4, timeout=120.0)
