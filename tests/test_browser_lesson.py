@@ -99,7 +99,7 @@ def test_the_lesson_step_by_step(chromium: Browser, studio: tuple[str, StudioUI]
 
         def shot(name: str) -> None:
             page.mouse.move(5, HEIGHT - 5)  # no tooltip in the picture
-            page.wait_for_timeout(1500)  # the last poses and overlays drawn
+            page.wait_for_timeout(3000)  # the last poses and overlays drawn, the first view faded in (busy)
             page.screenshot(path=str(folder / f"{name}.png"), timeout=120_000)  # busy: slow to render
             small_png(folder / f"{name}.png")
 
