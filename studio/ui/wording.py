@@ -14,7 +14,8 @@ import numpy as np
 from studio.session.practice import TAUGHT
 from studio.session.teaching_summary import ALPHA_METHODS
 from studio.sim.contacts import part_words
-from studio.ui.panels import IMITATOR_LABELS, RELEARNING_LABELS, frame_words, plural
+from studio.tasks.lessons import get_lesson
+from studio.ui.panels import HINT, IMITATOR_LABELS, RELEARNING_LABELS, VARIANT_WORDS, frame_words, plural
 
 OUT_OF_REACH = "The box is out of the arm's reach: move it closer to the robot."
 REACHED = 0.02
@@ -42,6 +43,8 @@ def plain_error(error: str | None) -> str:
     text = str(error or "")
     if "out of reach" in text:
         return OUT_OF_REACH
+    if "lacks frame(s) ['object:box']" in text:  # the practised motion is pulled to a box (4.3)
+        return "Practice needs a box to aim at; this task has none, so it cannot practise yet."
     if "touches" in text or "enclose" in text:
         detail = text.split(": ", 1)[-1]
         return f"The arm cannot start from here ({detail}): press **New start** or move the obstacle."
@@ -60,18 +63,38 @@ def touched_words(touched: list[str] | tuple[str, ...]) -> str:
     return text
 
 
-def result_words(data: dict[str, Any], teacher: str) -> str:
+def task_hint(task: str | None) -> str:
+    """The first status line: what to teach for ``task`` (its lesson's words) and how."""
+    if task in (None, "box"):
+        return HINT
+    lesson = get_lesson(task)
+    return (
+        f"**{lesson.title}.** {lesson.teach} **Grab the robot's hand** (the white ball on it) and move it: "
+        "each drag is one demonstration. Or press **Show me** to watch the robot's teacher do it."
+    )
+
+
+def variant_words(variant: str) -> str:
+    """A task variant in plain words ("across the body", "place A")."""
+    return VARIANT_WORDS.get(variant, f"place {variant}")
+
+
+def result_words(data: dict[str, Any], teacher: str, goal: str = "the box") -> str:
     """A reproduction's result ``data`` in plain words, numbered ("Try 3: ...") so that a repeated Try it
-    shows that it ran; ``teacher`` is the demonstrator robot's name."""
+    shows that it ran; ``teacher`` is the demonstrator robot's name, ``goal`` what the task reaches."""
     touched = data.get("collided_with") or []
     if data.get("out_of_reach"):
         verdict = OUT_OF_REACH
     elif data["success"]:
         verdict = "It worked."
     elif data["reached_distance"] < REACHED and any(not t.startswith("box") for t in touched):
-        verdict = "It got to the box, but not cleanly."  # the contact that failed it comes next
+        verdict = f"It got to {goal}, but not cleanly."  # the contact that failed it comes next
+    elif data.get("entered_forbidden"):
+        verdict = f"It went through the red zone ({', '.join(data['entered_forbidden'])})."
+    elif data["reached_distance"] < REACHED:  # there, but the task's own test failed (a stir, a grasp)
+        verdict = f"It got to {goal}, but did not do the task as taught."
     else:
-        verdict = f"It missed the box by {100 * data['reached_distance']:.1f} cm."
+        verdict = f"It missed {goal} by {100 * data['reached_distance']:.1f} cm."
     number = f"Try {int(data['id']) + 1}: " if isinstance(data.get("id"), int) else ""
     text = f"{number}**{verdict}**{touched_words(touched)}"
     if data.get("imitator"):
@@ -79,7 +102,8 @@ def result_words(data: dict[str, Any], teacher: str) -> str:
         costs = ", ".join(f"{frame_words(f)} {h:.2f}" for f, h in data["H_per_frame"].items())
         text = (
             f"**{who} imitated the teacher** ({label_of(IMITATOR_LABELS, teacher)}); its "
-            f"hand path is drawn. {text} How far it is from each view (0 = as taught): {costs}."
+            f"hand path is drawn. {text} How far it is from each view (0 = as taught): {costs}. "
+            "**New start** or **Record** brings the teacher back."
         )
     if not data["success"] and not data.get("out_of_reach"):
         text += " Press **Let it practise** (Practise tab)."
@@ -126,7 +150,7 @@ def practice_words(job: dict[str, Any]) -> str:
     if first == 0 and len(job["trials"]) == 1:
         return (
             "**It already works from here**: the first try, without practice, reached the goal. Put an "
-            "obstacle in its way (Scene) and practise again."
+            "obstacle in its way (**Table** tab) and practise again."
         )
     if first is not None:
         return f"{head} **It succeeded** first at trial {first + 1}; the robot now plays its best trial."
