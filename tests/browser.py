@@ -109,6 +109,10 @@ def launch() -> Iterator[Browser]:
             browser.close()
 
 
+PAGE_TIMEOUT_MS = 120_000
+"""Playwright's waits for an action or a navigation (its default, 30 s, failed clicks at load 12-14)."""
+
+
 @contextmanager
 def open_page(browser: Browser, width: int = 1280, height: int = 800) -> Iterator[tuple[Page, BrowserLog]]:
     """A page in a fresh context (no cookies or storage shared with other pages) and the log of what it
@@ -117,6 +121,8 @@ def open_page(browser: Browser, width: int = 1280, height: int = 800) -> Iterato
     context = browser.new_context(viewport={"width": width, "height": height})
     try:
         page = context.new_page()
+        page.set_default_timeout(PAGE_TIMEOUT_MS)  # clicks and waits on a shared, busy machine (load 10+)
+        page.set_default_navigation_timeout(PAGE_TIMEOUT_MS)
         page.on("request", lambda request: log.requests.append(request.url))
         page.on("websocket", lambda socket: log.requests.append(socket.url))
         page.on("console", lambda msg: log.console_errors.append(msg.text) if msg.type == "error" else None)

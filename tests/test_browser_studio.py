@@ -224,7 +224,7 @@ def test_after_a_practice_only_the_configured_number_of_trials_is_drawn(
             page.wait_for_timeout(100)
         assert len(view.trial_lines) == TRIALS_DRAWN  # of the trials run, the best and the latest
         page.get_by_role("tab", name="Practise").click(timeout=120_000, no_wait_after=True)
-        page.get_by_text("Reward per trial", exact=False).first.wait_for(state="visible", timeout=30_000)
+        page.get_by_text("Reward per trial", exact=False).first.wait_for(state="visible")
     assert console_errors(log) == [] and log.page_errors == []
 
 
