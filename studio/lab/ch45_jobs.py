@@ -113,13 +113,19 @@ def method_job(
 ) -> dict:
     """One run of ``method`` from one workspace start, to its own convergence (4.8.1), in the ``setting``
     ("thesis" or "ours"): Taguchi until |f_ref(q) - f_ref(q-1)| < 0.05 (4.48) and the range has shrunk,
-    eNAC until the reward slope (4.34), CMA-ES until pycma stops; all within ``budget``. The trials to the
+    eNAC until the reward slope (4.34), CMA-ES by Taguchi's F and range tolerance
+    (:func:`~studio.learn.improve.cmaes.run_cmaes`); all within ``budget``. The trials to the
     first reached trial, to R_t and to convergence are counted on the way."""
     chosen = named_setting(setting)
     problem = relearning_problem(
         ROBOT, ARM, box.default_scene(ROBOT, ARM), model=model, start=np.asarray(start), tau=chosen.tau
     )
-    options = {"nac": {**chosen.nac, **chosen.nac_convergence}, "taguchi": dict(chosen.taguchi), "cmaes": {}}
+    converge = {k: chosen.taguchi[k] for k in ("tolerance", "range_tolerance")}  # CMA-ES as Taguchi's
+    options = {
+        "nac": {**chosen.nac, **chosen.nac_convergence},
+        "taguchi": dict(chosen.taguchi),
+        "cmaes": converge,
+    }
     result = run(
         method, problem, budget, seed, stop="convergence", threshold=REWARD_THRESHOLD, **options[method]
     )

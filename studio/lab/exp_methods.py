@@ -19,9 +19,10 @@ from studio.lab.report import Comparison, Section, new_figure, save_figure, sect
 from studio.lab.settings import SETTINGS, WHY
 from studio.lab.sweep import keyed_seed
 
-METHOD_RUNS = {"taguchi": 1, "nac": 10, "cmaes": 10}
-"""Runs per start of the full run: the thesis's 10 (4.8.1); Taguchi draws nothing at random (its arrays are
-fixed), so its 10 runs would be one run repeated and one is run."""
+METHOD_RUNS = {"taguchi": 1, "nac": 10, "cmaes": 3}
+"""Runs per start of the full run: the thesis's 10 for eNAC (4.8.1); Taguchi draws nothing at random (its
+arrays are fixed), so its 10 runs would be one run repeated and one is run; CMA-ES, not in the thesis and
+mostly run to its budget, 3 (10 would be two thirds of the plan's CPU)."""
 QUICK_RUNS = {"taguchi": 1, "nac": 2, "cmaes": 2}
 BUDGETS = {"taguchi": 2500, "nac": 3000, "cmaes": 3000}
 QUICK_BUDGETS = {"taguchi": 300, "nac": 150, "cmaes": 150}
@@ -140,7 +141,9 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
         f"line; the DS model fitted once on {N_DEMOS} teacher demonstrations. Each run goes to its method's "
         "convergence: Taguchi on L54 (55 rollouts an iteration, alpha_red 0.8) until |f_ref(q) - "
         "f_ref(q-1)| < 0.05 (4.48) and R_q / R_1 < 1e-3; eNAC until the reward slope flattens (4.34); CMA-ES "
-        f"until pycma stops; budgets {budgets}; runs per start {runs}. Each run counts the trials to the "
+        "(not in the thesis) by Taguchi's test: its best fitness per generation steady within F = 0.05 and "
+        "its step sigma max sqrt(C_ii) shrunk below 1e-3 of sigma0; "
+        f"budgets {budgets}; runs per start {runs}. Each run counts the trials to the "
         f"first trial that reached the box, to R_t = {jobs.REWARD_THRESHOLD:g} (4.35) and to convergence; "
         "a count never reached is the budget. Thesis settings: eNAC explores by (4.12) with the angle "
         "test alone, one regression per mu_k; tau 35. Ours: "
