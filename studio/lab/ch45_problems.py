@@ -9,6 +9,7 @@ the grasp point. Both wrap :class:`studio.arm.reaching.ArmReachingProblem` and k
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -147,3 +148,11 @@ class ForbiddenVolumeProblem:
     ) -> list[tuple[Rollout, np.ndarray]]:
         """``count`` noisy rollouts (4.12) stepped together, scored by (A.1), with their psi."""
         return [(self.rescore(r), psi) for r, psi in self.inner.explore_batch(params, count, rng)]
+
+    def explore_ahead(
+        self, params: np.ndarray, count: int, rng: np.random.Generator
+    ) -> list[tuple[Rollout, np.ndarray, dict[str, Any]]]:
+        """:meth:`explore_batch`, each episode with the rng's state right after its draws, so that eNAC rolls
+        episodes ahead and rewinds the unused ones (:class:`~studio.learn.improve.nac.Ahead`)."""
+        rolled = self.inner.explore_ahead(params, count, rng)
+        return [(self.rescore(r), psi, state) for r, psi, state in rolled]
