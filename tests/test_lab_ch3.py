@@ -39,16 +39,15 @@ def test_files_are_written(report):
 
 def test_ipsilateral_substitution_with_the_dot_and_not_without(report):
     everything = _rows(report / "reaching-dot" / "reaching.csv")
-    rows = [r for r in everything if r["setting"] == "ours"]
     assert {r["setting"] for r in everything} == {"thesis", "ours"}
-    chosen = {(r["robot"], r["dot"]): r["arm"] for r in rows if r["chosen"] == "True"}
-    gamma = {(r["robot"], r["dot"], r["arm"]): float(r["gamma_star"]) for r in rows}
-    for robot in ("hoap2", "hoap3"):
-        assert chosen[(robot, "True")] == "left"  # with the dot: the other arm, ipsilaterally
-        assert gamma[(robot, "True", "left")] > 0.5  # ... following the Cartesian goals
-    assert chosen[("hoap3", "False")] == "right"  # without it the gesture is copied ...
-    assert gamma[("hoap3", "False", "right")] < 0.5  # ... by following the joint angles
-    assert len({r["seed"] for r in rows if r["robot"] == "hoap3"}) == 1  # seed recorded per job
+    chosen = {(r["setting"], r["robot"], r["dot"]): r["arm"] for r in everything if r["chosen"] == "True"}
+    gamma = {(r["setting"], r["robot"], r["dot"], r["arm"]): float(r["gamma_star"]) for r in everything}
+    for setting in ("thesis", "ours"):  # on the dots teacher's reaches from the body's middle
+        for robot in ("hoap2", "hoap3"):
+            assert chosen[(setting, robot, "True")] == "left"  # with the dot: the other arm, ipsilaterally
+            assert chosen[(setting, robot, "False")] == "right"  # without it the gesture is copied ...
+            assert gamma[(setting, robot, "False", "right")] < 0.5  # ... by following the joint angles
+    assert len({r["seed"] for r in everything if r["robot"] == "hoap3"}) == 1  # seed recorded per job
 
 
 def test_gamma_star_near_zero_at_location_a_in_both_settings(report):

@@ -1,8 +1,8 @@
 """The chapter-3 experiments' sweep jobs (3.4.1, 3.4.3, 3.4.5), on HOAP-2 (the thesis's robot) and HOAP-3.
 
-Each job makes its own demonstrations, with the task's teacher (:mod:`studio.tasks`; reaching: the private
-demonstrator of :mod:`studio.lab.ch3_demos`), and fits its own task model from its seed, so it gives the
-same result in a process pool, on a Dask cluster or serially.
+Each job makes its own demonstrations, with the task's teacher (:mod:`studio.tasks`; reaching: the dots
+teacher reaching from the body's middle), and fits its own task model from its seed, so it gives the same
+result in a process pool, on a Dask cluster or serially.
 """
 
 from __future__ import annotations
@@ -11,12 +11,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from studio.lab.ch3_demos import anatomical, reaching_demos
+from studio.lab.ch3_demos import anatomical
 from studio.lab.settings import setting as named_setting
 from studio.learn.reproduce import Reproduction, reproduce
 from studio.learn.task_model import TaskModel, fit_task_model
 from studio.sim.robot import load_robot
-from studio.tasks import bucket, chess, stirring, sugar
+from studio.tasks import bucket, chess, dots, stirring, sugar
 
 ROBOTS_CH3 = ("hoap2", "hoap3")
 """The chapter-3 experiments run on HOAP-2, the thesis's robot there, and on HOAP-3."""
@@ -43,10 +43,13 @@ def smallest_sufficient_gamma(curve: Sequence[tuple[float, float]], tolerance: f
 
 def reaching_job(robot: str, dot: bool, n_demos: int, seed: int, setting: str = "ours") -> dict:
     """H(gamma) of the right arm (the contralateral gesture as shown) and of the left arm (ipsilateral), by
-    the ``setting``'s gamma IK, on the private demonstrator's reaches (:mod:`studio.lab.ch3_demos`)."""
+    the ``setting``'s gamma IK, on the dots teacher's contralateral reaches from the body's middle
+    (:func:`studio.tasks.dots.demonstrate`, as the thesis's demonstrator reached), the dot (if ``dot``) at
+    the thesis's place beyond the right arm's reach (:func:`studio.tasks.dots.default_scene`)."""
     ik = named_setting(setting).gamma_ik
     r = load_robot(robot)
-    demos, target = reaching_demos(robot, dot, n_demos, seed)
+    demos = dots.demonstrate(robot, "right", n_demos, seed, dots=dot, start="middle")
+    target = dots.default_scene(robot, "right")["dot"].position
     objects = {"dot": target} if dot else {}
     out: dict = {"robot": robot, "dot": dot, "setting": setting, "target": target.tolist(), "arms": {}}
     for side, arm_demos in (("right", demos), ("left", anatomical(demos))):

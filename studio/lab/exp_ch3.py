@@ -87,9 +87,10 @@ def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None
             comparisons.append(Comparison(f"{robot}: {quantity}", text, o_text, h_ok, h_text, why))
     summary = (
         f"A right-hand reach from the middle of the body to the left side ({n_demos} demonstrations per "
-        "condition, made by the private demonstrator of `studio/lab/ch3_demos.py` with a human shoulder "
-        "roll of 45 deg inward, where the robots stop at 0), with the dot aimed at, and without it as a "
-        "joint-space gesture. alpha = (1/7, 2/7, 4/7) as in the thesis (without the dot the object term is "
+        "condition by the dots teacher, each from the body's middle to a dot just inside the arm's "
+        "crossing limit), reproduced with the dot at the thesis's place (13 cm ahead, 10 cm left, beyond "
+        "the right arm's reach) and without it (the same reaches, no object). alpha = (1/7, 2/7, 4/7) as "
+        "in the thesis (without the dot the object term is "
         "missing and the others are rescaled). The right arm reproduces the demonstrated (contralateral) "
         "gesture; the left arm keeps the Cartesian goals and maps the joint angles anatomically (roll and "
         "yaw change sign). gamma-ik (3.33) with the search of (3.34)-(3.40), by (3.30) open loop (thesis "

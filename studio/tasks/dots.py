@@ -46,6 +46,12 @@ LIFT = 0.03
 DOT_TOLERANCE = 0.02
 """A reach succeeds when it ends this close to the touch point over a dot [m]."""
 REACHES = ("contralateral", "ipsilateral")
+STARTS = ("rest", "middle")
+"""Where a reach starts: near the arm's rest posture (:func:`studio.tasks.scripted.start_posture`), or with
+the hand at the body's middle (:func:`middle_start`), as the thesis's demonstrator reached (3.4.1)."""
+MIDDLE_REACH, MIDDLE_INSIDE, MIDDLE_HEIGHT = 0.65, 0.01, 0.06
+"""The body's middle: MIDDLE_REACH of the arm's length in front of the shoulder, MIDDLE_INSIDE [m] on the
+arm's side of the symmetry axis, MIDDLE_HEIGHT [m] above the table."""
 REACH_TIME, HOLD_TIME = 1.6, 0.3
 """Durations [s]: the reach, and holding on the dot."""
 
@@ -89,6 +95,18 @@ def crossing_limit(robot: str, arm: str) -> float:
     return reach
 
 
+def middle_start(robot: str, arm: str, jitter: np.ndarray | None = None) -> np.ndarray:
+    """A posture (n,) [rad] with the hand at the body's middle (:data:`MIDDLE_REACH` ...), moved by
+    ``jitter`` (3,) [m], by damped least squares from :func:`studio.tasks.scripted.mean_start`."""
+    the_robot = load_robot(robot)
+    the_arm = the_robot.arm(arm)
+    length = float(np.linalg.norm(the_arm.hand_position(np.zeros(the_arm.n)) - the_arm.shoulder))
+    y = scripted.side_sign(arm) * MIDDLE_INSIDE
+    hand = np.array([the_arm.shoulder[0] + MIDDLE_REACH * length, y, the_robot.table_height + MIDDLE_HEIGHT])
+    hand = hand if jitter is None else hand + jitter
+    return goal_posture(the_arm, hand, scripted.mean_start(the_arm, robot))[0]
+
+
 def _target(robot: str, arm: str, reach: str) -> tuple[float, float]:
     """Mean (x, y) [m] of the demonstrations' target dot."""
     side = _across(reach, arm) * scripted.side_sign(arm)
@@ -121,7 +139,7 @@ def success(hand_path: np.ndarray, scene: Scene, collided: bool = False) -> bool
     return not dots or any(np.linalg.norm(end - touch_point(d)) < DOT_TOLERANCE for d in dots)
 
 
-def _attempt(world: World, reach: str, dots: bool, seed: int, index: int) -> Callable:
+def _attempt(world: World, reach: str, dots: bool, origin: str, seed: int, index: int) -> Callable:
     robot, arm = world.robot, world.arm
     x, y = _target(robot.name, arm.side, reach)
 
@@ -133,13 +151,17 @@ def _attempt(world: World, reach: str, dots: bool, seed: int, index: int) -> Cal
         goal = touch_point(SceneObject("dot", "dot", dot, DOT_SIZE))
         if dots:
             world.set_object_position("dot", dot)
-        q0 = scripted.start_posture(arm, robot.name, rng)
+        if origin == "middle":
+            q0 = middle_start(robot.name, arm.side, rng.uniform(-JITTER, JITTER, 3))
+        else:
+            q0 = scripted.start_posture(arm, robot.name, rng)
         start = arm.hand_position(q0)
         via = (start + goal) / 2.0 + np.array([0.0, 0.0, LIFT])
         if start[2] < goal[2] or not scripted.reachable(arm, [via, goal], q0):
             return None
         path = scripted.stroke(start, goal, REACH_TIME, via=via)
-        meta = {"task": "dots", "reach": reach, "dots": dots, "seed": seed, "index": index, "attempt": k}
+        meta = {"task": "dots", "reach": reach, "dots": dots, "start": origin, "seed": seed, "index": index,
+                "attempt": k}  # fmt: skip
         demo = scripted.record(
             world, q0, path, REACH_TIME, rng, closed=lambda t: False, hold=HOLD_TIME, meta=meta
         )
@@ -157,15 +179,19 @@ def demonstrate(
     *,
     reach: str = "contralateral",
     dots: bool = True,
+    start: str = "rest",
 ) -> list[Demonstration]:
     """``count`` reaches of ``arm`` for the dot of :func:`demonstration_scene` ("contralateral": across;
     "ipsilateral": on the arm's side), recorded as the object "dot" if ``dots`` (without, the same reaches
-    and no objects); each from a new start with the dot moved by up to :data:`JITTER`. Demonstration ``i``
+    and no objects); each from a new start (``start``, one of :data:`STARTS`; the hand's middle moved by up
+    to :data:`JITTER` in x, y and z) with the dot moved by up to :data:`JITTER`. Demonstration ``i``
     depends on ``(seed, i)`` only."""
     scripted.check_count(count)
+    scripted.check_option(start, "start", STARTS)
     world = World(robot, arm, demonstration_scene(robot, arm, reach=reach, dots=dots))
     return [
-        scripted.first_feasible(_attempt(world, reach, dots, seed, i), seed, i, "dots") for i in range(count)
+        scripted.first_feasible(_attempt(world, reach, dots, start, seed, i), seed, i, "dots")
+        for i in range(count)
     ]
 
 
