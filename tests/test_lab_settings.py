@@ -11,9 +11,10 @@ from studio.learn.ik import OURS_IK, THESIS_IK
 def test_every_difference_is_named_with_its_reason() -> None:
     rows = differences()
     named = {row[0] for row in rows}
-    assert {"nac", "nac_convergence", "tau", "chess_space", "learned_spring", "gamma_ik"} == named
+    assert {"nac", "nac_convergence", "tau", "chess_space", "learned_spring", "gamma_ik", "cmaes"} == named
     assert all(row[1] != row[2] and row[3] == WHY[row[0]] for row in rows)
     assert "taguchi" not in named  # Taguchi runs as the thesis's in both
+    assert rows[-1][:2] == ("cmaes", "(not in the thesis)")  # its stopping rule is named too
 
 
 def test_the_thesis_setting_is_as_written() -> None:

@@ -100,9 +100,20 @@ WHY: Mapping[str, str] = MappingProxyType(
         "gamma_ik": "20 % feedback of the hand's error and a rest-posture pull (alpha 0.1; the thesis gives "
         "no alpha) keep the hand on the path, but make a hump in H(gamma) and push the stirring minima to "
         "the ends",
+        "cmaes": "CMA-ES is not in the thesis; in both settings it converges as the thesis's Taguchi does "
+        "(F and the range tolerance of Taguchi's settings), since pycma's own tolfun and tolx (1e-11) do not "
+        "stop it within 3000 trials; methods-60 runs it 3 times per start (mostly to its budget)",
     }
 )
-"""Why ours differs from the thesis, per field of :class:`Setting`."""
+"""Why ours differs from the thesis, per field of :class:`Setting` and per addition of :data:`ADDED`."""
+
+ADDED: Mapping[str, str] = MappingProxyType(
+    {
+        "cmaes": "stops when its best fitness per generation is steady within F and sigma max_i sqrt(C_ii) "
+        "/ sigma0 < range_tolerance (Taguchi's 0.05 and 1e-3)"
+    }
+)
+"""What both settings use that the thesis does not have, listed with the differences."""
 
 
 def setting(name: str) -> Setting:
@@ -113,7 +124,8 @@ def setting(name: str) -> Setting:
 
 
 def differences() -> list[tuple[str, str, str, str]]:
-    """(field, thesis value, our value, why) for every field where :data:`THESIS` and :data:`OURS` differ."""
+    """(field, thesis value, our value, why) for every field where :data:`THESIS` and :data:`OURS` differ,
+    then for each of :data:`ADDED`."""
     rows = []
     for f in fields(Setting):
         if f.name == "name":
@@ -121,7 +133,7 @@ def differences() -> list[tuple[str, str, str, str]]:
         a, b = getattr(THESIS, f.name), getattr(OURS, f.name)
         if a != b:
             rows.append((f.name, _show(a), _show(b), WHY[f.name]))
-    return rows
+    return rows + [(name, "(not in the thesis)", ours, WHY[name]) for name, ours in ADDED.items()]
 
 
 def _show(value: Any) -> str:
