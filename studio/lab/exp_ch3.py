@@ -83,7 +83,7 @@ def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None
         here, ours = (_reaching_measures(by[(n, robot, True)], by[(n, robot, False)]) for n in SETTINGS)
         for quantity, text in REACHING_THESIS.items():
             (h_text, h_ok), (o_text, o_ok) = here[quantity], ours[quantity]
-            why = "" if h_ok == o_ok else "gamma_ik"
+            why = "gamma_ik" if h_ok != o_ok else ("" if h_ok else "demonstrations")
             comparisons.append(Comparison(f"{robot}: {quantity}", text, o_text, h_ok, h_text, why))
     summary = (
         f"A right-hand reach from the middle of the body to the left side ({n_demos} demonstrations per "
@@ -101,9 +101,9 @@ def run_reaching_dot(out: Path, quick: bool, workers: int, scheduler: str | None
     verdict = verdict_of(
         comparisons,
         "the dot makes the left arm's ipsilateral reach cheaper, as in the thesis",
-        "where the right arm's shortfall is small, the hand-path term (2/3 without the dot) can still "
-        "favour the left arm: the switch depends on how far the dot lies beyond reach (the last column "
-        "names the IK where the two settings disagree)",
+        "the last column names the IK where the two settings disagree, and the demonstrations where both "
+        "do: on the teacher's reaches, which cross the axis by 1-5 cm only (the thesis's human reached "
+        "further), the left arm's H(gamma) is lowest at or within 0.03 of gamma 0, so gamma* reads 0",
     )
     return section("reaching-dot", summary, comparisons, verdict, tables, figures, start, seed, quick)
 
