@@ -48,6 +48,8 @@ def run_chess(out: Path, quick: bool, workers: int, scheduler: str | None, seed:
         mine_stats = []
         for i in indices:
             mine = [r[1:] for r in rows if r[0] == name and r[1] == i + 1]
+            if not mine:  # not run yet: a partial report from the cache (STUDIO_LAB_CACHED_ONLY)
+                continue
             mine_stats.append([name, i + 1, *stats_of([r[1] for r in mine]), sum(r[2] for r in mine),
                                mine[0][4], mine[0][5]])  # fmt: skip
         stats += mine_stats
@@ -85,7 +87,7 @@ def run_chess(out: Path, quick: bool, workers: int, scheduler: str | None, seed:
     no_rl = {n: [s[1] for s in stats if s[0] == n and s[8]] for n in SETTINGS}
     in_v = {n: [s[1] for s in stats if s[0] == n and s[9] > 0] for n in SETTINGS}
     solved = {n: (sum(r[3] for r in rows if r[0] == n), sum(r[0] == n for r in rows)) for n in SETTINGS}
-    mean = {n: np.mean([r[2] for r in rows if r[0] == n]) for n in SETTINGS}
+    mean = {n: np.mean([r[2] for r in rows if r[0] == n] or [np.nan]) for n in SETTINGS}
     comparisons = [
         Comparison("some starts need no learning", "yes", f"{len(no_rl['ours'])} of {len(indices)}",
                    bool(no_rl["thesis"]), f"{len(no_rl['thesis'])} of {len(indices)}", "chess_space"),
@@ -98,7 +100,12 @@ def run_chess(out: Path, quick: bool, workers: int, scheduler: str | None, seed:
         Comparison("mean trials over the starts", "small except near the joint limits",
                    f"{mean['ours']:.0f} (budget {budget})", None, f"{mean['thesis']:.0f}", "nac"),
     ]  # fmt: skip
-    summary = (
+    partial = (
+        ""
+        if len(results) == len(kwargs)
+        else f"**Partial: {len(results)} of the {len(kwargs)} runs finished.** "
+    )
+    summary = partial + (
         f"The chess piece fixed with the forbidden volume V on both its sides; {len(indices)} of the 23 "
         f"starts on a horizontal line from in front of the robot to its right, {runs} runs each (the "
         f"thesis: 11), budget {budget}. The DS modulated by the speed profile of {N_DEMOS} teacher "
