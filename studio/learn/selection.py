@@ -16,12 +16,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from sklearn.mixture import GaussianMixture
+    from studio.learn.em import Mixture
 
 SELECTIONS = ("bic", "heldout")
 HELDOUT_FOLDS = 5
 
-FitEM = Callable[[np.ndarray, int], "GaussianMixture"]
+FitEM = Callable[[np.ndarray, int], "Mixture"]
 
 
 def subsample_demonstrations(groups: np.ndarray, samples_per_demo: int) -> np.ndarray:
