@@ -74,19 +74,21 @@ class GMRPolicy:
         return profiles[:, 0] if np.ndim(params) == 1 else profiles
 
     @functools.cached_property
-    def _exploration(self) -> tuple[np.ndarray, np.ndarray]:
-        """The exploration covariance (T, o, o) of (4.12) and its Cholesky factor, computed once."""
-        exploration = self.exploration_scale**2 * self.covariance
-        return exploration, np.linalg.cholesky(exploration)
+    def _exploration(self) -> np.ndarray:
+        """The Cholesky factor L(t) of the exploration covariance S(t) = L L^T of (4.12) and L(t)^-T, as
+        (T, 2o, o) stacked ``[L; L^-T]``, computed once: a draw z gives the noise L z and S^-1 (L z) = L^-T z,
+        two products of one einsum instead of a linear solve per time step."""
+        chol = np.linalg.cholesky(self.exploration_scale**2 * self.covariance)
+        inverse = np.tril(np.linalg.inv(chol))  # exactly lower triangular, as L is
+        return np.concatenate([chol, inverse.transpose(0, 2, 1)], axis=1)
 
     def sample(self, params: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         r"""A noisy profile xi.^r ~ N(xi.^m(t), S(t)) (4.12) and its score
         :math:`\psi = \sum_t \nabla_\mu \ln\rho = \sum_t h_k(t) S(t)^{-1}(\dot\xi^r_t - \dot\xi^m_t)` (P,)."""
         mean = self.profile(params)
-        exploration, chol = self._exploration
-        noise = np.einsum("tij,tj->ti", chol, rng.standard_normal(mean.shape))
-        scaled = np.linalg.solve(exploration, noise[..., None])[..., 0]  # S^-1 (u - xi^m)
-        return mean + noise, (self.responsibilities.T @ scaled).ravel()
+        both = np.einsum("tij,tj->ti", self._exploration, rng.standard_normal(mean.shape))
+        o = mean.shape[1]
+        return mean + both[:, :o], (self.responsibilities.T @ both[:, o:]).ravel()
 
     def sample_batch(
         self, params: np.ndarray, count: int, rng: np.random.Generator
@@ -94,15 +96,14 @@ class GMRPolicy:
         """``count`` calls of :meth:`sample` as arrays, bit for bit: the noisy profiles (T, count, o), their
         psi (count, P) and the rng's state right after each one's draws."""
         mean = self.profile(params)
-        exploration, chol = self._exploration
         draws, states = [], []
         for _ in range(count):
             draws.append(rng.standard_normal(mean.shape))
             states.append(rng.bit_generator.state)
-        noise = np.einsum("tij,btj->bti", chol, np.array(draws))
-        scaled = np.linalg.solve(exploration, noise[..., None])[..., 0]  # one (o, o) system per (b, t)
-        psis = (self.responsibilities.T @ scaled).reshape(count, -1)
-        return (mean + noise).transpose(1, 0, 2), psis, states
+        both = np.einsum("tij,btj->bti", self._exploration, np.array(draws))  # (count, T, 2o)
+        o = mean.shape[1]
+        psis = (self.responsibilities.T @ both[..., o:]).reshape(count, -1)
+        return (mean + both[..., :o]).transpose(1, 0, 2), psis, states
 
 
 def sphere_collision(obstacles: Sequence[Repulsor]) -> Callable[[np.ndarray], np.ndarray]:
