@@ -189,3 +189,36 @@ def test_snapshot_is_a_complete_file_and_recording_goes_on(tmp_path: Path) -> No
     verify(path)
     assert rows_per_entity(path)["/log/commands"] == 2
     assert Recorder(tmp_path / "off.rrd", "0123456789b3", enabled=False).snapshot() is None
+
+
+def _scalars(path: Path, entity: str) -> dict[int, float]:
+    """Trial -> value of the Scalars of ``entity``, from `rerun rrd print -vvv`'s chunk tables."""
+    out = subprocess.run(
+        [RERUN, "rrd", "print", "-vvv", str(path)], capture_output=True, text=True, timeout=60, check=True
+    ).stdout
+    values: dict[int, float] = {}
+    for chunk in out.split("Chunk(")[1:]:
+        if chunk.split("\n", 1)[0].endswith(f"- {entity} - "):
+            for trial, value in re.findall(r"row_\S+\s+┆ (\d+)\s+┆ \S+\s+┆ \[([^\]]+)\]", chunk):
+                values[int(trial)] = float(value)
+    return values
+
+
+def test_trials_queued_together_keep_each_row(tmp_path: Path) -> None:
+    """Trials are written in batches of columns (#15): each keeps its index, reward and best reward."""
+    path = tmp_path / "recording.rrd"
+    rewards = [float((7 * i) % 11) for i in range(60)]
+    with Recorder(path, "0123456789af") as recorder:
+        for i, reward in enumerate(rewards):
+            recorder.log_trial(
+                "job", i, reward=reward, success=i % 5 == 0, hand_path=np.full((4, 3), i, float)
+            )
+            if i == 29:
+                recorder.log_command("between the trials")
+    verify(path)
+    rows = rows_per_entity(path)
+    assert rows["/world/relearning/job/trial"] == 60 and rows["/log/results"] == 60
+    assert _scalars(path, "/curves/relearning/job/reward") == dict(enumerate(rewards))
+    assert _scalars(path, "/curves/relearning/job/best_reward") == dict(
+        enumerate(np.maximum.accumulate(rewards))
+    )

@@ -15,6 +15,7 @@ footer) carries its content into the new file. No Rerun stream outlives its use
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import logging
 import os
@@ -37,13 +38,14 @@ from studio.store.record_entities import (
     draw_gmr,
     draw_reproduction,
     draw_scene,
-    draw_trial,
+    draw_trials,
     draw_view_coordinates,
 )
 from studio.store.record_streams import BLUEPRINTS, LIFECYCLE, release
 
 _log = logging.getLogger(__name__)
 _STOP = object()
+TRIAL_BATCH = 0.25  # [s] trials are gathered this long, then written as columns (a row costs ~0.3 ms alone)
 
 
 class _Request:
@@ -138,8 +140,10 @@ class Recorder:
         self._put(draw_reproduction, name, t, hand_path, joint_angles, success, cost, joint_names)
 
     def log_trial(self, job: str, index: int, reward: float, success: bool, hand_path: Any) -> None:
-        """Trial ``index`` of relearning job ``job``: its reward, success and hand path (T, 3) [m]."""
-        self._put(self._trial, job, index, reward, success, hand_path)
+        """Trial ``index`` of relearning job ``job``: its reward, success, hand path (T, 3) [m] (batched)."""
+        if self.enabled and not self._closed:
+            row = (str(job), int(index), float(reward), bool(success), np.array(hand_path, float))
+            self._queue.put((time.time(), self._trials, row))
 
     def flush(self, timeout: float = 30.0) -> bool:
         """Wait until everything logged so far is written to the file; False if ``timeout`` [s] ran out."""
@@ -190,7 +194,9 @@ class Recorder:
 
     def _run(self, recording_id: str, application_id: str) -> None:
         rec = self._open(recording_id, application_id)
-        while (item := self._queue.get()) is not _STOP:
+        pending = None  # an item taken from the queue after a run of trials
+        while (item := self._queue.get() if pending is None else pending) is not _STOP:
+            pending = None
             if isinstance(item, _Request):
                 if item.kind == "snapshot" and rec is not None and self._flush(rec):
                     item.result = self._copy(recording_id, application_id)
@@ -199,6 +205,8 @@ class Recorder:
                 item.done.set()
                 continue
             wall_clock, write, args = item
+            if write == self._trials:  # with the trials queued behind it, written together
+                args, pending = self._queued_trials([(wall_clock, args)])
             if rec is None:
                 continue
             try:
@@ -290,9 +298,22 @@ class Recorder:
             _log.exception("Rerun: flush failed")
             return False
 
-    def _trial(
-        self, rec: rr.RecordingStream, job: str, index: int, reward: float, success: bool, hand_path: Any
-    ) -> None:
-        reward = float(reward)
-        self._best[job] = max(self._best.get(job, -np.inf), reward)
-        draw_trial(rec, job, index, reward, self._best[job], success, hand_path)
+    def _queued_trials(self, trials: list[tuple[float, tuple]]) -> tuple[tuple, Any]:
+        """``(trials,)`` with those (wall clock, row) queued in the next TRIAL_BATCH s; the next item."""
+        end = time.monotonic() + TRIAL_BATCH
+        with contextlib.suppress(queue.Empty):
+            while (left := end - time.monotonic()) > 0:
+                item = self._queue.get(timeout=left)
+                if not (isinstance(item, tuple) and item[1] == self._trials):
+                    return (trials,), item
+                trials.append((item[0], item[2]))
+        return (trials,), None
+
+    def _trials(self, rec: rr.RecordingStream, trials: list[tuple[float, tuple]]) -> None:
+        """Write trials (wall clock, row), those of each job as one batch of columns."""
+        jobs: dict[str, list[tuple]] = {}
+        for wall_clock, (job, index, reward, success, path) in trials:
+            self._best[job] = max(self._best.get(job, -np.inf), reward)
+            jobs.setdefault(job, []).append((wall_clock, index, reward, self._best[job], success, path))
+        for job, rows in jobs.items():
+            draw_trials(rec, job, *map(list, zip(*rows, strict=True)))

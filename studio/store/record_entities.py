@@ -210,16 +210,30 @@ def draw_reproduction(
     rec.log("log/results", rr.TextLog(f"reproduction {label}", level=rr.TextLogLevel.INFO))
 
 
-def draw_trial(
-    rec: rr.RecordingStream, job: str, index: int, reward: float, best: float, success: bool, hand_path: Any
+def draw_trials(
+    rec: rr.RecordingStream,
+    job: str,
+    wall_clocks: Sequence[float],
+    indices: Sequence[int],
+    rewards: Sequence[float],
+    bests: Sequence[float],
+    successes: Sequence[bool],
+    hand_paths: Sequence[Any],
 ) -> None:
-    """Trial ``index`` of a relearning job on the "trial" timeline: hand path, reward, best reward so far."""
-    rec.set_time("trial", sequence=int(index))
-    rec.log(
-        f"world/relearning/{_part(job)}/trial",
-        rr.LineStrips3D([np.asarray(hand_path, float)], colors=[_SUCCESS_COLORS[bool(success)]]),
-    )
-    rec.log(f"curves/relearning/{_part(job)}/reward", rr.Scalars(reward))
-    rec.log(f"curves/relearning/{_part(job)}/best_reward", rr.Scalars(best))
-    outcome = "success" if success else "failure"
-    rec.log("log/results", rr.TextLog(f"job {job} trial {index}: reward {reward:.4g}, {outcome}"))
+    """Trials of a relearning job, one row each on the "trial" timeline (and the wall clock): hand path,
+    reward, best reward so far; sent as columns, one call per entity for all the trials given."""
+    indexes = [
+        rr.TimeColumn("wall_clock", timestamp=np.asarray(wall_clocks, float)),
+        rr.TimeColumn("trial", sequence=np.asarray(indices, np.int64)),
+    ]
+    part = _part(job)
+    colors = [_SUCCESS_COLORS[bool(s)] for s in successes]
+    strips = rr.LineStrips3D.columns(strips=[np.asarray(p, float) for p in hand_paths], colors=colors)
+    rec.send_columns(f"world/relearning/{part}/trial", indexes, strips)
+    rec.send_columns(f"curves/relearning/{part}/reward", indexes, rr.Scalars.columns(scalars=rewards))
+    rec.send_columns(f"curves/relearning/{part}/best_reward", indexes, rr.Scalars.columns(scalars=bests))
+    texts = [
+        f"job {job} trial {i}: reward {r:.4g}, {'success' if s else 'failure'}"
+        for i, r, s in zip(indices, rewards, successes, strict=True)
+    ]
+    rec.send_columns("log/results", indexes, rr.TextLog.columns(text=texts))
