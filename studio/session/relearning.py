@@ -66,7 +66,7 @@ class RelearningCommands(SessionState):
                 method,
                 budget,
                 seed,
-                make_problem=lambda: self.rollout.relearning_problem(**kwargs, start=q0, seed=seed),
+                make_problem=self._problem_maker(kwargs, q0, seed),
                 emit=paths.emit,
                 hand_path=lambda trajectory: trial_hand_path(arm, trajectory),
                 options={
@@ -83,6 +83,25 @@ class RelearningCommands(SessionState):
             self._trial_paths = {job["id"]: paths}
             self._save()
             return job
+
+    def _problem_maker(self, kwargs: dict[str, Any], q0: np.ndarray | None, seed: int) -> Any:
+        """The job's ``make_problem``: the previous job's problem again when what it was built from is the
+        same (the rollout adapter, model, scene, demonstrations, start and seed), else a new one, built in
+        the job's thread and kept for the next job (building one costs ~0.15 s: the world, its collision
+        model, the goal posture). Jobs of a session run one at a time, so the kept one is never shared."""
+        build = self.rollout.relearning_problem
+        key = (build, id(kwargs["model"]), self.scene, tuple(sorted(map(str, self.demonstrations))), seed,
+               None if q0 is None else np.asarray(q0, float).tobytes())  # fmt: skip
+        kept = getattr(self, "_kept_problem", None)
+        if kept is not None and kept[0] == key:
+            return lambda: kept[2]
+
+        def make() -> Any:
+            problem = build(**kwargs, start=q0, seed=seed)
+            self._kept_problem = (key, kwargs["model"], problem)  # the model held: its id stays its own
+            return problem
+
+        return make
 
     def forget_practice(self) -> dict[str, Any]:
         """Go back to the taught model: the practice no longer plays "ds" (the job and its trials stay)."""
