@@ -6,8 +6,9 @@ Taguchi or CMA-ES, thesis 4.5, 4.7) in its own worker thread, builds its relearn
 (so any simulation it needs is owned by it), appends its trials to ``runs/<job>-trials.jsonl`` and rewrites
 the small ``runs/<job>.json`` (status, best trial) after them, so the cost of a trial does not grow with the
 run, and can be cancelled, keeping the best trial so far. The trials go to disk together, at most every
-:data:`WRITE_INTERVAL` and when the job ends: two writes a trial (with their fsyncs) cost several times a
-kinematic trial; a crash loses at most the trials of the last interval, and the job reads back interrupted.
+:data:`WRITE_INTERVAL` (in a thread beside the worker) and when the job ends: two writes a trial (with
+their fsyncs) cost several times a kinematic trial; a crash loses at most the trials of the last interval
+and of the write under way, and the job reads back interrupted.
 
 The methods that need the simulated arm ("ds", "potential-field", "learned-ds" reproductions and the
 relearning problem of the box task with obstacles) come from :mod:`studio.arm.rollout` through
@@ -135,6 +136,8 @@ class RelearningJob:
         self._append = append
         self._unwritten: list[dict[str, Any]] = []
         self._written = time.monotonic()
+        self._writer: threading.Thread | None = None  # the write under way beside the worker
+        self._write_error: Exception | None = None
         self.state: dict[str, Any] = {
             "id": job_id,
             "method": method,
@@ -223,15 +226,30 @@ class RelearningJob:
                     best_params=np.asarray(trial.params, float).tolist(),
                 )
             self._unwritten.append(entry)
-        if time.monotonic() - self._written >= WRITE_INTERVAL:
-            self._write()
+        if self._write_error is not None:
+            raise self._write_error
+        if time.monotonic() - self._written >= WRITE_INTERVAL and self._writer is None:
+            self._written = time.monotonic()
+            self._writer = threading.Thread(target=self._write, name=f"write-{self.id}", daemon=True)
+            self._writer.start()
         self._emit("trial", {"job": self.id, **entry}, {"hand_path": path})
 
     def _write(self) -> None:
-        """Append the trials not yet on disk, then write the state (:data:`WRITE_INTERVAL`)."""
-        self._append_unwritten()
-        self._save(self.header())
-        self._written = time.monotonic()
+        """Append the trials not yet on disk, then write the state (:data:`WRITE_INTERVAL`), in a thread
+        beside the worker (the fsyncs wait on the disk, not on the run); an error ends the run."""
+        try:
+            self._append_unwritten()
+            self._save(self.header())
+        except Exception as error:  # raised in the worker at its next trial
+            self._write_error = error
+        finally:
+            self._writer = None
+
+    def _wait_for_write(self) -> None:
+        """Let the write under way finish, so that the appends stay in order."""
+        writer = self._writer
+        if writer is not None:
+            writer.join()
 
     def _append_unwritten(self) -> None:
         """Append the trials not yet on disk."""
@@ -273,6 +291,9 @@ class RelearningJob:
         except Exception as exc:  # A failed run is reported in the job, never lost in the thread.
             _log.exception("relearning job %s failed", self.id)
             status, error = "failed", f"{type(exc).__name__}: {exc}"
+        self._wait_for_write()
+        if self._write_error is not None and status != "failed":  # the last write beside the run failed
+            status, error = "failed", f"{type(self._write_error).__name__}: {self._write_error}"
         ending = {"status": status, "reason": reason, "error": error, "finished": time.time()}
         try:  # On disk before the job reads as ended.
             self._append_unwritten()
