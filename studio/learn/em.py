@@ -82,7 +82,9 @@ def best_of_em(
 
 @cache
 def _blas_controller() -> Any:
-    """threadpoolctl's view of the loaded BLAS, found once (a search of the loaded libraries costs ~5 ms)."""
+    """threadpoolctl's view of the loaded BLAS, found once (a search of the loaded libraries costs ~5 ms);
+    SciPy's LAPACK (:func:`_precision_cholesky`) is loaded first, so that its BLAS is among them."""
+    import scipy.linalg.lapack  # noqa: F401
     from threadpoolctl import ThreadpoolController
 
     return ThreadpoolController()
