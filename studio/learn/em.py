@@ -82,9 +82,7 @@ def best_of_em(
 
 @cache
 def _blas_controller() -> Any:
-    """threadpoolctl's view of the loaded BLAS, found once (a search of the loaded libraries costs ~5 ms);
-    SciPy's LAPACK (:func:`_precision_cholesky`) is loaded first, so that its BLAS is among them."""
-    import scipy.linalg.lapack  # noqa: F401
+    """threadpoolctl's view of the loaded BLAS, found once (a search of the loaded libraries costs ~5 ms)."""
     from threadpoolctl import ThreadpoolController
 
     return ThreadpoolController()
