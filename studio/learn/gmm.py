@@ -2,9 +2,8 @@
 
 Samples are rows ``[t, xi]`` (time in column 0 by convention). The number of states K is given, or chosen
 by :mod:`studio.learn.selection`; EM runs are :func:`studio.learn.em.best_of_em`. The estimator follows
-scikit-learn (``fit(X, y=None)``, ``score``, ``get_params``, ``n_features_in_``) without importing it (but
-for its ConvergenceWarning, when EM does not converge), and saves to JSON (:meth:`GMM.save`,
-:meth:`GMM.load`).
+scikit-learn (``fit(X, y=None)``, ``score``, ``get_params``, ``n_features_in_``) without importing it until
+EM runs, and saves to JSON (:meth:`GMM.save`, :meth:`GMM.load`).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ demonstrations): successive samples of a demonstration are not independent draws
 n_eff = n / tau samples, tau the integrated autocorrelation time of the steps between successive samples
 (:func:`autocorrelation_time`), which does not depend on how densely the demonstrations are sampled. Scores
 are computed on standardised data and reported in the data's units through ``log_scale`` (the sum of the log
-standard deviations). Neither this module nor the EM imports scikit-learn.
+standard deviations). scikit-learn is imported by the EM when first used, not with this module.
 """
 
 from __future__ import annotations
