@@ -1,4 +1,4 @@
-"""Gaussian Mixture Model of demonstrations, (3.18)-(3.21), fitted by EM on standardised data.
+"""Gaussian Mixture Model of demonstrations, (3.18)-(3.21), fitted by EM (scikit-learn) on standardised data.
 
 Samples are rows ``[t, xi]`` (time in column 0 by convention). The number of states K is given, or chosen
 by :mod:`studio.learn.selection`; EM runs are :func:`studio.learn.em.best_of_em`. The estimator follows
@@ -10,19 +10,22 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from studio.exceptions import InvalidInput, ModelError, NotFittedError
-from studio.learn.em import Mixture, best_of_em
+from studio.learn.em import best_of_em
 from studio.learn.estimator import Estimator
 from studio.learn.gaussian import check_samples as _check_samples
 from studio.learn.gaussian import log_gaussian, precision_cholesky
 from studio.learn.gaussian import n_parameters as _n_parameters
 from studio.learn.gmm_input import check_mixture, check_params, stack_demonstrations
 from studio.learn.selection import bic_scores, heldout_scores, subsample_demonstrations
+
+if TYPE_CHECKING:
+    from sklearn.mixture import GaussianMixture
 
 SCHEMA_VERSION = 1
 __all__ = ["GMM", "SCHEMA_VERSION", "log_gaussian", "precision_cholesky"]
@@ -270,7 +273,7 @@ class GMM(Estimator):
             return np.arange(len(X))
         return np.concatenate([[0], np.cumsum(np.diff(X[:, self.time_column]) < 0)])
 
-    def _em(self, Z: np.ndarray, K: int) -> Mixture:
+    def _em(self, Z: np.ndarray, K: int) -> GaussianMixture:
         """Best of `n_init` EM runs on standardised data Z."""
         return best_of_em(
             Z,

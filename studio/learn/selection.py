@@ -16,12 +16,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from studio.learn.em import Mixture
+    from sklearn.mixture import GaussianMixture
 
 SELECTIONS = ("bic", "heldout")
 HELDOUT_FOLDS = 5
 
-FitEM = Callable[[np.ndarray, int], "Mixture"]
+FitEM = Callable[[np.ndarray, int], "GaussianMixture"]
 
 
 def subsample_demonstrations(groups: np.ndarray, samples_per_demo: int) -> np.ndarray:
