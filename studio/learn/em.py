@@ -8,6 +8,7 @@ so that importing the package (the server's start-up) does not pay for it.
 from __future__ import annotations
 
 import warnings
+from functools import cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -16,6 +17,7 @@ from studio.exceptions import ModelError
 
 if TYPE_CHECKING:
     from sklearn.mixture import GaussianMixture
+    from threadpoolctl import ThreadpoolController
 
 
 def best_of_em(
@@ -31,8 +33,8 @@ def best_of_em(
 ) -> GaussianMixture:
     """Best of `n_init` EM runs on standardised data Z (the time-binned start first, then k-means++).
 
-    BLAS runs on one thread: the matrices are tiny (D <= ~10), and spreading them over threads makes EM
-    tens of times slower on a loaded machine.
+    BLAS and OpenMP run on one thread (:func:`thread_pools`): the matrices are tiny (D <= ~10), and
+    spreading them over threads makes EM tens of times slower on a loaded machine.
 
     Raises
     ------
@@ -41,9 +43,8 @@ def best_of_em(
     """
     from sklearn.exceptions import ConvergenceWarning  # imported here: `import studio.learn` stays light
     from sklearn.mixture import GaussianMixture
-    from threadpoolctl import threadpool_limits
 
-    with threadpool_limits(limits=1, user_api="blas"):
+    with thread_pools().limit(limits=1):
         best, best_score = None, -np.inf
         for i in range(n_init):
             init = time_binned_init(Z, K, time_column, reg_covar) if i == 0 else {}
@@ -69,6 +70,20 @@ def best_of_em(
             if score > best_score:
                 best, best_score = gm, score
     return best
+
+
+@cache
+def thread_pools() -> ThreadpoolController:
+    """threadpoolctl's view of every loaded BLAS (NumPy's and SciPy's OpenBLAS) and OpenMP, found once.
+
+    Searching the loaded libraries costs ~10 ms, which ``threadpool_limits`` paid on every call; limiting
+    the found ones costs ~0.1 ms. scikit-learn's mixture module is imported first, so that SciPy's LAPACK
+    and scikit-learn's OpenMP are among them.
+    """
+    import sklearn.mixture  # noqa: F401
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
 
 
 def time_binned_init(
