@@ -7,8 +7,9 @@ so that importing the package (the server's start-up) does not pay for it.
 
 from __future__ import annotations
 
+import sys
 import warnings
-from functools import cache
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -30,8 +31,10 @@ def best_of_em(
     tol: float,
     time_column: int | None,
     random_state: int,
+    first_start: int = 0,
 ) -> GaussianMixture:
-    """Best of `n_init` EM runs on standardised data Z (the time-binned start first, then k-means++).
+    """Best of EM runs ``first_start..n_init - 1`` on standardised data Z (run 0 the time-binned start, the
+    others k-means++ seeded ``random_state + i``); ``first_start=1`` runs only the k-means++ starts.
 
     BLAS and OpenMP run on one thread (:func:`thread_pools`): the matrices are tiny (D <= ~10), and
     spreading them over threads makes EM tens of times slower on a loaded machine.
@@ -46,7 +49,7 @@ def best_of_em(
 
     with thread_pools().limit(limits=1):
         best, best_score = None, -np.inf
-        for i in range(n_init):
+        for i in range(first_start, n_init):
             init = time_binned_init(Z, K, time_column, reg_covar) if i == 0 else {}
             gm = GaussianMixture(
                 K,
@@ -72,14 +75,20 @@ def best_of_em(
     return best
 
 
-@cache
 def thread_pools() -> ThreadpoolController:
-    """threadpoolctl's view of every loaded BLAS (NumPy's and SciPy's OpenBLAS) and OpenMP, found once.
+    """threadpoolctl's view of every loaded BLAS (NumPy's and SciPy's OpenBLAS) and OpenMP library.
 
-    Searching the loaded libraries costs ~10 ms, which ``threadpool_limits`` paid on every call; limiting
-    the found ones costs ~0.1 ms. scikit-learn's mixture module is imported first, so that SciPy's LAPACK
-    and scikit-learn's OpenMP are among them.
+    Searching the loaded libraries costs ~10 ms, which ``threadpool_limits`` paid on every call, so the
+    search runs again only once modules were imported since (an extension may bring its own OpenMP, as the
+    robot models do); limiting the libraries found costs ~0.1 ms.
     """
+    return _thread_pools(len(sys.modules))
+
+
+@lru_cache(maxsize=1)
+def _thread_pools(n_modules: int) -> ThreadpoolController:
+    """The libraries loaded once ``n_modules`` modules are; scikit-learn's mixture module (SciPy's LAPACK,
+    scikit-learn's OpenMP) first."""
     import sklearn.mixture  # noqa: F401
     from threadpoolctl import ThreadpoolController
 
