@@ -67,6 +67,39 @@ def test_the_plain_bic_picks_the_cap_on_the_same_data(box_frames) -> None:
     assert min(plain, key=plain.get) >= 8 > min(corrected, key=corrected.get)
 
 
+def test_the_scan_runs_the_other_starts_only_near_the_lowest_bic_and_chooses_as_all_starts(
+    box_frames, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Issue 15: the BIC scan fits the time-binned start at every K and the k-means++ starts only for the K
+    within REFINE_MARGIN states' penalty of the lowest BIC; each of those K keeps the BIC of all starts."""
+    from sklearn.mixture import GaussianMixture
+
+    fits = []
+    fit = GaussianMixture.fit
+    monkeypatch.setattr(GaussianMixture, "fit", lambda self, X, y=None: fits.append(len(X)) or fit(self, X))
+    for frame in box_frames:
+        gmm = GMM("auto", random_state=0).fit_demonstrations(None, frame)
+        X = np.concatenate([np.column_stack([t, x]) for t, x in frame])
+        scale = X.std(axis=0)
+        Z = (X - X.mean(axis=0)) / scale
+        groups = np.concatenate([np.full(len(t), i) for i, (t, _) in enumerate(frame)])
+        keep = subsample_demonstrations(groups, 30)
+        fits.clear()
+        every = bic_scores(_em3, Z[keep], 10, float(np.log(scale).sum()), groups[keep])
+        assert len(fits) == 3 * len(every)
+        assert gmm.n_components_ == min(every, key=every.get)
+        assert gmm.bic_[gmm.n_components_] == every[gmm.n_components_]
+        assert all(gmm.bic_[K] >= every[K] for K in every)
+        fits.clear()
+        GMM("auto", random_state=0).fit_demonstrations(None, frame)
+        scan = len(fits) - 3  # less the chosen K's final fit on all samples (3 starts)
+        assert len(every) < scan < 3 * len(every)
+
+
+def _em3(Z: np.ndarray, K: int):
+    return best_of_em(Z, K, n_init=3, reg_covar=1e-3, max_iter=100, tol=1e-3, time_column=0, random_state=0)
+
+
 def test_importing_the_learning_modules_does_not_import_scikit_learn() -> None:
     code = "import sys, studio.learn.em, studio.learn.selection; print('sklearn' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Sequence
+from functools import partial
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -273,25 +274,29 @@ class GMM(Estimator):
             return np.arange(len(X))
         return np.concatenate([[0], np.cumsum(np.diff(X[:, self.time_column]) < 0)])
 
-    def _em(self, Z: np.ndarray, K: int) -> GaussianMixture:
-        """Best of `n_init` EM runs on standardised data Z."""
+    def _em(self, Z: np.ndarray, K: int, starts: range | None = None) -> GaussianMixture:
+        """Best of the EM runs `starts` (default: all `n_init`) on standardised data Z."""
+        starts = range(self.n_init) if starts is None else starts
         return best_of_em(
             Z,
             K,
-            n_init=self.n_init,
+            n_init=starts.stop,
             reg_covar=self.reg_covar,
             max_iter=self.max_iter,
             tol=self.tol,
             time_column=self.time_column,
             random_state=self.random_state,
+            first_start=starts.start,
         )
 
     def _select(self, Z: np.ndarray, groups: np.ndarray, log_scale: float) -> int:
         """K by BIC or held-out likelihood on `samples_per_demo` points per demonstration."""
         keep = subsample_demonstrations(groups, self.samples_per_demo)
-        if self.selection == "bic":
+        if self.selection == "bic":  # The first EM start at every K, the others near the lowest BIC.
+            first = partial(self._em, starts=range(1))
+            rest = partial(self._em, starts=range(1, self.n_init)) if self.n_init > 1 else None
             self.bic_ = bic_scores(
-                self._em, Z[keep], self.max_components, log_scale, groups[keep], self.time_column
+                first, Z[keep], self.max_components, log_scale, groups[keep], self.time_column, rest
             )
             self.heldout_ = {}
             return min(self.bic_, key=self.bic_.get)

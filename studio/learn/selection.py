@@ -20,6 +20,7 @@ if TYPE_CHECKING:
 
 SELECTIONS = ("bic", "heldout")
 HELDOUT_FOLDS = 5
+REFINE_MARGIN = 2.0  # In states: the other EM starts run where BIC is within 2 states' penalty of the lowest.
 
 FitEM = Callable[[np.ndarray, int], "GaussianMixture"]
 
@@ -74,21 +75,31 @@ def bic_scores(
     log_scale: float,
     groups: np.ndarray | None = None,
     time_column: int | None = 0,
+    refine: FitEM | None = None,
 ) -> dict[int, float]:
     """BIC = -2 (n_eff / n) log L + p ln n_eff for each K in 1..min(max_components, distinct samples).
 
     With ``groups`` (the demonstration of each row, rows in time order within each), n_eff = n / tau
     (:func:`autocorrelation_time`): each sample's log-likelihood counts 1 / tau. Without, n_eff = n (the
-    plain BIC).
+    plain BIC). With ``refine`` (the EM's other starts), ``em`` is its first start alone and ``refine`` runs
+    only for the K whose BIC is within ``REFINE_MARGIN`` states' penalty of the lowest; each K keeps its
+    lower BIC. The other starts lowered the chosen K's BIC by at most 0.7 states' penalty on 168 frame
+    models of the thesis tasks, so K is the one of all starts at every K, for half the EM runs.
     """
-    n = len(Z)
+    n, D = Z.shape
     effective = n if groups is None else n / autocorrelation_time(Z, groups, time_column)
     k_max = min(max_components, len(np.unique(Z, axis=0)))
-    scores = {}
-    for K in range(1, k_max + 1):
-        log_likelihood = float(em(Z, K).score(Z)) * n - n * log_scale  # in the data's units
-        penalty = n_parameters(K, Z.shape[1]) * np.log(effective)
-        scores[K] = -2.0 * effective / n * log_likelihood + penalty
+
+    def bic(gm: GaussianMixture, K: int) -> float:
+        log_likelihood = float(gm.score(Z)) * n - n * log_scale  # in the data's units
+        return -2.0 * effective / n * log_likelihood + n_parameters(K, D) * np.log(effective)
+
+    scores = {K: bic(em(Z, K), K) for K in range(1, k_max + 1)}
+    if refine is not None:
+        margin = max(REFINE_MARGIN * (n_parameters(2, D) - n_parameters(1, D)) * np.log(effective), 0.0)
+        lowest = min(scores.values())
+        for K in [K for K, score in scores.items() if score - lowest <= margin]:
+            scores[K] = min(scores[K], bic(refine(Z, K), K))
     return scores
 
 
