@@ -46,7 +46,8 @@ class GMM(Estimator):
         maximum mean log-likelihood of left-out demonstrations (up to 5 folds).
     n_init : int, default=3
         EM runs: the first starts from K equal time slices (when `time_column` is set), the others from
-        k-means++ seeds; the one with the highest likelihood is kept.
+        k-means++ seeds; the one with the highest likelihood is kept. The BIC scan runs the others only
+        near the lowest BIC (:func:`studio.learn.selection.bic_scores`).
     reg_covar : float, default=1e-3
         Added to the diagonal of every covariance, in standardised units (data scaled to unit variance).
     time_column : int or None, default=0
