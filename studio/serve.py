@@ -27,6 +27,7 @@ from pathlib import Path
 
 from studio.api.security import Settings
 from studio.exceptions import StudioError
+from studio.lazy_imports import HEAVY
 from studio.session.manager import default_root, folder_lock, recording_file
 
 WARM_DELAY = 0.5
@@ -254,11 +255,14 @@ def warm_kernels(server: object | None = None) -> float:
     try:
         import numpy as np
 
-        from studio.learn.align import dtw_path
-        from studio.learn.dynamics import ModulatedDS
-        from studio.sim.arm_collision import ArmCollision
-        from studio.sim.world import World
-        from studio.tasks.box import default_scene
+        with HEAVY:  # not beside a request's own first imports (:mod:`studio.lazy_imports`)
+            import scipy.spatial.transform  # noqa: F401  (the recorder's and the replay's rotations)
+
+            from studio.learn.align import dtw_path
+            from studio.learn.dynamics import ModulatedDS
+            from studio.sim.arm_collision import ArmCollision
+            from studio.sim.world import World
+            from studio.tasks.box import default_scene
 
         lower, upper = -np.ones(2), np.ones(2)
         ds = ModulatedDS(np.zeros((3, 1, 2)), 0.01, lower=lower, upper=upper)

@@ -71,7 +71,7 @@ def test_the_walk_sees_the_layout() -> None:
 
 @pytest.mark.parametrize("package", sorted(LOWER))
 def test_inner_packages_import_only_below_them(package: str) -> None:
-    allowed = LOWER[package] | {package, "exceptions", "resources", ""}
+    allowed = LOWER[package] | {package, "exceptions", "resources", "lazy_imports", ""}
     wrong = sorted(
         (module, target)
         for module, targets in GRAPH.items()

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from studio.lazy_imports import HEAVY
 from studio.sim.robot import Arm, load_robot
 
 REPLAY_HZ = 20.0
@@ -42,7 +43,9 @@ def arm_motion(arm: Arm, t: np.ndarray, joint_angles: np.ndarray) -> dict[str, n
         ``segments`` (L, 3): each link's bone, from its origin to the next link's, in its own frame.
     """
     import pinocchio as pin  # imported on first use: the server starts without it
-    from scipy.spatial.transform import Rotation
+
+    with HEAVY:  # not beside the server's warm-up (:mod:`studio.lazy_imports`)
+        from scipy.spatial.transform import Rotation
 
     keep = replay_times(t)
     q = np.asarray(joint_angles, float).reshape(len(t), -1)[keep]

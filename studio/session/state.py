@@ -27,6 +27,7 @@ import numpy as np
 from studio.arm.ds_model import DSModel
 from studio.arm.imitation import Imitations
 from studio.exceptions import Conflict, InvalidInput
+from studio.lazy_imports import HEAVY
 from studio.learn.reproduce import TaskModel
 from studio.session.checks import check_choice
 from studio.session.data import default_start
@@ -113,7 +114,8 @@ class SessionState:
         self._trial_paths: dict[str, TrialPaths] = {}
         """The running (or last) job's trial paths, before and while they are written."""
         self._recording, self._recording_since = False, 0.0
-        from studio.store.record import Recorder  # rerun (0.6 s) imported with the first session
+        with HEAVY:  # not beside the server's warm-up (:mod:`studio.lazy_imports`)
+            from studio.store.record import Recorder  # rerun (0.6 s) imported with the first session
 
         self.recorder = Recorder(store.path_of(session_id, "recording.rrd"), session_id, enabled=recording)
         # The recorder, not ``self``: a callback holding the session would make a cycle (session -> bus ->
