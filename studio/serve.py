@@ -215,13 +215,7 @@ def cap_malloc_arenas(arenas: int = MALLOC_ARENAS) -> bool:
     12's soak: with one arena per worker thread, the memory freed by a deleted session stays scattered
     over the arenas and RSS grows). ``$MALLOC_ARENA_MAX``, when set, is left to rule. Returns True when
     the cap was set (False off glibc, or when the environment sets it)."""
-    if os.environ.get("MALLOC_ARENA_MAX"):
-        return False
-    try:
-        mallopt = ctypes.CDLL("libc.so.6").mallopt
-    except (OSError, AttributeError):
-        return False
-    return mallopt(_M_ARENA_MAX, arenas) == 1
+    return _mallopt("MALLOC_ARENA_MAX", _M_ARENA_MAX, arenas)
 
 
 def fix_mmap_threshold(threshold: int = MMAP_THRESHOLD) -> bool:
@@ -232,13 +226,18 @@ def fix_mmap_threshold(threshold: int = MMAP_THRESHOLD) -> bool:
     in its middle they stay mapped, and a new one that fits no gap grows the heap by about 20 MB (the soak's
     steps). Setting the threshold also ends its raising. ``$MALLOC_MMAP_THRESHOLD_``, when set, is left to
     rule. Returns True when the threshold was set (False off glibc, or when the environment sets it)."""
-    if os.environ.get("MALLOC_MMAP_THRESHOLD_"):
+    return _mallopt("MALLOC_MMAP_THRESHOLD_", _M_MMAP_THRESHOLD, threshold)
+
+
+def _mallopt(variable: str, parameter: int, value: int) -> bool:
+    """glibc's ``mallopt(parameter, value)`` unless the environment ``variable`` sets it; True when set."""
+    if os.environ.get(variable):
         return False
     try:
         mallopt = ctypes.CDLL("libc.so.6").mallopt
     except (OSError, AttributeError):
         return False
-    return mallopt(_M_MMAP_THRESHOLD, threshold) == 1
+    return mallopt(parameter, value) == 1
 
 
 def warm_kernels(server: object | None = None) -> float:
