@@ -74,11 +74,16 @@ os.remove(path)
 """
 
 
-def heaps(mode: str) -> tuple[str, int]:
-    env = {k: v for k, v in os.environ.items() if k != "MALLOC_ARENA_MAX"}
-    run = subprocess.run([sys.executable, "-c", HEAPS, mode], capture_output=True, text=True, env=env,
+def malloc_script(script: str, mode: str) -> list[str]:
+    """The words ``script`` prints in a fresh interpreter, run with ``mode`` and no ``MALLOC_*`` settings."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    run = subprocess.run([sys.executable, "-c", script, mode], capture_output=True, text=True, env=env,
                          cwd=Path(__file__).resolve().parents[1], timeout=120, check=True)  # fmt: skip
-    capped, count = run.stdout.split()
+    return run.stdout.split()
+
+
+def heaps(mode: str) -> tuple[str, int]:
+    capped, count = malloc_script(HEAPS, mode)
     return capped, int(count)
 
 
@@ -110,10 +115,7 @@ print(fixed, round(rss() - before, 1))
 
 
 def kept_mb(mode: str) -> tuple[str, float]:
-    env = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
-    run = subprocess.run([sys.executable, "-c", FREED, mode], capture_output=True, text=True, env=env,
-                         cwd=Path(__file__).resolve().parents[1], timeout=120, check=True)  # fmt: skip
-    fixed, kept = run.stdout.split()
+    fixed, kept = malloc_script(FREED, mode)
     return fixed, float(kept)
 
 
