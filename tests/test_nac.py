@@ -7,7 +7,7 @@ import pytest
 
 from studio.exceptions import InvalidInput
 from studio.learn.improve.base import Rollout
-from studio.learn.improve.nac import angle, enac_gradient, reward_slope
+from studio.learn.improve.nac import angle, enac_gradient, enac_regression, reward_slope
 from studio.learn.improve.policy import GMRPolicy
 from studio.learn.improve.registry import run
 from studio.learn.improve.rprop import Rprop
@@ -166,6 +166,10 @@ def test_one_regression_per_component_equals_separate_regressions() -> None:
     np.testing.assert_allclose(
         _regression(phi.T @ phi, phi.T @ rewards, 1e-8, 1), enac_gradient(psis, rewards)[0]
     )
+    a, b = phi.T @ phi, phi.T @ rewards
+    blocks = [np.append(i, 6) for i in np.split(np.arange(6), 3)]
+    one_by_one = [enac_regression(a[np.ix_(c, c)], b[c], 1e-8)[0] for c in blocks]
+    assert np.array_equal(w, np.concatenate(one_by_one))  # the stacked solve, bit for bit
 
 
 def test_per_component_updates_after_fewer_episodes() -> None:

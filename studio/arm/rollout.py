@@ -24,8 +24,9 @@ from studio.learn.dynamics import Context, DSState, Repulsor
 from studio.learn.improve.base import Rollout
 from studio.learn.learned_ds import LearnedDS
 from studio.learn.potential import PotentialFieldDS
-from studio.sim.arm_collision import borrowed_world
+from studio.sim.arm_collision import ArmCollision, borrowed_world
 from studio.sim.scene import Scene
+from studio.sim.world import World
 
 METHODS: tuple[str, ...] = ("ds", "potential-field", "learned-ds")
 ALPHAS = (0.4, 0.4, 0.2)
@@ -167,16 +168,19 @@ def relearning_problem(
     n_steps: int | None = None,
     check_every: int = 1,
     tau: float = TAU,
+    built: tuple[World, ArmCollision] | None = None,
 ) -> ArmReachingProblem:
     """The :class:`ArmReachingProblem` for :func:`studio.learn.improve.registry.run`.
 
     Raises :class:`InvalidInput` when the goal is out of reach (the closest IK posture stays more than
     :data:`GOAL_TOLERANCE` from the goal point), the start touches something, or obstacles enclose the goal.
     ``seed`` is unused (rollouts are deterministic; exploration draws from the ``rng`` that ``run`` passes).
-    ``tau`` shapes gamma v2 (4.5-4.8): ours :data:`~studio.arm.reaching.TAU`, the thesis's 35.
+    ``tau`` shapes gamma v2 (4.5-4.8): ours :data:`~studio.arm.reaching.TAU`, the thesis's 35. ``built``:
+    the world and collision test to use, as :func:`~studio.arm.setup.arm_setup` takes it (a pair lent by
+    :func:`~studio.sim.arm_collision.borrowed_world` for as long as the problem is used).
     """
     del seed  # Deterministic.
-    setup = arm_setup(robot, arm, scene, demonstrations, start, goal, model)
+    setup = arm_setup(robot, arm, scene, demonstrations, start, goal, model, built=built)
     if setup.goal_error > GOAL_TOLERANCE:
         raise InvalidInput(
             f"goal: out of reach, the closest hand position stays {setup.goal_error:.3f} m from "

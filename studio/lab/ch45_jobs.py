@@ -7,14 +7,15 @@ arguments and runs from its own seed, so it gives the same result in a process p
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 
 from studio.arm.ds_model import fit_ds_model
 from studio.arm.posture import goal_posture
-from studio.arm.reaching import REWARD_THRESHOLD
+from studio.arm.reaching import REWARD_THRESHOLD, ArmReachingProblem
 from studio.arm.rollout import relearning_problem
 from studio.exceptions import InvalidInput
 from studio.lab.ch45_problems import FirstVersionProblem, ForbiddenVolumeProblem
@@ -22,8 +23,9 @@ from studio.lab.settings import setting as named_setting
 from studio.learn.improve.base import RelearningResult
 from studio.learn.improve.registry import run
 from studio.learn.rewards import fitness
-from studio.sim.arm_collision import ArmCollision
+from studio.sim.arm_collision import ArmCollision, borrowed_world
 from studio.sim.robot import load_robot
+from studio.sim.scene import Scene
 from studio.sim.world import World
 from studio.tasks import box, chess
 
@@ -67,6 +69,18 @@ def workspace_starts(count: int) -> list[list[float]]:
     return starts
 
 
+@contextmanager
+def _problem(
+    scene: Scene, model: dict, start: Sequence[float], tau: float, **options: Any
+) -> Iterator[ArmReachingProblem]:
+    """The job's :func:`relearning_problem` on a world and collision test lent for the ``with`` block
+    (:func:`borrowed_world`): compiled once per worker process instead of once per job, the same results."""
+    with borrowed_world(ROBOT, ARM, scene) as built:
+        yield relearning_problem(
+            ROBOT, ARM, scene, model=model, start=np.asarray(start), tau=tau, built=built, **options
+        )
+
+
 def _summary(result: RelearningResult) -> dict:
     return {
         "trials": len(result.history),
@@ -96,16 +110,15 @@ def nac_start_job(
     chosen = named_setting(setting)
     if stopping not in STOPPINGS:
         raise InvalidInput(f"stopping: {stopping!r}, expected one of {STOPPINGS}", field="stopping")
-    scene = box.default_scene(ROBOT, ARM)
-    problem: Any = relearning_problem(ROBOT, ARM, scene, model=model, start=np.asarray(start), tau=chosen.tau)
     settings: dict[str, Any] = dict(chosen.nac)
     if version == 1:
-        problem = FirstVersionProblem(problem)
         settings.update(update="gradient", learning_rate=0.01)  # 4.29: the first version's plain gradient
     if stopping == "convergence":
         settings.update(chosen.nac_convergence)
     stop = {"convergence": "convergence", "distance": "reached", "threshold": "threshold"}[stopping]
-    return _summary(run("nac", problem, budget, seed, stop=stop, threshold=REWARD_THRESHOLD, **settings))
+    with _problem(box.default_scene(ROBOT, ARM), model, start, chosen.tau) as arm_problem:
+        problem: Any = FirstVersionProblem(arm_problem) if version == 1 else arm_problem
+        return _summary(run("nac", problem, budget, seed, stop=stop, threshold=REWARD_THRESHOLD, **settings))
 
 
 def method_job(
@@ -117,18 +130,16 @@ def method_job(
     (:func:`~studio.learn.improve.cmaes.run_cmaes`); all within ``budget``. The trials to the
     first reached trial, to R_t and to convergence are counted on the way."""
     chosen = named_setting(setting)
-    problem = relearning_problem(
-        ROBOT, ARM, box.default_scene(ROBOT, ARM), model=model, start=np.asarray(start), tau=chosen.tau
-    )
     converge = {k: chosen.taguchi[k] for k in ("tolerance", "range_tolerance")}  # CMA-ES as Taguchi's
     options = {
         "nac": {**chosen.nac, **chosen.nac_convergence},
         "taguchi": dict(chosen.taguchi),
         "cmaes": converge,
     }
-    result = run(
-        method, problem, budget, seed, stop="convergence", threshold=REWARD_THRESHOLD, **options[method]
-    )
+    with _problem(box.default_scene(ROBOT, ARM), model, start, chosen.tau) as problem:
+        result = run(
+            method, problem, budget, seed, stop="convergence", threshold=REWARD_THRESHOLD, **options[method]
+        )
     return _summary(result)
 
 
@@ -137,14 +148,10 @@ def chess_job(model: dict, start: Sequence[float], budget: int, seed: int, setti
     avoided V and ends on the piece; in joint space (A.1, the thesis setting) or hand space (ours)."""
     chosen = named_setting(setting)
     scene = chess.default_scene(ROBOT, ARM)
-    inner = relearning_problem(
-        ROBOT, ARM, scene, model=model, start=np.asarray(start), goal="piece", space=chosen.chess_space,
-        tau=chosen.tau,
-    )  # fmt: skip
-    problem = ForbiddenVolumeProblem(inner, scene)
-    result = run("nac", problem, budget, seed, stop="reached", **chosen.nac)
+    with _problem(scene, model, start, chosen.tau, goal="piece", space=chosen.chess_space) as inner:
+        problem = ForbiddenVolumeProblem(inner, scene)
+        result = run("nac", problem, budget, seed, stop="reached", **chosen.nac)
+        first = problem.rollout(problem.initial_parameters(), np.random.default_rng(0))
     out = _summary(result)
-    out["steps_in_V_first"] = problem.rollout(problem.initial_parameters(), np.random.default_rng(0)).info[
-        "steps_in_V"
-    ]
+    out["steps_in_V_first"] = first.info["steps_in_V"]
     return out

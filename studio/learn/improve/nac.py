@@ -58,11 +58,10 @@ def _regression(phi_outer: np.ndarray, phi_reward: np.ndarray, ridge: float, blo
     if blocks == 1:
         return enac_regression(phi_outer, phi_reward, ridge)[0]
     size = len(phi_reward) - 1
-    parts = []
-    for indices in np.split(np.arange(size), blocks):
-        chosen = np.append(indices, size)
-        parts.append(enac_regression(phi_outer[np.ix_(chosen, chosen)], phi_reward[chosen], ridge)[0])
-    return np.concatenate(parts)
+    chosen = np.column_stack([np.arange(size).reshape(blocks, -1), np.full(blocks, size)])  # (K, P / K + 1)
+    outer = phi_outer[chosen[:, :, None], chosen[:, None, :]] + ridge * np.eye(chosen.shape[1])
+    # The K systems in one stacked solve: LAPACK's solver on each, as K separate solves give it.
+    return np.linalg.solve(outer, phi_reward[chosen][..., None])[:, :-1, 0].ravel()
 
 
 def _episodes(
@@ -223,6 +222,7 @@ def run_nac(
     tolerance = np.deg2rad(angle_tolerance)
     phi_outer = np.zeros((size + 1, size + 1))
     phi_reward = np.zeros(size + 1)
+    phi = np.ones(size + 1)  # [psi; 1] of one episode (4.26-4.27)
     needed = size // blocks + 1  # episodes before the first regression
     episodes = since_update = 0
     gradients: list[np.ndarray] = []
@@ -245,7 +245,7 @@ def run_nac(
                 certain += batch * max(0, window - len(gradients))
             psis = pool.take(theta, count, min(certain, limit), limit)
         for k, psi in enumerate(psis):
-            phi = np.append(psi, 1.0)
+            phi[:-1] = psi
             phi_outer += np.outer(phi, phi)  # (4.26)
             phi_reward += phi * recorder.history[first + k].reward  # (4.27)
         episodes += count
