@@ -179,7 +179,7 @@ def main() -> None:
     parser.add_argument("--starts", type=int, default=2, help="starts per-trial runs from")
     parser.add_argument("--every", type=int, default=10, help="estimate: run every k-th job of each sweep")
     parser.add_argument("--cmaes-runs", type=int, default=10, help="estimate: CMA-ES runs per start")
-    args = parser.parse_args()
+    args = parser.parse_intermixed_args()
     if "per-trial" in args.what:
         per_trial(args.starts)
     if "estimate" in args.what:
