@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from studio.lab import ch45_jobs as jobs
+from studio.lab import methods_why as why
 from studio.lab.exp_ch45 import N_DEMOS, fitted_model, stats_of, sweep
 from studio.lab.report import Comparison, Section, new_figure, save_figure, section, verdict_of, write_csv
 from studio.lab.settings import SETTINGS, WHY
@@ -105,12 +106,14 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
                 run + 1,
             ]
         )
-    stats, s, figure = [], {}, new_figure(2, 2)
+    stats, s, figure, converged_by = [], {}, new_figure(2, 2), {}
     for row_axes, name in zip(np.asarray(figure.axes).reshape(2, 2), SETTINGS, strict=True):
         for m in runs:
             mine = [r for r in rows if r[0] == name and r[1] == m]
             b = budgets[m]
             converged = [_count(r[6] or None, b) for r in mine]
+            if m == "taguchi":
+                converged_by[name] = converged
             reached = [_count(r[4] or None, b) for r in mine]
             threshold = [_count(r[5] or None, b) for r in mine]
             final = [r[11] for r in mine]
@@ -132,7 +135,7 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
         write_csv(folder / "methods_summary.csv", SUMMARY, stats),
     ]
     figures = [save_figure(figure, folder / "methods_60.png")]
-    comparisons = _comparisons(s, quick)
+    comparisons = _comparisons(s, quick, converged_by)
     partial = (
         "" if len(results) == len(plan) else f"**Partial: {len(results)} of the {len(plan)} runs finished.** "
     )
@@ -159,65 +162,42 @@ def run_methods(out: Path, quick: bool, workers: int, scheduler: str | None, see
     return section("methods-60", summary, comparisons, verdict, tables, figures, start, seed, quick)
 
 
-def _comparisons(s: dict, quick: bool) -> list[Comparison]:
+def _comparisons(s: dict, quick: bool, converged: dict[str, list[int]]) -> list[Comparison]:
     """Thesis figure | thesis settings here | our settings here, per quantity of figs. 4.23-4.25 (the counts
-    are not judged in a quick run: its budgets cap them)."""
+    are not judged in a quick run: its budgets cap them), each with the named differences that explain it
+    (:mod:`studio.lab.methods_why`); ``converged``: Taguchi's trials to convergence per setting."""
 
     def pair(method: str, i: int, j: int, digits: int = 0) -> tuple[str, str]:
         return tuple(f"{s[(n, method)][i]:.{digits}f} ({s[(n, method)][j]:.{digits}f})" for n in SETTINGS)
 
-    t, o = "thesis", "ours"
-    rows = []
-    here, ours = pair("nac", 3, 4)
-    rows.append(
-        Comparison(
-            "NAC trials to R_t, mean (std)",
-            "1556 (1801)",
-            ours,
-            None if quick else abs(s[(t, "nac")][3] - 1556) < 0.5 * 1556,
-            here,
-            "nac: exploration",
-        )
-    )
-    here, ours = pair("taguchi", 0, 1)
-    rows.append(
-        Comparison(
-            "Taguchi trials to convergence, mean (std)",
-            "1716 (592)",
-            ours,
-            None if quick else abs(s[(t, "taguchi")][0] - 1716) < 0.5 * 1716,
-            here,
-            "",
-        )
-    )
-    here, ours = pair("taguchi", 3, 4)
-    rows.append(Comparison("Taguchi trials to R_t, mean (std)", "(not reported)", ours, None, here, ""))
-    here, ours = pair("cmaes", 0, 1)
-    rows.append(Comparison("CMA-ES trials to convergence, mean (std)", "(not run)", ours, None, here, ""))
-    here, ours = pair("nac", 5, 6, 1)
-    rows.append(Comparison("NAC final fitness, mean (std)", "142 (194)", ours, None, here, "reward scale"))
-    here, ours = pair("taguchi", 5, 6, 1)
-    rows.append(Comparison("Taguchi final fitness, mean (std)", "14 (2.7)", ours, None, here, "tau"))
-    worse = {n: s[(n, "nac")][5] > s[(n, "taguchi")][5] for n in SETTINGS}
-    rows.append(
-        Comparison(
-            "NAC's final fitness worse than Taguchi's",
-            "142 > 14",
-            str(worse[o]),
-            worse[t],
-            str(worse[t]),
-            "nac: exploration",
-        )
-    )
-    narrow = {n: s[(n, "taguchi")][6] < s[(n, "nac")][6] for n in SETTINGS}
-    rows.append(
-        Comparison(
-            "Taguchi's final fitness spread smaller than NAC's",
-            "2.7 < 194",
-            str(narrow[o]),
-            narrow[t],
-            str(narrow[t]),
-            "",
-        )
-    )
-    return rows
+    t = "thesis"
+    tau, plain, nac = why.differing("taguchi"), why.differing("taguchi", only=False), why.named("nac")
+    fit = {
+        n: (s[(n, "taguchi")][5], s[(n, "nac")][5], s[(n, "taguchi")][6], s[(n, "nac")][6]) for n in SETTINGS
+    }
+    worse = {n: fit[n][1] > fit[n][0] for n in SETTINGS}
+    narrow = {n: fit[n][2] < fit[n][3] for n in SETTINGS}
+    nac_agrees = None if quick else abs(s[(t, "nac")][3] - 1556) < 0.5 * 1556
+    taguchi_agrees = None if quick else abs(s[(t, "taguchi")][0] - 1716) < 0.5 * 1716
+    yes_no = {n: (str(worse[n]), str(narrow[n])) for n in SETTINGS}
+    cases = [
+        ("NAC trials to R_t, mean (std)", "1556 (1801)", pair("nac", 3, 4), nac_agrees,
+         why.nac_to_threshold()),
+        ("Taguchi trials to convergence, mean (std)", "1716 (592)", pair("taguchi", 0, 1), taguchi_agrees,
+         why.taguchi_spread(converged, taguchi_agrees)),
+        ("Taguchi trials to R_t, mean (std)", "(not reported)", pair("taguchi", 3, 4), None, tau),
+        ("CMA-ES trials to convergence, mean (std)", "(not run)", pair("cmaes", 0, 1), None,
+         f"cmaes (its stop; not in the thesis); between the settings: {why.differing('cmaes')}"),
+        ("NAC final fitness, mean (std)", "142 (194)", pair("nac", 5, 6, 1), None, why.SCALE),
+        ("Taguchi final fitness, mean (std)", "14 (2.7)", pair("taguchi", 5, 6, 1), None,
+         f"{tau}; and the reward scale"),
+        ("NAC's final fitness worse than Taguchi's", "142 > 14", (yes_no[t][0], yes_no["ours"][0]), worse[t],
+         why.against_thesis(worse, True, f"{plain}: Taguchi ends at {fit[t][0]:.1f} (ours "
+                            f"{fit['ours'][0]:.1f}), eNAC at {fit[t][1]:.1f}", nac)),
+        ("Taguchi's final fitness spread smaller than NAC's", "2.7 < 194", (yes_no[t][1], yes_no["ours"][1]),
+         narrow[t], why.against_thesis(narrow, True, f"{plain}: Taguchi's std {fit[t][2]:.1f} (ours "
+                                       f"{fit['ours'][2]:.1f}), eNAC's {fit[t][3]:.1f}", nac)),
+    ]  # fmt: skip
+    return [
+        Comparison(q, thesis, ours, agrees, here, cell) for q, thesis, (here, ours), agrees, cell in cases
+    ]
