@@ -165,6 +165,15 @@ def estimate(names: list[str], every: int, cmaes_runs: int) -> None:
         whole = sum(recorded.values())
         by_count = measured_cpu * len(total) / len(results)
         grand += scaled + own
+        groups = sorted({(j.kwargs.get("setting"), j.kwargs.get("method")) for j in total} - {(None, None)})
+        for group in groups if len(groups) > 1 else []:
+            mine = [r for r in results if (r.kwargs.get("setting"), r.kwargs.get("method")) == group]
+            all_of = [j for j in total if (j.kwargs.get("setting"), j.kwargs.get("method")) == group]
+            cpu = sum(r.cpu_s for r in mine) * sum(w(j.name) for j in all_of) / sum(w(r.name) for r in mine)
+            trials, spent = sum(r.value["trials"] for r in mine), sum(r.cpu_s for r in mine)
+            label = " ".join(str(g) for g in group if g)
+            print(f"  {label}: {len(mine)} of {len(all_of)} runs, {spent:.1f} s CPU, "
+                  f"{1e3 * spent / trials:.3f} ms a trial; scaled {cpu:.0f} s")  # fmt: skip
         cache = f"; its cache recorded {whole:.0f} s for {len(recorded)} jobs" if recorded else ""
         print(f"{name}: {len(results)} of {len(total)} jobs from scratch, {measured_cpu:.1f} s CPU "
               f"({wall:.0f} s wall); scaled {scaled:.0f} s (by count {by_count:.0f} s) + {own:.1f} s before "
