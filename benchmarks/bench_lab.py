@@ -6,10 +6,11 @@
    prints its CPU per trial beside its floor: the CPU of the compiled collision sweep and DS loop alone (timed
    around their calls).
 2. ``estimate``: every named experiment as ``studio experiment`` runs it, but its sweep cut to every k-th job
-   (``--every``), run from scratch through the lab's pool (2 workers); the jobs' CPU is scaled to the whole
-   sweep by the CPU the committed runs caches (docs/report/*/runs.jsonl) recorded for the same jobs (a ratio
-   estimator: heavy and light starts weigh as in the full run), by their count where there is no cache; the
-   experiment's own CPU up to its sweep is added. methods-60 runs ``--cmaes-runs`` CMA-ES runs per start.
+   of each setting and method (``--every``), run from scratch through the lab's pool (2 workers); the jobs'
+   CPU is scaled to the whole sweep by the CPU the committed runs caches (docs/report/*/runs.jsonl) recorded
+   for the same jobs (a ratio estimator: heavy and light starts weigh as in the full run), by their count
+   where there is no cache; the experiment's own CPU up to its sweep is added. methods-60 runs
+   ``--cmaes-runs`` CMA-ES runs per start.
 
 Run: ``PYTHONPATH=.:benchmarks .venv/bin/python benchmarks/bench_lab.py [per-trial] [estimate NAME ...]``.
 Prints figures and the load average; asserts nothing. CPU, not wall: the machine is shared.
@@ -133,8 +134,10 @@ def estimate(names: list[str], every: int, cmaes_runs: int) -> None:
     """Each experiment's CPU, its sweep cut to every ``every``-th job and scaled (see the module)."""
 
     def cut(jobs, *, workers=None, scheduler=None, on_progress=None, cache=None, run_missing=True):
-        jobs = list(jobs)
-        chosen = jobs[every // 2 :: every] or jobs
+        jobs, strata = list(jobs), defaultdict(list)
+        for job in jobs:  # every k-th of each setting and method, at least one
+            strata[(job.kwargs.get("setting"), job.kwargs.get("method"))].append(job)
+        chosen = [j for group in strata.values() for j in (group[every // 2 :: every] or group[:1])]
         raise _Cut(jobs, run_jobs(chosen, workers=2))
 
     for module in (exp_ch3, exp_ch45, exp_learned_ds, exp_stirring):
