@@ -168,7 +168,9 @@ def estimate(names: list[str], every: int, cmaes_runs: int) -> None:
         whole = sum(recorded.values())
         by_count = measured_cpu * len(total) / len(results)
         grand += scaled + own
-        groups = sorted({(j.kwargs.get("setting"), j.kwargs.get("method")) for j in total} - {(None, None)})
+        groups = sorted(
+            {(j.kwargs.get("setting"), j.kwargs["method"]) for j in total if "method" in j.kwargs}
+        )
         for group in groups if len(groups) > 1 else []:
             mine = [r for r in results if (r.kwargs.get("setting"), r.kwargs.get("method")) == group]
             all_of = [j for j in total if (j.kwargs.get("setting"), j.kwargs.get("method")) == group]
