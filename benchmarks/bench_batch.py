@@ -104,7 +104,7 @@ def visited(problem: ArmReachingProblem, rows: np.ndarray) -> tuple[np.ndarray, 
     passes = np.zeros(len(stacked), bool)
     for j in np.flatnonzero(tested):
         c.place(stacked[j])
-        passes[j] = not clear(c.data.geom_xpos, c.data.geom_xmat, *bounds)
+        passes[j] = not clear(c.data.geom_xpos, c.data.geom_xmat, c.data.geom_xpos, c.data.geom_xmat, *bounds)
     return stacked, tested, passes
 
 

@@ -109,7 +109,7 @@ def test_the_bound_test_skips_only_postures_without_a_contact() -> None:
     skipped = touching = 0
     for q in postures:
         collision.place(q)
-        skip = clear(d.geom_xpos, d.geom_xmat, *bounds)
+        skip = clear(d.geom_xpos, d.geom_xmat, d.geom_xpos, d.geom_xmat, *bounds)
         mujoco.mj_collision(m, d)
         contact = d.ncon > 0 and collision._found() is not None
         assert not (skip and contact), q

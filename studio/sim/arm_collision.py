@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 
 from studio.exceptions import InvalidInput, RobotError
-from studio.sim.compiled_sweep import Bounds, CompiledSweep
+from studio.sim.compiled_sweep import Bounds, CompiledSweep, leads
 from studio.sim.scene import Scene, arm_bodies, body_name, robot_collision_geoms
 from studio.sim.world import World
 
@@ -75,6 +75,8 @@ class ArmCollision:
             for o in world.scene
         }
         self._names = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "?" for g in range(m.ngeom)]
+        chain = _arm_and_touchables(world, touchables=False)
+        self._chain = chain if leads(chain, m) else None  # else the sweep runs the kinematics of m
         self._compiled: CompiledSweep | None = None
         self.reset(world.scene)
 
@@ -150,7 +152,9 @@ class ArmCollision:
             return np.stack([h for h, _, _ in swept], axis=1), [s[1] for s in swept], [s[2] for s in swept]
         if self._compiled is None:
             bounds = Bounds.of(self.model, self._arm, self._touchable)
-            self._compiled = CompiledSweep(self.model, self.data, self._qslice.start, self._site, bounds)
+            self._compiled = CompiledSweep(
+                self.model, self.data, self._qslice.start, self._site, bounds, chain=self._chain
+            )
         rows = np.ascontiguousarray(rows, dtype=float)
         n_rows, n_systems = rows.shape[:2]
         hands = np.empty((n_rows, n_systems, 3))
@@ -241,12 +245,14 @@ def borrowed_world(robot: str, arm: str, scene: Scene) -> Iterator[tuple[World, 
         _POOL.give(key, pair)
 
 
-def _arm_and_touchables(world: World) -> mujoco.MjModel:
+def _arm_and_touchables(world: World, touchables: bool = True) -> mujoco.MjModel:
     """The world's model cut to what the arm's collision test reads, compiled: the arm (the subtree of its
     first joint's body) with its colliding geoms, the bodies that carry it (without their geoms), and
     every colliding geom outside the robot (objects, table, floor). The other limbs, visual geoms,
     actuators, sensors, exclusions and keyframes go: MuJoCo then has far less to do per posture, and the
-    kept geoms sit where the world puts them (to rounding), the other joints at the robot's home pose."""
+    kept geoms sit where the world puts them (to rounding), the other joints at the robot's home pose.
+    Without ``touchables``, the kinematic chain alone: the other bodies of the world, lights and cameras go
+    too (its bodies, joints, geoms and sites are the first of the cut model's)."""
     spec = world.spec.copy()
     first = spec.joint(world.arm.joint_names[0]).parent
     carriers, body = [], first.parent
@@ -265,6 +271,10 @@ def _arm_and_touchables(world: World) -> mujoco.MjModel:
             spec.delete(geom)
     for element in (*spec.actuators, *spec.sensors, *spec.excludes, *spec.keys):
         spec.delete(element)
+    if not touchables:
+        others = [b for b in spec.worldbody.bodies if b.name not in kept]
+        for element in (*others, *spec.lights, *spec.cameras):
+            spec.delete(element)
     try:
         return spec.compile()
     except ValueError as error:

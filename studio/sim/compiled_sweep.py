@@ -138,6 +138,11 @@ def kernels() -> dict[str, Callable[..., object]]:
     return _COMPILED  # type: ignore[return-value]
 
 
+FRAMES = ("xpos", "xquat", "xmat", "xipos", "ximat", "xanchor", "xaxis", "geom_xpos", "geom_xmat",
+          "site_xpos", "site_xmat")  # fmt: skip
+"""What ``mj_kinematics`` writes per body, joint, geom and site: copied from the kinematic chain's
+``MjData`` to the model's before a collision pass (the chain's bodies, joints, geoms and sites come first
+in the model, :func:`leads`)."""
 THREADS = max(1, min(4, os.cpu_count() or 1))
 """Threads one sweep's systems are shared among, each on its own ``MjData`` (the loop runs without the
 GIL): the cores, at most 4."""
@@ -160,6 +165,33 @@ def _forget_workers() -> None:
 os.register_at_fork(after_in_child=_forget_workers)
 
 
+def leads(chain: mujoco.MjModel, model: mujoco.MjModel) -> bool:
+    """Whether ``chain``'s bodies, joints, geoms and sites are the first of ``model``'s, with the same names
+    and places and the same joints: then ``mj_kinematics`` gives them the same frames, bit for bit, and
+    :class:`CompiledSweep` may run the kinematics of ``chain`` in place of ``model``'s (:data:`FRAMES`)."""
+    if chain.nq != model.nq or chain.njnt != model.njnt:
+        return False
+    for kind, fields in _PLACES.items():
+        n = getattr(chain, kind)
+        names = [mujoco.mj_id2name(m, _OBJECTS[kind], i) for m in (chain, model) for i in range(n)]
+        if names[:n] != names[n:] or any(
+            not np.array_equal(getattr(chain, f), getattr(model, f)[:n]) for f in fields
+        ):
+            return False
+    return True
+
+
+_OBJECTS = {"nbody": mujoco.mjtObj.mjOBJ_BODY, "njnt": mujoco.mjtObj.mjOBJ_JOINT,
+            "ngeom": mujoco.mjtObj.mjOBJ_GEOM, "nsite": mujoco.mjtObj.mjOBJ_SITE}  # fmt: skip
+_PLACES = {
+    "nbody": ("body_parentid", "body_mocapid", "body_pos", "body_quat", "body_ipos", "body_iquat"),
+    "njnt": ("jnt_type", "jnt_bodyid", "jnt_qposadr", "jnt_pos", "jnt_axis"),
+    "ngeom": ("geom_bodyid", "geom_pos", "geom_quat"),
+    "nsite": ("site_bodyid", "site_pos", "site_quat"),
+}
+"""What places a body, joint, geom or site in ``mj_kinematics`` (:func:`leads`)."""
+
+
 class CompiledSweep:
     """The compiled posture-by-posture loop over one ``MjData`` of ``model`` and, with ``threads`` > 1, as
     many copies: a batch's systems are dealt out in turn among them and swept at once in threads.
@@ -180,7 +212,7 @@ class CompiledSweep:
 
     def __init__(
         self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int, bounds: Bounds,
-        threads: int | None = None,
+        threads: int | None = None, chain: mujoco.MjModel | None = None,
     ):  # fmt: skip
         threads = THREADS if threads is None else threads
         if threads < 1:
@@ -189,10 +221,14 @@ class CompiledSweep:
         library = _library()
         self._functions = (library.mj_kinematics, library.mj_collision)
         self._model, self._first = model, first
+        self._chain = model if chain is None else chain
         self._datas = [data] + [mujoco.MjData(model) for _ in range(threads - 1)]
+        self._chains = [d if chain is None else mujoco.MjData(chain) for d in self._datas]
         self._views = [
-            (d.qpos, d.site_xpos[site], ncon_view(d), d.geom_xpos, d.geom_xmat) for d in self._datas
-        ]
+            (c.qpos, d.qpos, c.site_xpos[site], ncon_view(d), tuple(getattr(c, f) for f in FRAMES),
+             tuple(getattr(d, f) for f in FRAMES), c.geom_xpos, c.geom_xmat, d.geom_xpos, d.geom_xmat)
+            for c, d in zip(self._chains, self._datas, strict=True)
+        ]  # fmt: skip
         self._bounds = bounds.arrays()
 
     def run(self, rows: np.ndarray, test: np.ndarray, hands: np.ndarray, start: np.ndarray) -> np.ndarray:
@@ -202,6 +238,7 @@ class CompiledSweep:
         system (N,) (its hand is not written), or -1. Each system is swept alone on an ``MjData`` holding
         ``data``'s other joints and objects, so the result does not depend on the threads."""
         found = np.empty(rows.shape[1], dtype=np.int64)
+        self.passes = np.zeros(rows.shape[1], dtype=np.int64)
         parts = min(len(self._datas), rows.shape[1])
         if parts == 1:
             self._part(0, 1, rows, test, hands, start, found)
@@ -219,8 +256,9 @@ class CompiledSweep:
     def _part(self, part: int, parts: int, rows: np.ndarray, test: np.ndarray, hands: np.ndarray,
               start: np.ndarray, found: np.ndarray) -> None:  # fmt: skip
         """Sweep the systems part, part + parts, ... on ``MjData`` number ``part``."""
-        qpos, site, ncon, xpos, xmat = self._views[part]
+        qpos, model_qpos, site, ncon, *frames = self._views[part]
         self._kernel(
-            *self._functions, self._model._address, self._datas[part]._address, qpos, self._first, rows,
-            test, start, part, parts, site, ncon, hands, found, xpos, xmat, *self._bounds,
+            *self._functions, self._model._address, self._datas[part]._address, self._chain._address,
+            self._chains[part]._address, qpos, model_qpos, self._first, rows, test, start, part, parts, site,
+            ncon, hands, found, self.passes, *frames, *self._bounds,
         )  # fmt: skip
