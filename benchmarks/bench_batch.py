@@ -5,12 +5,15 @@ MuJoCo collision test every step. Printed in CPU time (median of the repeats, ms
 
 - the DS integration (``ModulatedDS.run`` of the 55 systems) beside the compiled step loop alone on
   prepared arrays;
-- the collision sweep (``ArmCollision.sweep_batch`` of the 55 systems) beside the ``mj_kinematics`` +
-  ``mj_collision`` calls it makes (every posture it visits, up to each system's first contact; a collision
-  pass where the bound test leaves one) in a bare compiled loop, and beside the calls made without the bound
-  test (a pass at every tested posture), compiled and from a plain Python loop;
+- the collision sweep (``ArmCollision.sweep_batch`` of the 55 systems) beside the MuJoCo calls it makes in
+  a bare compiled loop: ``mj_kinematics`` of the arm's chain at every posture it visits (up to each
+  system's first contact) and, where the bound test leaves a collision pass, the chain's frames copied to
+  the collision model and ``mj_collision``; beside the calls main's sweep made (``mj_kinematics`` of the
+  collision model, a pass where its face-axes-only bound test left one), and the calls made without the
+  bound test (a pass at every tested posture), compiled and from a plain Python loop;
 - the whole batch (``rollout_batch``: profiles, DS, sweep, scoring) beside its floor, the DS step loop and
-  the MuJoCo calls, with the targets (<= 25 ms, within 1.5x of the floor);
+  the MuJoCo calls it makes (and with main's calls), with the targets (<= 25 ms, within 1.5x of the
+  floor);
 - the same batch played on the physics (``physics=True``, one run) beside its ``mj_step`` calls in one
   ``mujoco.rollout`` call.
 
@@ -33,7 +36,7 @@ from studio.arm.ds_model import fit_ds_model
 from studio.arm.rollout import ArmReachingProblem, relearning_problem
 from studio.learn.ds_loop import _columns, _loop, _schedule
 from studio.learn.dynamics import ModulatedDS
-from studio.sim.compiled_sweep import Bounds, _library, kernels
+from studio.sim.compiled_sweep import FRAMES, Bounds, _library, kernels
 from studio.sim.world import TIMESTEP
 from studio.tasks.box import default_scene, demonstrate
 
@@ -85,10 +88,11 @@ def ds_floor(ds: ModulatedDS, state, goal: np.ndarray, n_steps: int) -> Callable
                         position, velocity)  # fmt: skip
 
 
-def visited(problem: ArmReachingProblem, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def visited(problem: ArmReachingProblem, rows: np.ndarray) -> tuple[np.ndarray, ...]:
     """The postures (K, n) the sweep of the batch puts the arm in (each system's start, then its steps up to
-    its first contact, inclusive), whether each is tested (K,), and whether the bound test leaves it a
-    collision pass (K,) (:class:`~studio.sim.compiled_sweep.Bounds`)."""
+    its first contact, inclusive), whether each is tested (K,), whether the bound test leaves it a
+    collision pass (K,) (:class:`~studio.sim.compiled_sweep.Bounds`), and whether main's bound test (face
+    axes only, :func:`faces_clear`) left it one (K,)."""
     ds = the_ds(problem, rows)
     free = ds.run(ds.initial_state(np.tile(problem.start, (ROWS, 1))), problem.goal, problem.n_steps)
     c = problem.setup.collision
@@ -101,11 +105,70 @@ def visited(problem: ArmReachingProblem, rows: np.ndarray) -> tuple[np.ndarray, 
         tested.append(test[:end])
     stacked, tested = np.concatenate(postures), np.concatenate(tested)
     clear, bounds = kernels()["clear"], Bounds.of(c.model, c._arm, c._touchable).arrays()
-    passes = np.zeros(len(stacked), bool)
+    passes, faces = np.zeros(len(stacked), bool), np.zeros(len(stacked), bool)
+    xpos, xmat = c.data.geom_xpos, c.data.geom_xmat
     for j in np.flatnonzero(tested):
         c.place(stacked[j])
-        passes[j] = not clear(c.data.geom_xpos, c.data.geom_xmat, c.data.geom_xpos, c.data.geom_xmat, *bounds)
-    return stacked, tested, passes
+        passes[j] = not clear(xpos, xmat, xpos, xmat, *bounds)
+        faces[j] = not faces_clear(xpos, xmat, *bounds)
+    return stacked, tested, passes, faces
+
+
+@numba.njit
+def _faces_apart(xpos, xmat, a, abox, o, obox, m):
+    """Whether a separating axis (a face normal of either) holds geoms a and o's boxes (their
+    ``geom_aabb``) farther apart than m."""
+    d = (0.0, 0.0, 0.0)  # from o's box centre to a's, in the world
+    for r in range(3):
+        shift = xpos[a, r] - xpos[o, r]
+        for k in range(3):
+            shift += xmat[a, 3 * r + k] * abox[k] - xmat[o, 3 * r + k] * obox[k]
+        d = (d[1], d[2], shift)
+    for first, second, fbox, sbox in ((o, a, obox, abox), (a, o, abox, obox)):
+        for j in range(3):
+            gap = 0.0
+            for r in range(3):
+                gap += d[r] * xmat[first, 3 * r + j]
+            gap = abs(gap) - fbox[3 + j]
+            for k in range(3):
+                cosine = 0.0
+                for r in range(3):
+                    cosine += xmat[first, 3 * r + j] * xmat[second, 3 * r + k]
+                gap -= sbox[3 + k] * abs(cosine)
+            if gap > m:
+                return True
+    return False
+
+
+@numba.njit
+def faces_clear(xpos, xmat, arm, arm_box, arm_radius, touchable, kind, box, radius, margin):
+    """Main's bound test before this branch's (a copy): spheres, boxes, the face normals of each box pair."""
+    m = margin[0]
+    for i in range(len(arm)):
+        a = arm[i]
+        r = arm_radius[i] + m
+        for p in range(len(touchable)):
+            o = touchable[p]
+            if kind[p] == 2:
+                return False
+            s0, s1, s2 = xpos[a, 0] - xpos[o, 0], xpos[a, 1] - xpos[o, 1], xpos[a, 2] - xpos[o, 2]
+            if kind[p] == 0:  # the half-space under the plane (its normal: the frame's z)
+                if s0 * xmat[o, 2] + s1 * xmat[o, 5] + s2 * xmat[o, 8] <= r:
+                    return False
+                continue
+            if s0 * s0 + s1 * s1 + s2 * s2 > (r + radius[p]) ** 2:
+                continue  # the bounding spheres are apart
+            outside = 0.0  # the bounding sphere against o's box, in o's frame
+            for k in range(3):
+                local = s0 * xmat[o, k] + s1 * xmat[o, 3 + k] + s2 * xmat[o, 6 + k] - box[p, k]
+                excess = abs(local) - box[p, 3 + k]
+                if excess > 0.0:
+                    outside += excess * excess
+            if outside > r * r:
+                continue
+            if not _faces_apart(xpos, xmat, a, arm_box[i], o, box[p], m):
+                return False
+    return True
 
 
 @numba.njit
@@ -118,17 +181,42 @@ def _bare_calls(kinematics, collision, model, data, qpos, first, postures, test)
             collision(model, data)
 
 
+@numba.njit
+def _chain_calls(kinematics, collision, model, data, chain, chain_data, qpos, model_qpos, first, postures,
+                 test, sources, targets):  # fmt: skip
+    for j in range(postures.shape[0]):
+        for k in range(postures.shape[1]):
+            qpos[first + k] = postures[j, k]
+        kinematics(chain, chain_data)
+        if test[j]:  # the collision pass's input: the arm where the chain's kinematics put it
+            model_qpos[:] = qpos
+            for f in range(len(sources)):
+                targets[f][: sources[f].shape[0]] = sources[f]
+            collision(model, data)
+
+
 def collision_floors(problem: ArmReachingProblem, postures: np.ndarray, test: np.ndarray) -> tuple:
-    """The mj_kinematics at ``postures`` and the mj_collision where ``test`` holds: (compiled loop, Python
-    loop)."""
+    """The mj_kinematics of the collision model at ``postures`` and the mj_collision where ``test`` holds:
+    (compiled loop, Python loop); and the calls the sweep makes (a compiled loop): the kinematics of the
+    arm's chain at ``postures`` and, where ``test`` holds, the chain's frames copied to the model
+    (:data:`~studio.sim.compiled_sweep.FRAMES`, as the sweep does) and mj_collision."""
     c = problem.setup.collision
     m, d = c.model, c.data
     first = int(c._qslice.start)
     library = _library()
     kinematics, collision = library.mj_kinematics, library.mj_collision
+    chain = c._chain
+    chain_data = mujoco.MjData(chain)
+    chain_data.qpos[:] = d.qpos
+    mujoco.mj_kinematics(m, d)
+    frames = [tuple(getattr(x, f) for f in FRAMES) for x in (chain_data, d)]
 
     def compiled() -> None:
         _bare_calls(kinematics, collision, m._address, d._address, d.qpos, first, postures, test)
+
+    def chained() -> None:
+        _chain_calls(kinematics, collision, m._address, d._address, chain._address, chain_data._address,
+                     chain_data.qpos, d.qpos, first, postures, test, *frames)  # fmt: skip
 
     def python() -> None:
         qpos, index = d.qpos, c._qslice
@@ -138,7 +226,7 @@ def collision_floors(problem: ArmReachingProblem, postures: np.ndarray, test: np
             if tested:
                 mujoco.mj_collision(m, d)
 
-    return compiled, python
+    return compiled, python, chained
 
 
 def main() -> None:
@@ -149,9 +237,10 @@ def main() -> None:
     rng = np.random.default_rng(0)
     ds = the_ds(problem, rows)
     state = ds.initial_state(np.tile(problem.start, (ROWS, 1)))
-    postures, test, passes = visited(problem, rows)
-    made, _ = collision_floors(problem, postures, passes)
-    every, python = collision_floors(problem, postures, test)
+    postures, test, passes, faces = visited(problem, rows)
+    _, _, made = collision_floors(problem, postures, passes)
+    before, _, _ = collision_floors(problem, postures, faces)
+    every, python, _ = collision_floors(problem, postures, test)
     floor_ds = ds_floor(ds, state, problem.goal, problem.n_steps)
     free = ds.run(state, problem.goal, problem.n_steps)
     flags = np.arange(problem.n_steps + 1) > 0
@@ -159,23 +248,26 @@ def main() -> None:
     def sweep() -> None:
         problem.setup.collision.sweep_batch(free.position, flags)
 
-    for warm in (floor_ds, made, every, sweep, lambda: problem.rollout_batch(rows, rng)):
+    for warm in (floor_ds, made, before, every, sweep, lambda: problem.rollout_batch(rows, rng)):
         warm()  # compile and cache
     ds_ms, ds_floor_ms = (cpu_ms(lambda: ds.run(state, problem.goal, problem.n_steps), repeats),
                           cpu_ms(floor_ds, repeats))  # fmt: skip
-    sweep_ms, made_ms = cpu_ms(sweep, repeats), cpu_ms(made, repeats)
+    sweep_ms, made_ms, before_ms = cpu_ms(sweep, repeats), cpu_ms(made, repeats), cpu_ms(before, repeats)
     every_ms, python_ms = cpu_ms(every, repeats), cpu_ms(python, repeats)
     batch_ms = cpu_ms(lambda: problem.rollout_batch(rows, rng), repeats)
-    floor_ms = ds_floor_ms + made_ms
+    floor_ms, floor_before_ms = ds_floor_ms + made_ms, ds_floor_ms + before_ms
     print(f"{ROWS} rollouts of {problem.n_steps} steps; {len(postures)} postures swept (to each first "
           f"contact), {int(test.sum())} tested, {int(passes.sum())} left a collision pass by the bound "
-          f"test")  # fmt: skip
+          f"test ({int(faces.sum())} by main's, face axes only)")  # fmt: skip
     print(f"DS integration:     {ds_ms:6.1f} ms | floor, the compiled step loop alone: {ds_floor_ms:6.1f} ms")
-    print(f"collision sweep:    {sweep_ms:6.1f} ms | floor, the mj_kinematics + mj_collision calls it makes: "
-          f"{made_ms:6.1f} ms compiled | before the bound test, a pass at every tested posture: "
-          f"{every_ms:6.1f} ms compiled, {python_ms:6.1f} ms from a Python loop")  # fmt: skip
-    print(f"the whole batch:    {batch_ms:6.1f} ms | floor, DS loop + MuJoCo calls: {floor_ms:6.1f} ms, "
-          f"{batch_ms / floor_ms:.2f}x (targets <= 25 ms, <= 1.5x)")  # fmt: skip
+    print(f"collision sweep:    {sweep_ms:6.1f} ms | floor, the MuJoCo calls it makes (mj_kinematics of the "
+          f"arm's chain, mj_collision at {int(passes.sum())} passes): {made_ms:6.1f} ms compiled | main's "
+          f"calls (mj_kinematics of the collision model, {int(faces.sum())} passes): {before_ms:6.1f} ms | "
+          f"a pass at every tested posture: {every_ms:6.1f} ms compiled, {python_ms:6.1f} ms from a Python "
+          f"loop")  # fmt: skip
+    print(f"the whole batch:    {batch_ms:6.1f} ms | floor, DS loop + the MuJoCo calls it makes: "
+          f"{floor_ms:6.1f} ms, {batch_ms / floor_ms:.2f}x | with main's calls: {floor_before_ms:6.1f} ms, "
+          f"{batch_ms / floor_before_ms:.2f}x (targets <= 25 ms, <= 1.5x)")  # fmt: skip
     physics = replace(problem, physics=True)
     played = cpu_ms(lambda: physics.rollout_batch(rows, rng), 1)
     steps = physics_floor(physics, free.position)

@@ -6,7 +6,8 @@
 Each run prints its wall and CPU time and trials, beside its floor: the trials it made times the per-trial
 cost of the same ``mj_kinematics`` + ``mj_collision`` calls made with nothing around them (one Taguchi batch's
 calls in a bare compiled loop, :mod:`bench_batch`). That floor is low for trials that reach the box: most of
-that batch's rollouts stop at an early contact, a successful one sweeps all its steps near the box. Each run
+that batch's rollouts stop at an early contact, a successful one sweeps all its steps near the box. The
+floor with main's calls (the collision model's kinematics, main's bound test) is printed beside it. Each run
 is made with the sweep's threads (:data:`~studio.sim.compiled_sweep.THREADS`) and with one. The load average
 is printed: on a shared machine read the CPU times and the ratios.
 
@@ -35,14 +36,16 @@ def timed(function) -> tuple[object, float, float]:
 
 def main() -> None:
     problem, rows = batch()
-    postures, _, passes = visited(problem, rows)
-    made, _ = collision_floors(problem, postures, passes)
+    postures, _, passes, faces = visited(problem, rows)
+    made = collision_floors(problem, postures, passes)[2]
+    before = collision_floors(problem, postures, faces)[0]
     ds = the_ds(problem, rows)
     floor_ds = ds_floor(
         ds, ds.initial_state(np.tile(problem.start, (ROWS, 1))), problem.goal, problem.n_steps
     )
-    made(), floor_ds()
-    per_trial = (cpu_ms(made, 15) + cpu_ms(floor_ds, 15)) / ROWS / 1e3  # [s]
+    made(), before(), floor_ds()
+    ds_ms = cpu_ms(floor_ds, 15)
+    per_trial, per_trial_before = ((cpu_ms(f, 15) + ds_ms) / ROWS / 1e3 for f in (made, before))  # [s]
     runs = {
         "Taguchi to convergence": (lambda: run("taguchi", problem, 5000, 0, stop="convergence"), 0.5),
         "eNAC, action exploration (4.12), 1500 trials": (
@@ -51,7 +54,8 @@ def main() -> None:
     run("taguchi", problem, 56, 0, stop="convergence")  # compile and cache
     run("nac", problem, 60, 0, stop="convergence", exploration="action")
     print(f"load average {os.getloadavg()[0]:.1f}; floor per trial {1e3 * per_trial:.3f} ms CPU (one Taguchi "
-          f"batch's DS loop + MuJoCo calls, bare, / {ROWS})")  # fmt: skip
+          f"batch's DS loop + the MuJoCo calls its sweep makes, bare, / {ROWS}; with main's calls "
+          f"{1e3 * per_trial_before:.3f} ms)")  # fmt: skip
     threads = compiled_sweep.THREADS
     for count in sorted({threads, 1}, reverse=True):
         compiled_sweep.THREADS = count

@@ -1,13 +1,17 @@
-"""The bound test before each collision pass of the compiled sweep (4.6): it skips a pass only where MuJoCo's
-own test finds no contact, proves boxes apart along an edge axis, and the sweep's skipping of far pairs
-leaves the passes of the posture-by-posture test."""
+"""The compiled sweep's shortcuts against MuJoCo's own calls (4.6): the bound test before each collision pass
+skips a pass only where MuJoCo's own test finds no contact and proves boxes apart along an edge axis; the
+sweep's skipping of far pairs leaves the passes of the posture-by-posture test; the kinematics of the arm's
+chain alone give every robot's sweep bit for bit."""
+
+import copy
 
 import mujoco
 import numpy as np
 import pytest
 
 from studio.sim.arm_collision import ArmCollision
-from studio.sim.compiled_sweep import Bounds, kernels
+from studio.sim.compiled_sweep import Bounds, CompiledSweep, kernels, leads
+from studio.sim.robot import ROBOTS
 from studio.sim.world import World
 from studio.tasks.box import default_scene
 
@@ -87,3 +91,31 @@ def test_the_sweep_makes_the_passes_the_bound_test_leaves_at_each_posture() -> N
         expected.append(passes)
     assert collision._compiled.passes.tolist() == expected
     assert 0 < sum(expected) < test.sum() * len(first) / 2  # some passes, most postures skipped
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_sweep_on_the_arms_chain_equals_the_python_sweep_for_every_robot(robot: str) -> None:
+    world = World(robot, "right", default_scene(robot, "right"))
+    collision = ArmCollision(world)
+    assert collision._chain is not None and collision._chain.nbody < collision.model.nbody
+    rng = np.random.default_rng(3)
+    a, b = rng.uniform(world.arm.lower, world.arm.upper, (2, 6, world.arm.n))
+    rows = np.ascontiguousarray(a + np.linspace(0.0, 1.0, 50)[:, None, None] * (b - a))
+    test = np.ones(50, dtype=bool)
+    hands, first, contact = collision.sweep_batch(rows, test)
+    for i in range(rows.shape[1]):
+        python = collision._sweep_rows(list(rows[:, i]), test.tolist())
+        assert (first[i], contact[i]) == python[1:]
+        end = len(rows) if first[i] is None else first[i]
+        np.testing.assert_array_equal(hands[:end, i], python[0][:end])
+
+
+def test_a_chain_that_does_not_lead_the_model_is_refused() -> None:
+    collision = ArmCollision(World("hoap3", "right", default_scene("hoap3", "right")))
+    moved = copy.copy(collision._chain)
+    moved.body_pos[-1, 0] += 1e-12
+    assert leads(collision._chain, collision.model) and not leads(moved, collision.model)
+    bounds = Bounds.of(collision.model, collision._arm, collision._touchable)
+    with pytest.raises(ValueError, match="chain"):
+        CompiledSweep(collision.model, collision.data, collision._qslice.start, collision._site, bounds,
+                      chain=moved)  # fmt: skip

@@ -3,14 +3,19 @@
 A numba loop (numba: BSD-2-Clause) calls MuJoCo's own ``mj_kinematics`` and ``mj_collision`` from its C
 library (the one the ``mujoco`` bindings load) on the ``MjData``'s memory: for each of N systems, per
 posture it writes the joint angles, runs the kinematics, copies the hand site and, where asked, runs the
-collision pass and reads the contact count, without going back to Python.
+collision pass and reads the contact count, without going back to Python. The kinematics may run on the
+arm's kinematic chain alone (a model whose bodies, joints, geoms and sites are the first of the collision
+model's, :func:`leads`): their frames are then the same bit for bit, and are copied to the collision
+model's ``MjData`` before a collision pass (:data:`FRAMES`), the objects' frames being set once a sweep.
 
 Before a collision pass a bound test (:class:`Bounds`) asks whether any arm geom can be within the contact
 margin of a touchable geom: the arm geom lies inside its bounding sphere (``geom_rbound`` about
-``geom_xpos``, the sphere MuJoCo's own filter uses), the touchable one inside its box (``geom_aabb`` in its
-frame) or below its plane. When every such distance exceeds the margin, ``mj_collision`` could find no
-contact of the arm and is skipped. The result equals the same calls made one by one from Python. numba is
-imported, and the loop compiled (or read from numba's cache), on first use.
+``geom_xpos``, the sphere MuJoCo's own filter uses) and its box (``geom_aabb``), the touchable one inside its
+box or below its plane; two boxes are apart when one of their 15 separating axes (face normals, edge
+cross products) holds them apart, the axes MuJoCo's own box-box test rejects a pair on. When every such
+distance exceeds the margin, ``mj_collision`` could find no contact of the arm and is skipped. The result
+equals the same calls made one by one from Python. numba is imported, and the loop compiled (or read from
+numba's cache), on first use.
 """
 
 from __future__ import annotations
@@ -125,11 +130,11 @@ class Bounds:
 
 def kernels() -> dict[str, Callable[..., object]]:
     """The compiled functions of :mod:`studio.sim.sweep_kernels` (machine code cached on disk):
-    ``clear(xpos, xmat, *bounds)``, the bound test on the geom frames ``xpos`` (ngeom, 3) and ``xmat``
-    (ngeom, 9) (True: no contact of the arm is possible), and the loop ``sweep(mj_kinematics, mj_collision,
-    model address, data address, qpos, first, rows, test, start, part, parts, site, ncon, hands, found,
-    xpos, xmat, *bounds)``: for each system i = part, part + parts, ..., rows ``rows[start[i]:, i]`` in
-    turn; ``found[i]`` is the first row in contact, or -1. Imported on first use."""
+    ``clear(arm xpos, arm xmat, xpos, xmat, *bounds)``, the bound test on the geom frames (ngeom, 3) and
+    (ngeom, 9) of the arm's geoms and of the touchable ones (True: no contact of the arm is possible), and
+    the loop ``sweep`` (:meth:`CompiledSweep._part`): for each system i = part, part + parts, ..., rows
+    ``rows[start[i]:, i]`` in turn; ``found[i]`` is the first row in contact, or -1, ``passes[i]`` its
+    collision passes. Imported on first use."""
     with _LOCK:
         if "sweep" not in _COMPILED:
             from studio.sim import sweep_kernels  # imports numba (0.3 s): only when the first sweep runs
@@ -169,7 +174,7 @@ def leads(chain: mujoco.MjModel, model: mujoco.MjModel) -> bool:
     """Whether ``chain``'s bodies, joints, geoms and sites are the first of ``model``'s, with the same names
     and places and the same joints: then ``mj_kinematics`` gives them the same frames, bit for bit, and
     :class:`CompiledSweep` may run the kinematics of ``chain`` in place of ``model``'s (:data:`FRAMES`)."""
-    if chain.nq != model.nq or chain.njnt != model.njnt:
+    if chain.nq != model.nq or chain.njnt != model.njnt or not np.array_equal(chain.qpos0, model.qpos0):
         return False
     for kind, fields in _PLACES.items():
         n = getattr(chain, kind)
@@ -184,12 +189,14 @@ def leads(chain: mujoco.MjModel, model: mujoco.MjModel) -> bool:
 _OBJECTS = {"nbody": mujoco.mjtObj.mjOBJ_BODY, "njnt": mujoco.mjtObj.mjOBJ_JOINT,
             "ngeom": mujoco.mjtObj.mjOBJ_GEOM, "nsite": mujoco.mjtObj.mjOBJ_SITE}  # fmt: skip
 _PLACES = {
-    "nbody": ("body_parentid", "body_mocapid", "body_pos", "body_quat", "body_ipos", "body_iquat"),
+    "nbody": ("body_parentid", "body_mocapid", "body_jntadr", "body_jntnum", "body_geomadr", "body_geomnum",
+              "body_pos", "body_quat", "body_ipos", "body_iquat", "body_sameframe"),
     "njnt": ("jnt_type", "jnt_bodyid", "jnt_qposadr", "jnt_pos", "jnt_axis"),
-    "ngeom": ("geom_bodyid", "geom_pos", "geom_quat"),
-    "nsite": ("site_bodyid", "site_pos", "site_quat"),
-}
-"""What places a body, joint, geom or site in ``mj_kinematics`` (:func:`leads`)."""
+    "ngeom": ("geom_bodyid", "geom_pos", "geom_quat", "geom_sameframe"),
+    "nsite": ("site_bodyid", "site_pos", "site_quat", "site_sameframe"),
+}  # fmt: skip
+"""What places a body, joint, geom or site in ``mj_kinematics`` (:func:`leads`): each frame is computed from
+its parent's and these alone."""
 
 
 class CompiledSweep:
@@ -208,6 +215,14 @@ class CompiledSweep:
     threads : int, optional
         Threads (and ``MjData``) a batch of several systems is shared among; 1: the caller's thread only.
         Default :data:`THREADS`, read when the sweep is built.
+    chain : MjModel, optional
+        The arm's kinematic chain, whose kinematics run at each posture in place of ``model``'s; it must
+        lead ``model`` (:func:`leads`). Default: ``model``'s own.
+
+    Attributes
+    ----------
+    passes : np.ndarray
+        The collision passes of each system (N,) in the last :meth:`run`.
     """
 
     def __init__(
@@ -217,6 +232,8 @@ class CompiledSweep:
         threads = THREADS if threads is None else threads
         if threads < 1:
             raise ValueError(f"threads: {threads}, expected >= 1")
+        if chain is not None and not leads(chain, model):
+            raise ValueError("chain: its bodies, joints, geoms and sites are not the first of model's")
         self._kernel = kernels()["sweep"]
         library = _library()
         self._functions = (library.mj_kinematics, library.mj_collision)
@@ -255,7 +272,7 @@ class CompiledSweep:
 
     def _part(self, part: int, parts: int, rows: np.ndarray, test: np.ndarray, hands: np.ndarray,
               start: np.ndarray, found: np.ndarray) -> None:  # fmt: skip
-        """Sweep the systems part, part + parts, ... on ``MjData`` number ``part``."""
+        """Sweep the systems part, part + parts, ... on ``MjData`` number ``part`` (and its chain's)."""
         qpos, model_qpos, site, ncon, *frames = self._views[part]
         self._kernel(
             *self._functions, self._model._address, self._datas[part]._address, self._chain._address,
