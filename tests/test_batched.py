@@ -134,8 +134,8 @@ def test_the_threaded_sweep_equals_the_one_thread_sweep_exactly() -> None:
     bounds = Bounds.of(collision.model, collision._arm, collision._touchable)
     where = (collision.model, collision.data, collision._qslice.start, collision._site, bounds)
     swept = []
-    for threads in (1, 2, 3):
-        sweep = CompiledSweep(*where, threads)
+    for threads, chain in ((1, None), (2, None), (3, None), (1, collision._chain), (2, collision._chain)):
+        sweep = CompiledSweep(*where, threads, chain=chain)  # kinematics of the model or of the arm chain
         hands = np.full((80, 9, 3), np.nan)
         swept.append((sweep.run(rows, test, hands, start), hands))
     found = swept[0][0]
