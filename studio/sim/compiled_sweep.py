@@ -247,6 +247,7 @@ class CompiledSweep:
             for c, d in zip(self._chains, self._datas, strict=True)
         ]  # fmt: skip
         self._bounds = bounds.arrays()
+        self.passes = np.zeros(0, dtype=np.int64)
 
     def run(self, rows: np.ndarray, test: np.ndarray, hands: np.ndarray, start: np.ndarray) -> np.ndarray:
         """Put the arm of each system i at ``rows[start[i]:, i]`` (S, N, n) in turn, writing the hand

@@ -2,10 +2,11 @@
 numba caches their machine code on disk; imported only when the first sweep runs (numba: 0.3 s to import).
 
 ``clear`` is the bound test of :class:`~studio.sim.compiled_sweep.Bounds` on the arm geoms' frames ``axpos``
-(., 3), ``axmat`` (., 9) and the touchable geoms' ``oxpos``, ``oxmat``: True when no arm geom can be within
-the margin of a touchable geom. ``sweep`` is the loop of :meth:`~studio.sim.compiled_sweep.CompiledSweep.run`;
-its bound test gives ``clear``'s answer at each posture but tests again only the pairs that the arm geom's
-motion since its last full test can have brought within reach (:data:`REACH`). The functions called once a
+(ngeom, 3), ``axmat`` (ngeom, 9) and the touchable geoms' ``oxpos``, ``oxmat``: True when no arm geom can be
+within the margin of a touchable geom. ``sweep`` is the loop of
+:meth:`~studio.sim.compiled_sweep.CompiledSweep.run`; its bound test gives ``clear``'s answer at each posture
+but tests again only the pairs that the arm geom's motion since its last full test can have brought within
+reach (:data:`REACH`). The functions called once a
 posture are compiled without numba's reference counting (``_nrt=False``: they allocate nothing), which
 would otherwise cost more than their work at each call.
 """
@@ -126,6 +127,7 @@ def clear_near(axpos, axmat, oxpos, oxmat, reference, near, count, scratch, arm,
 
 @numba.njit(cache=True, nogil=True)
 def clear(axpos, axmat, oxpos, oxmat, arm, arm_box, arm_radius, touchable, kind, box, radius, margin):
+    """The bound test at one posture: :func:`clear_near` with every pair found near afresh."""
     reference = np.empty((len(arm), 3))
     near, count = np.empty((len(arm), len(touchable)), dtype=np.int64), np.full(len(arm), -1)
     return clear_near(axpos, axmat, oxpos, oxmat, reference, near, count, np.empty(12), arm, arm_box,
