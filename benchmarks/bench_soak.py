@@ -26,6 +26,7 @@ from collections import Counter
 from pathlib import Path
 
 import httpx
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 ADMIN = secrets.token_hex(16)
@@ -58,6 +59,27 @@ def process_figures(pid: int) -> tuple[float, int, int]:
     with open(f"/proc/{pid}/status") as status:
         rss = int(next(x for x in status if x.startswith("VmRSS:")).split()[1]) / 1024
     return rss, len(os.listdir(f"/proc/{pid}/task")), len(os.listdir(f"/proc/{pid}/fd"))
+
+
+SAMPLE_EVERY = 2.0
+"""Seconds between two RSS samples of the sampler beside the per-minute rows."""
+
+
+def sample_rss(pid: int, stop: threading.Event, samples: list[tuple[float, float]]) -> None:
+    """Append (time [s], RSS [MB]) of process ``pid`` every :data:`SAMPLE_EVERY` until ``stop``."""
+    while not stop.wait(SAMPLE_EVERY):
+        try:
+            samples.append((time.monotonic(), process_figures(pid)[0]))
+        except (FileNotFoundError, ProcessLookupError, StopIteration):
+            return
+
+
+def minute_spread(
+    samples: list[tuple[float, float]], started: float, minute: int
+) -> tuple[float, float, float]:
+    """(min, median, max) RSS [MB] of the samples taken during ``minute`` (1 = the first)."""
+    inside = sorted(r for t, r in samples if 60 * (minute - 1) <= t - started < 60 * minute)
+    return (inside[0], inside[len(inside) // 2], inside[-1]) if inside else (float("nan"),) * 3
 
 
 def classroom_client(base: str, seed: int, stop: threading.Event, done: Counter, errors: Counter) -> None:
@@ -102,15 +124,18 @@ def main() -> None:
         for k in range(args.clients)
     ]
     rows: list[tuple[float, int, int]] = []
+    samples: list[tuple[float, float]] = []
+    sampling = threading.Event()
     warm = 0  # the first minute by whose end every client had finished a cycle (all warmed up)
     try:
-        print("minute  cycles  errors  RSS [MB]  threads  fds  open  load")
+        print("minute  cycles  errors  RSS [MB]  threads  fds  open  load  RSS in the minute: min median max")
         rows.append(process_figures(server.pid))
         print(f"{0:6d}  {0:6d}  {0:6d}  {rows[0][0]:8.0f}  {rows[0][1]:7d}  {rows[0][2]:3d}     -  "
               f"{os.getloadavg()[0]:4.1f}")  # fmt: skip
         for client in clients:
             client.start()
         started = time.monotonic()
+        threading.Thread(target=sample_rss, args=(server.pid, sampling, samples), daemon=True).start()
         for minute in range(1, int(round(args.minutes)) + 1):
             time.sleep(max(0.0, started + 60 * minute - time.monotonic()))
             rows.append(process_figures(server.pid))
@@ -121,12 +146,14 @@ def main() -> None:
                 opened = "-"
             rss, threads, fds = rows[-1]
             warm = warm or (minute if min(done[k] for k in range(args.clients)) > 0 else 0)
+            low, median, high = minute_spread(samples, started, minute)
             print(
                 f"{minute:6d}  {done['cycles']:6d}  {sum(errors.values()):6d}  {rss:8.0f}  {threads:7d}  "
-                f"{fds:3d}  {opened:>4s}  {os.getloadavg()[0]:4.1f}",
+                f"{fds:3d}  {opened:>4s}  {os.getloadavg()[0]:4.1f}  {low:5.0f} {median:5.0f} {high:5.0f}",
                 flush=True,
             )
         stop.set()
+        sampling.set()
         for client in clients:
             client.join(300)
         time.sleep(2)
@@ -147,6 +174,17 @@ def main() -> None:
                 f"RSS after minute {warm}, the first by which every client had finished a cycle: "
                 f"{base:.0f} MB -> {rows[-2][0]:.0f} MB ({100 * (rows[-2][0] - base) / base:+.1f} %), peak "
                 f"{max(r[0] for r in rows[warm:-1]):.0f} MB"
+            )
+        minutes = int(round(args.minutes))
+        if minutes >= 3:
+            second, last = minute_spread(samples, started, 2)[1], minute_spread(samples, started, minutes)[1]
+            after = np.array([(t - started, r) for t, r in samples if t - started >= 60])
+            slope = 60 * np.polyfit(after[:, 0], after[:, 1], 1)[0]
+            print(
+                f"RSS median over a minute ({len(samples)} samples, one every {SAMPLE_EVERY:.0f} s): "
+                f"minute 2 {second:.0f} MB -> minute {minutes} {last:.0f} MB "
+                f"({100 * (last - second) / second:+.1f} %); trend after minute 1 (least squares): "
+                f"{slope:+.1f} MB/min"
             )
         for reason, count in errors.most_common(5):
             print(f"  error x{count}: {reason}")

@@ -8,7 +8,7 @@ delete) through :class:`~studio.session.manager.SessionManager` for ``--seconds`
 Run with ``MALLOC_ARENA_MAX=2`` in the environment to test the fragmentation hypothesis. While a deleted
 session waited for the cyclic collector (before 4074acb), six threads grew RSS by about 6 MB per cycle,
 with ``MALLOC_ARENA_MAX=2`` too; one thread stayed flat. Add ``MALLOC_MMAP_THRESHOLD_=1048576`` for what
-``studio serve`` sets since (:func:`studio.serve.fix_mmap_threshold`): 4 threads, 180 s, recording on, the
+``studio serve`` sets since (:func:`studio.heap.fix_mmap_threshold`): 4 threads, 180 s, recording on, the
 two runs side by side at load 9-14: RSS 467-495 MB without it, 441-460 MB with it, where RSS after
 ``malloc_trim`` is nearly RSS itself (439-458 MB): the heap keeps almost no freed memory.
 """

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import ctypes
 import logging
 import os
 import shutil
@@ -27,18 +26,12 @@ from pathlib import Path
 
 from studio.api.security import Settings
 from studio.exceptions import StudioError
+from studio.heap import cap_malloc_arenas, fix_mmap_threshold
 from studio.lazy_imports import HEAVY
 from studio.session.manager import default_root, folder_lock, recording_file
 
 WARM_DELAY = 0.5
 """Seconds between the server's start and the warm-up of the compiled kernels (the first request first)."""
-MALLOC_ARENAS = 2
-"""glibc malloc arenas of the server (``MALLOC_ARENA_MAX``; glibc's default is 8 per core), see
-:func:`cap_malloc_arenas`."""
-MMAP_THRESHOLD = 1 << 20
-"""Bytes from which glibc's malloc maps a block of its own, unmapped when freed (``MALLOC_MMAP_THRESHOLD_``),
-see :func:`fix_mmap_threshold`."""
-_M_MMAP_THRESHOLD, _M_ARENA_MAX = -3, -8  # mallopt's parameter numbers, from glibc's malloc.h
 _log = logging.getLogger(__name__)
 
 
@@ -208,36 +201,6 @@ def serve(settings: Settings, *, log_level: str = "warning", access_log: bool = 
         server.run(sockets=[sock])
     finally:
         lock.release()
-
-
-def cap_malloc_arenas(arenas: int = MALLOC_ARENAS) -> bool:
-    """Let glibc's malloc keep at most ``arenas`` arenas, before the server's worker threads start (issue
-    12's soak: with one arena per worker thread, the memory freed by a deleted session stays scattered
-    over the arenas and RSS grows). ``$MALLOC_ARENA_MAX``, when set, is left to rule. Returns True when
-    the cap was set (False off glibc, or when the environment sets it)."""
-    return _mallopt("MALLOC_ARENA_MAX", _M_ARENA_MAX, arenas)
-
-
-def fix_mmap_threshold(threshold: int = MMAP_THRESHOLD) -> bool:
-    """Let glibc's malloc map every block of ``threshold`` bytes or more on its own, and unmap it when it is
-    freed (issue 12's soak). A session's MuJoCo data is two such blocks (a 14 MB arena and a 5 MB buffer for
-    HOAP-3, and its model another 5 MB). By default glibc raises the threshold to the size of the last large
-    block freed, up to 32 MB, so after the first session is deleted these blocks come from the heap; freed
-    in its middle they stay mapped, and a new one that fits no gap grows the heap by about 20 MB (the soak's
-    steps). Setting the threshold also ends its raising. ``$MALLOC_MMAP_THRESHOLD_``, when set, is left to
-    rule. Returns True when the threshold was set (False off glibc, or when the environment sets it)."""
-    return _mallopt("MALLOC_MMAP_THRESHOLD_", _M_MMAP_THRESHOLD, threshold)
-
-
-def _mallopt(variable: str, parameter: int, value: int) -> bool:
-    """glibc's ``mallopt(parameter, value)`` unless the environment ``variable`` sets it; True when set."""
-    if os.environ.get(variable):
-        return False
-    try:
-        mallopt = ctypes.CDLL("libc.so.6").mallopt
-    except (OSError, AttributeError):
-        return False
-    return mallopt(parameter, value) == 1
 
 
 def warm_kernels(server: object | None = None) -> float:

@@ -98,3 +98,26 @@ def test_a_busy_session_leaves_the_other_command_threads_to_other_sessions(local
         release.set()
         worker.join(30)
     assert status == 409 and refused == COMMAND_THREADS  # "record at least one demonstration first"
+
+
+def test_a_session_closed_while_idle_is_read_from_disk_off_the_event_loop(local: App) -> None:
+    session_id = local("POST", "/api/sessions", json={}).json()["id"]
+    manager = local.app.state.manager
+    assert manager.close_idle(0.0) == 1 and manager.opened(session_id) is None
+    where: list[str] = []
+    open_from_disk = manager._open
+
+    def recording_open(sid: str):  # noqa: ANN202 (the manager's own signature)
+        try:
+            asyncio.get_running_loop()
+            where.append("event loop")
+        except RuntimeError:
+            where.append("worker thread")
+        return open_from_disk(sid)
+
+    manager._open = recording_open
+    assert local("GET", f"/api/sessions/{session_id}/demonstrations").status_code == 200
+    assert where == ["worker thread"]
+    assert manager.opened(session_id) is not None  # open again: the next read takes the loop's path
+    assert local("GET", f"/api/sessions/{session_id}/demonstrations").status_code == 200
+    assert where == ["worker thread"]

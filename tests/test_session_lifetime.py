@@ -4,6 +4,7 @@ blocks on their own, so a deleted session's MuJoCo data goes back to the system.
 
 from __future__ import annotations
 
+import asyncio
 import gc
 import os
 import subprocess
@@ -54,7 +55,7 @@ def test_create_delete_cycles_leave_no_session_recorder_or_world_alive(tmp_path:
 
 HEAPS = """
 import ctypes, os, sys, tempfile, threading
-from studio.serve import cap_malloc_arenas
+from studio.heap import cap_malloc_arenas
 capped = cap_malloc_arenas(2) if sys.argv[1] == "cap" else False
 barrier, kept = threading.Barrier(12), []
 def worker():
@@ -96,7 +97,7 @@ def test_serve_caps_the_malloc_arenas_that_worker_threads_spread_memory_over() -
 
 FREED = """
 import ctypes, sys
-from studio.serve import fix_mmap_threshold
+from studio.heap import fix_mmap_threshold
 fixed = fix_mmap_threshold() if sys.argv[1] == "fix" else False
 libc = ctypes.CDLL("libc.so.6")
 libc.malloc.restype, libc.malloc.argtypes = ctypes.c_void_p, [ctypes.c_size_t]
@@ -125,3 +126,56 @@ def test_serve_gives_a_freed_session_world_back_to_the_system() -> None:
     assert fixed == "True" and kept < 2  # mapped on its own, unmapped when freed
     fixed, kept = kept_mb("none")
     assert fixed == "False" and kept > 15  # glibc's default: from the heap, below a live block: kept
+
+
+TRIMMED = """
+import ctypes, sys
+from studio.heap import fix_mmap_threshold, trim_heap
+fix_mmap_threshold()
+libc = ctypes.CDLL("libc.so.6")
+libc.malloc.restype, libc.malloc.argtypes = ctypes.c_void_p, [ctypes.c_size_t]
+libc.free.argtypes, libc.memset.argtypes = [ctypes.c_void_p], [ctypes.c_void_p, ctypes.c_int, ctypes.c_size_t]
+def rss():
+    with open("/proc/self/status") as status:
+        return int(next(x for x in status if x.startswith("VmRSS:")).split()[1]) / 1024
+before = rss()
+blocks = [libc.malloc(64 << 10) for _ in range(1600)]  # a command's arrays: 100 MB under the mmap threshold
+for block in blocks:
+    libc.memset(block, 1, 64 << 10)
+for k, block in enumerate(blocks):
+    if k % 16:  # what the command frees; every 16th block stays alive (a session's state)
+        libc.free(block)
+freed = rss()
+ran = trim_heap(every=0.0) if sys.argv[1] == "trim" else False
+print(ran, round(freed - before, 1), round(rss() - before, 1))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc")
+def test_a_trim_gives_back_the_pages_freed_between_live_blocks() -> None:
+    ran, freed, trimmed = malloc_script(TRIMMED, "trim")
+    assert ran == "True" and float(freed) > 80  # free() keeps the pages between live blocks mapped
+    assert float(trimmed) < 20  # malloc_trim hands them back; the live 6 MB stay
+    ran, freed, untrimmed = malloc_script(TRIMMED, "none")
+    assert ran == "False" and float(untrimmed) > 80
+
+
+def test_every_long_command_ends_with_a_trim(monkeypatch: pytest.MonkeyPatch) -> None:
+    from studio.api import commands
+
+    calls: list[str] = []
+    monkeypatch.setattr(commands, "trim_heap", lambda: calls.append("trim"))
+
+    def failing() -> None:
+        calls.append("command")
+        raise ValueError("a command's error")
+
+    async def two_commands() -> int:
+        pool = commands.CommandPool()  # made on the event loop, as the app's lifespan does
+        answer = await pool.run(None, lambda: calls.append("command") or 7)
+        with pytest.raises(ValueError, match="a command's error"):
+            await pool.run(None, failing)
+        return answer
+
+    assert asyncio.run(two_commands()) == 7
+    assert calls == ["command", "trim", "command", "trim"]

@@ -20,6 +20,7 @@ import anyio.to_thread
 from anyio import CapacityLimiter
 from fastapi import Request
 
+from studio.heap import trim_heap
 from studio.session.session import Session
 
 T = TypeVar("T")
@@ -49,10 +50,20 @@ class CommandPool:
         """``func(*args, **kwargs)`` in a worker thread of the pool, after ``session``'s earlier long
         commands."""
         queue = self.queue(session)
+        command = partial(_then_trim, func, *args, **kwargs)
         if queue is None:
-            return await anyio.to_thread.run_sync(partial(func, *args, **kwargs), limiter=self.limiter)
+            return await anyio.to_thread.run_sync(command, limiter=self.limiter)
         async with queue:
-            return await anyio.to_thread.run_sync(partial(func, *args, **kwargs), limiter=self.limiter)
+            return await anyio.to_thread.run_sync(command, limiter=self.limiter)
+
+
+def _then_trim(func: Callable[..., T], *args: Any, **kwargs: Any) -> T:
+    """``func(*args, **kwargs)``, then the heap's free pages back to the system (:func:`trim_heap`): a long
+    command frees tens of megabytes of arrays, which glibc would keep mapped between live blocks."""
+    try:
+        return func(*args, **kwargs)
+    finally:
+        trim_heap()
 
 
 async def run_command(

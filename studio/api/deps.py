@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
+import anyio.to_thread
 from fastapi import Depends, Request
 
 from studio.api.owners import check_access
@@ -45,8 +46,14 @@ SessionIdDep = Annotated[str, Depends(get_session_id)]
 
 
 async def get_session(session_id: SessionIdDep, request: Request) -> Session:
-    """The session named in the path, opened (404 unknown, 403 another client's, 409 damaged)."""
-    return request.app.state.manager.get(session_id)
+    """The session named in the path, opened (404 unknown, 403 another client's, 409 damaged). An open
+    session comes from the event loop; one closed while idle is read from disk in a worker thread, so the
+    other clients' reads do not wait for it."""
+    manager: SessionManager = request.app.state.manager
+    session = manager.opened(session_id)
+    if session is None:
+        session = await anyio.to_thread.run_sync(manager.get, session_id)
+    return session
 
 
 SessionDep = Annotated[Session, Depends(get_session)]

@@ -1,6 +1,5 @@
-"""The sessions of a studio: listed from the :class:`~studio.store.folder.Store`, opened when first used,
-closed when idle, created, deleted, exported and imported; each open one a
-:class:`~studio.session.session.Session`.
+"""The sessions of a studio's :class:`~studio.store.folder.Store`, each open one a :class:`Session`:
+listed, opened on use, closed when idle, made, deleted, exported and imported.
 
 Start-up reads only what the listing needs (each ``session.json`` and its jobs), so a folder of 1,000
 sessions opens in a second without a thread per session. A session's demonstrations, model, recorder and
@@ -103,7 +102,6 @@ class SessionManager:
         self._reaper = threading.Thread(target=self._reap, name="sessions-idle", daemon=True)
         self._reaper.start()
 
-    # --- the listing -----------------------------------------------------------------------------------
     def _read_entry(self, session_id: str) -> _Entry:
         try:
             summary = disk_summary(self.store, session_id)
@@ -122,6 +120,13 @@ class SessionManager:
         summary = {**damaged_summary(session_id, reason, created), "owner": owner}
         return _Entry(summary, owner=owner, damaged=reason)
 
+    def _entry(self, session_id: str) -> _Entry:  # NotFound for an unknown id
+        with self._lock:
+            entry = self._entries.get(session_id) if isinstance(session_id, str) else None
+        if entry is None:
+            raise NotFound(f"session {str(session_id)[:40]!r} not found")
+        return entry
+
     def list(self) -> list[dict[str, Any]]:
         """Summaries of every session, oldest first; none waits for a command (a snapshot is answered)."""
         with self._lock:
@@ -131,10 +136,7 @@ class SessionManager:
 
     def summary(self, session_id: str) -> dict[str, Any]:
         """The listing's summary of one session, without opening it (:class:`NotFound` if unknown)."""
-        with self._lock:
-            entry = self._entries.get(session_id) if isinstance(session_id, str) else None
-        if entry is None:
-            raise NotFound(f"session {str(session_id)[:40]!r} not found")
+        entry = self._entry(session_id)
         session = entry.session
         return entry.summary if session is None else session.summary()
 
@@ -146,23 +148,15 @@ class SessionManager:
     def owner(self, session_id: str) -> str | None:
         """The owner (the hash of its key) of session ``session_id``; None for a session without one
         (:class:`NotFound` for an unknown id)."""
-        with self._lock:
-            entry = self._entries.get(session_id) if isinstance(session_id, str) else None
-        if entry is None:
-            raise NotFound(f"session {str(session_id)[:40]!r} not found")
-        return entry.owner
+        return self._entry(session_id).owner
 
-    # --- opening and closing ------------------------------------------------------------------------------
     def _open(self, session_id: str) -> Session:
         return Session(self.store, session_id, recording=self.recording, rollout=self.rollout)
 
     def get(self, session_id: str) -> Session:
         """The session ``session_id``, opened if it was not (:class:`NotFound` for an unknown or malformed
         id, :class:`Conflict` for a damaged session, which can only be deleted)."""
-        with self._lock:
-            entry = self._entries.get(session_id) if isinstance(session_id, str) else None
-        if entry is None:
-            raise NotFound(f"session {str(session_id)[:40]!r} not found")
+        entry = self._entry(session_id)
         with entry.opening:
             if entry.session is None and entry.damaged is None:
                 try:
@@ -179,6 +173,19 @@ class SessionManager:
                 )
             assert entry.session is not None
             return entry.session
+
+    def opened(self, session_id: str) -> Session | None:
+        """The session ``session_id`` if it is open and nobody is opening or closing it, without waiting (None
+        otherwise): for the event loop, which must not read a session from disk, nor wait for it."""
+        with self._lock:
+            entry = self._entries.get(session_id) if isinstance(session_id, str) else None
+        if entry is None or not entry.opening.acquire(blocking=False):
+            return None
+        session = entry.session
+        if session is not None:
+            entry.used = time.monotonic()
+        entry.opening.release()
+        return session
 
     def usage(self) -> list[tuple[dict[str, Any], bool, float | None]]:
         """Each session's (summary, open now, last used [s since the epoch], None if unused since start)."""
@@ -229,7 +236,6 @@ class SessionManager:
             except Exception:  # the reaper must outlive any one session's failure
                 _log.exception("closing idle sessions")
 
-    # --- commands ---------------------------------------------------------------------------------------
     def create(
         self, robot: str = "hoap3", arm: str = "right", task: str | None = "box", *, owner: str | None = None
     ) -> Session:
@@ -254,24 +260,19 @@ class SessionManager:
         session."""
         return hmac.new(self._key, session_id.encode(), hashlib.sha256).hexdigest()[:WATCH_KEY_LENGTH]
 
-    def watched_id(self, key: str) -> str:
-        """The id of the session whose :meth:`watch_key` is ``key`` (:class:`NotFound` if none)."""
-        for session_id in self.ids():
-            if isinstance(key, str) and hmac.compare_digest(self.watch_key(session_id), key):
-                return session_id
-        raise NotFound("watch link: no session has this key (the session was deleted, or the link is wrong)")
-
     def watched(self, key: str) -> Session:
         """The session whose :meth:`watch_key` is ``key`` (:class:`NotFound` if none)."""
-        return self.get(self.watched_id(key))
+        for session_id in self.ids():
+            if isinstance(key, str) and hmac.compare_digest(self.watch_key(session_id), key):
+                return self.get(session_id)
+        raise NotFound("watch link: no session has this key (the session was deleted, or the link is wrong)")
 
     def delete(self, session_id: str) -> None:
         """Stop the session's jobs, close its recording and remove it from disk (damaged ones too)."""
         with self._lock:
-            entry = self._entries.get(session_id) if isinstance(session_id, str) else None
-            if entry is None:
-                raise NotFound(f"session {str(session_id)[:40]!r} not found")
-            del self._entries[session_id]
+            entry = self._entries.pop(session_id, None) if isinstance(session_id, str) else None
+        if entry is None:
+            raise NotFound(f"session {str(session_id)[:40]!r} not found")
         with entry.opening:
             if entry.session is not None:
                 entry.session.close()
