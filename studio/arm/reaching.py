@@ -2,13 +2,14 @@
 
 :class:`ArmReachingProblem` rolls out the DS modulated by the learned speed profile with
 :func:`studio.arm.path.roll` and MuJoCo's collision test (kinematic, fast), or plays it on the simulated arm
-(``physics=True``, :meth:`World.playback`, where the obstacle physically blocks it); :func:`score` scores a
-rollout by (4.14-4.15) and the box task's success.
+(``physics=True``, :meth:`World.playback_batch`, where the obstacle physically blocks it); :func:`score`
+scores a rollout by (4.14-4.15) and the box task's success.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +22,9 @@ from studio.learn.improve.base import Rollout
 from studio.learn.improve.policy import GMRPolicy, ProfileRollouts
 from studio.learn.improve.taguchi import speed_limit_bounds
 from studio.learn.rewards import reward, reward_batch
+
+if TYPE_CHECKING:
+    from studio.sim.playback import Playback
 
 SPACES: tuple[str, ...] = ("joint", "cartesian")
 TAU = 70.0
@@ -60,7 +64,7 @@ class ArmReachingProblem(ProfileRollouts):
     setup : ArmSetup
     space : {"joint", "cartesian"}
     physics : bool
-        Play each rollout on the simulated arm (:meth:`World.playback`) instead of the kinematic test.
+        Play each rollout on the simulated arm (:meth:`World.playback_batch`) instead of the kinematic test.
     n_steps : int, optional
         Steps of 10 ms; the DS runs on after the T steps of the profile (4.4.1). None:
         :func:`rollout_steps` (at least :data:`N_STEPS`, and :data:`RUN_ON` past a longer profile).
@@ -142,16 +146,19 @@ class ArmReachingProblem(ProfileRollouts):
             blocking=not self.physics, check_every=self.check_every, before_step=before_step,
         )  # fmt: skip
         if self.physics:
-            return [self.score_path(path, i) for i in range(n)]
+            played = s.world.playback_batch([path.joint_angles[:, i] for i in range(n)], s.model.dt)
+            return [self.score_path(path, i, p) for i, p in enumerate(played)]
         return score_batch(path, self.policy.profile0, self.goal, s, self.weights, self.tolerance)
 
-    def score_path(self, path: ArmPath, i: int) -> Rollout:
-        """Score system ``i`` of ``path``; with ``physics``, after playing its joints on the simulated arm."""
+    def score_path(self, path: ArmPath, i: int, played: Playback | None = None) -> Rollout:
+        """Score system ``i`` of ``path``; with ``physics``, after playing its joints on the simulated arm
+        (:meth:`World.playback_batch`), or as ``played`` there."""
         s = self.setup
         position, velocity, hand = path.position[:, i], path.velocity[:, i], path.hand_path[:, i]
         joints, collided, contact = path.joint_angles[:, i], bool(path.collided[i]), path.contact[i]
         if self.physics:
-            played = s.world.playback(joints, s.model.dt)
+            if played is None:
+                played = s.world.playback_batch([joints], s.model.dt)[0]
             joints, hand, collided = played.joint_angles, played.hand_path, played.collided
             contact = "/".join(played.contacts[0][1:]) if played.contacts else None
             position = joints if self.space == "joint" else hand

@@ -14,12 +14,15 @@ the model. A :class:`World` is owned by one thread: call it from that thread onl
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import mujoco
 import numpy as np
 import numpy.typing as npt
 
 from studio.demos.demonstration import Demonstration
 from studio.exceptions import InvalidInput, SceneError
+from studio.sim.arm_physics import ArmPhysics
 from studio.sim.assembly import actuator_of, compile_world, gripper
 from studio.sim.contacts import Contacts
 from studio.sim.drag import DragIK, Follow, arm_length, at_limits, pull, why_short
@@ -76,7 +79,8 @@ class World:
         collides = (m.geom_contype != 0) | (m.geom_conaffinity != 0)
         self._arm_geom = collides & np.isin(m.geom_bodyid, bodies)
         self._touchable = collides & ~np.isin(m.body_rootid[m.geom_bodyid], m.body_rootid[m.jnt_bodyid])
-        self._player = Player(m, self._arm_geom, self._touchable)
+        self._player = Player(m)
+        self._physics: ArmPhysics | None = None
         self._contacts = Contacts(m, self._arm_geom, self._touchable, list(self._mocap))
         self.reset()
         self._length = arm_length(m, self.data, self._joints, self._site)
@@ -284,7 +288,7 @@ class World:
         states, sensed = self._player.run(d, ctrl)
         samples = sampled_steps(len(q), dt, len(ctrl))
         hand = sampled_hand(self._player, sensed, samples, len(ctrl), self.hand_position())
-        onsets, name = self._player.onsets(states, sensed, d), self._contacts.geom_name
+        onsets, name = self._player.onsets(sensed), self._contacts.geom_name
         contacts = [(i * TIMESTEP, name(mine), name(other)) for i, mine, other in onsets]
         self._q_cmd = q[-1].copy()
         self._target = self.hand_position()
@@ -296,3 +300,14 @@ class World:
             collided=bool(contacts),
             collided_with=tuple(sorted({self._contacts.owner(o) for _, _, o in onsets})),
         )
+
+    def playback_batch(self, joint_trajectories: Sequence[npt.ArrayLike], dt: float) -> list[Playback]:
+        """:meth:`playback` of each trajectory from the world's present state, on the arm's physics model
+        (:class:`studio.sim.arm_physics.ArmPhysics`, compiled at the first call) in one rollout call per
+        trajectory length, the world left as it is: each result is that of the trajectory alone, equal to
+        :meth:`playback`'s to the tolerance that ``tests/test_physics_cut.py`` measures."""
+        lower, upper = self._limits
+        q = [joint_trajectory_input(j, dt, lower, upper, TIMESTEP) for j in joint_trajectories]
+        if self._physics is None:
+            self._physics = ArmPhysics(self.spec, self.model, self.arm, self.robot.home, list(self._mocap))
+        return self._physics.play(self.data, q, dt)
