@@ -11,8 +11,9 @@ MuJoCo collision test every step. Printed in CPU time (median of the repeats, ms
   test (a pass at every tested posture), compiled and from a plain Python loop;
 - the whole batch (``rollout_batch``: profiles, DS, sweep, scoring) beside its floor, the DS step loop and
   the MuJoCo calls, with the targets (<= 25 ms, within 1.5x of the floor);
-- the same batch played on the physics (``physics=True``, one run) beside its ``mj_step`` calls in one
-  ``mujoco.rollout`` call.
+- the same batch played on the physics (``physics=True``: the arm's physics model, :data:`THREADS` threads)
+  beside its ``mj_step`` calls in one ``mujoco.rollout`` call, on the whole robot (one thread) and on the
+  arm's physics model.
 
 Run: ``.venv/bin/python benchmarks/bench_batch.py [--repeats 15]``. Prints figures; asserts nothing.
 """
@@ -33,8 +34,10 @@ from studio.arm.ds_model import fit_ds_model
 from studio.arm.rollout import ArmReachingProblem, relearning_problem
 from studio.learn.ds_loop import _columns, _loop, _schedule
 from studio.learn.dynamics import ModulatedDS
+from studio.sim.arm_physics import THREADS
 from studio.sim.compiled_sweep import Bounds, _library, kernels
-from studio.sim.world import TIMESTEP
+from studio.sim.playback import CONTROL
+from studio.sim.tracking import control_schedule
 from studio.tasks.box import default_scene, demonstrate
 
 ROBOT, ARM = "hoap3", "right"
@@ -177,27 +180,55 @@ def main() -> None:
     print(f"the whole batch:    {batch_ms:6.1f} ms | floor, DS loop + MuJoCo calls: {floor_ms:6.1f} ms, "
           f"{batch_ms / floor_ms:.2f}x (targets <= 25 ms, <= 1.5x)")  # fmt: skip
     physics = replace(problem, physics=True)
-    played = cpu_ms(lambda: physics.rollout_batch(rows, rng), 1)
-    steps = physics_floor(physics, free.position)
-    print(f"physics batch:      {played / 1e3:6.2f} s  | floor, the same {steps[1]} mj_step in one "
-          f"mujoco.rollout call: {cpu_ms(steps[0], 1) / 1e3:.2f} s (target < 0.6 s)")  # fmt: skip
+    physics.rollout_batch(rows, rng)  # compiles the arm's physics model
+    played, played_wall = cpu_and_wall(lambda: physics.rollout_batch(rows, rng), 3)
+    whole, cut, steps = physics_floors(physics, free.position)
+    cut_cpu, cut_wall = cpu_and_wall(cut, 3)
+    whole_cpu = cpu_and_wall(whole, 1)[0]
+    print(f"physics batch:      {played_wall:6.2f} s wall, {played:.2f} s CPU ({THREADS} threads) | floors, "
+          f"the same {steps} mj_step in one mujoco.rollout call: the whole robot {whole_cpu:.2f} s CPU, the "
+          f"arm's physics model {cut_cpu:.2f} s CPU, {cut_wall:.2f} s wall ({THREADS} threads) "
+          f"(target < 0.6 s)")  # fmt: skip
 
 
-def physics_floor(problem: ArmReachingProblem, joints: np.ndarray) -> tuple[Callable[[], None], int]:
-    """The physics steps of the played batch in one ``mujoco.rollout`` call: the controls each playback
-    makes (the joint paths (S+1, N, n) interpolated at 500 Hz, as :meth:`World.playback` does), without
-    reading anything back. Returns the call and its number of steps."""
+def cpu_and_wall(function: Callable[[], object], repeats: int) -> tuple[float, float]:
+    """Median CPU and wall time of ``function`` over ``repeats`` calls [s]."""
+    times = []
+    for _ in range(repeats):
+        cpu, wall = time.process_time(), time.perf_counter()
+        function()
+        times.append((time.process_time() - cpu, time.perf_counter() - wall))
+    return float(np.median([c for c, _ in times])), float(np.median([w for _, w in times]))
+
+
+def physics_floors(problem: ArmReachingProblem, joints: np.ndarray) -> tuple[Callable, Callable, int]:
+    """The physics steps of the played batch (the joint paths (S+1, N, n)) in one ``mujoco.rollout`` call
+    without reading anything back: on the whole robot's model with the controls :meth:`World.playback`
+    makes (one thread), and on the arm's physics model with those of :meth:`World.playback_batch`
+    (:data:`THREADS`). Returns both calls and the number of steps."""
     world, dt = problem.setup.world, problem.setup.model.dt
     m, d = world.model, world.data
-    times = np.arange(len(joints)) * dt
-    taus = np.arange(1, round(times[-1] / TIMESTEP) + 1) * TIMESTEP
-    controls = np.tile(d.ctrl, (joints.shape[1], len(taus), 1))
-    starts = np.empty((joints.shape[1], mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
-    for i in range(joints.shape[1]):
-        controls[i][:, world._actuator] = np.column_stack([np.interp(taus, times, c) for c in joints[:, i].T])
-        world.set_joint_positions(joints[0, i])
+    paths = [joints[:, i] for i in range(joints.shape[1])]
+    starts = np.empty((len(paths), mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    controls = []
+    for i, q in enumerate(paths):
+        world.set_joint_positions(q[0])
         mujoco.mj_getState(m, d, starts[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    return lambda: mujoco.rollout.rollout(m, d, starts, controls), controls.shape[0] * controls.shape[1]
+        controls.append(control_schedule(d.ctrl, world._actuator, q, dt))
+    world.reset()
+    controls, arm = np.stack(controls), world._physics
+    cut_starts, cut_controls, warmstart = arm.inputs(d, paths, dt)
+    warmstarts = np.tile(warmstart, (len(paths), 1))
+    pool, datas = mujoco.rollout.Rollout(nthread=THREADS), [mujoco.MjData(arm.model) for _ in range(THREADS)]
+
+    def whole() -> None:
+        mujoco.rollout.rollout(m, d, starts, controls)
+
+    def cut() -> None:
+        pool.rollout(arm.model, datas, cut_starts, cut_controls, control_spec=CONTROL,
+                     initial_warmstart=warmstarts)  # fmt: skip
+
+    return whole, cut, controls.shape[0] * controls.shape[1]
 
 
 if __name__ == "__main__":

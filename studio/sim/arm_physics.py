@@ -12,6 +12,7 @@ the arm plays as it does there (measured in ``tests/test_physics_cut.py``) at a 
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING
 
 import mujoco
@@ -26,6 +27,10 @@ from studio.sim.tracking import control_schedule, sampled_hand, sampled_steps
 
 if TYPE_CHECKING:
     from studio.sim.robot import Arm
+
+THREADS = min(2, os.cpu_count() or 1)
+"""Threads of a batch's rollout (the studio's machine has two cores); each trajectory is stepped alone on
+one thread's ``MjData``, so the results are the same with any number."""
 
 _WIDTH = {int(mujoco.mjtJoint.mjJNT_FREE): (7, 6), int(mujoco.mjtJoint.mjJNT_BALL): (4, 3)}
 """(qpos, dof) sizes of the joint types that have more than one (hinges and slides have one of each)."""
@@ -45,12 +50,12 @@ class ArmPhysics:
     objects : list of str
         The scene's object names.
     threads : int
-        Threads of a batch's rollout (:class:`Player`).
+        Threads of a batch's rollout (:data:`THREADS`, :class:`Player`).
     """
 
     def __init__(
         self, spec: mujoco.MjSpec, model: mujoco.MjModel, arm: Arm, home: np.ndarray, objects: list[str],
-        threads: int = 1,
+        threads: int = THREADS,
     ) -> None:  # fmt: skip
         cut, welded, self._ctrl = _cut(spec, arm.joint_names[0])
         at = _qpos(model, welded)
@@ -79,32 +84,35 @@ class ArmPhysics:
     def play(self, data: mujoco.MjData, trajectories: list[np.ndarray], dt: float) -> list[Playback]:
         """Play each joint trajectory (T_i, n) [rad], sampled every ``dt`` [s] and inside the joint limits,
         as :meth:`studio.sim.world.World.playback` would from the world's state ``data`` (left as it is):
-        the arm at rest at the first row (``np.clip``-ed to the joint limits), then ctrl
-        interpolated at 500 Hz. Trajectories with the same number of steps run in one rollout call."""
-        m, mine = self.model, self._data
-        mujoco.mj_resetData(m, mine)
-        mine.qpos[self._qpos[0]], mine.qvel[self._dof[0]] = data.qpos[self._qpos[1]], data.qvel[self._dof[1]]
-        mine.mocap_pos[:], mine.mocap_quat[:] = data.mocap_pos, data.mocap_quat
-        mine.ctrl[:], mine.time = data.ctrl[self._ctrl], data.time
-        warmstart = data.qacc_warmstart[self._dof[1]]
+        the arm at rest at the first row (``np.clip``-ed to the joint limits), then ctrl interpolated at
+        500 Hz. Trajectories with the same number of steps run in one rollout call."""
         played: list[Playback | None] = [None] * len(trajectories)
         groups: dict[int, list[int]] = {}
         for i, q in enumerate(trajectories):
             groups.setdefault(round((len(q) - 1) * dt / TIMESTEP), []).append(i)
         for group in groups.values():
-            starts = np.empty((len(group), mujoco.mj_stateSize(m, STATE)))
-            ctrl = []
-            for k, i in enumerate(group):
-                q = trajectories[i]
-                mine.qpos[self._arm_qpos] = mine.ctrl[self._actuator] = np.clip(q[0], *self._limits)
-                mine.qvel[self._arm_dof] = 0.0
-                mujoco.mj_getState(m, mine, starts[k], STATE)
-                ctrl.append(control_schedule(mine.ctrl, self._actuator, q, dt))
-            controls = self._player.controls(np.stack(ctrl), mine)
-            states, sensed = self._player.rollout(starts, controls, warmstart)
+            states, sensed = self._player.rollout(*self.inputs(data, [trajectories[i] for i in group], dt))
             for k, i in enumerate(group):
                 played[i] = self._playback(trajectories[i], dt, states[k], sensed[k])
         return played  # type: ignore[return-value]
+
+    def inputs(
+        self, data: mujoco.MjData, trajectories: list[np.ndarray], dt: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The rollout's starts (N, nstate), controls (N, S, ncontrol) and warmstart (nv,) that :meth:`play`
+        makes of N trajectories with the same number of steps S, from the world's state ``data``."""
+        m, mine = self.model, self._data
+        mujoco.mj_resetData(m, mine)
+        mine.qpos[self._qpos[0]], mine.qvel[self._dof[0]] = data.qpos[self._qpos[1]], data.qvel[self._dof[1]]
+        mine.mocap_pos[:], mine.mocap_quat[:] = data.mocap_pos, data.mocap_quat
+        mine.ctrl[:], mine.time = data.ctrl[self._ctrl], data.time
+        starts, ctrl = np.empty((len(trajectories), mujoco.mj_stateSize(m, STATE))), []
+        for k, q in enumerate(trajectories):
+            mine.qpos[self._arm_qpos] = mine.ctrl[self._actuator] = np.clip(q[0], *self._limits)
+            mine.qvel[self._arm_dof] = 0.0
+            mujoco.mj_getState(m, mine, starts[k], STATE)
+            ctrl.append(control_schedule(mine.ctrl, self._actuator, q, dt))
+        return starts, self._player.controls(np.stack(ctrl), mine), data.qacc_warmstart[self._dof[1]]
 
     def _playback(self, q: np.ndarray, dt: float, states: np.ndarray, sensed: np.ndarray) -> Playback:
         """The :class:`Playback` of trajectory ``q`` from its rollout's ``states`` and ``sensed``."""
