@@ -8,7 +8,8 @@ step and geoms are the same, and so are ``collided`` and ``collided_with`` over 
 a contact the arm pushing or sliding on the object drifts apart (measured up to 0.06 rad on a Taguchi
 batch, where the whole world itself moves by up to 0.12 rad when its start is nudged by 1e-5 rad). Where the
 arm pushes its own head or other arm (skipped here), those give way under their soft servos in the world
-and stand rigid in the cut model.
+and stand rigid in the cut model. A swing of every robot's either arm agrees to 2.3e-4 rad (Robota II) or
+1e-5 rad (HOAP-2, HOAP-3) up to its first contact.
 """
 
 import copy
@@ -116,3 +117,21 @@ def test_the_cut_model_keeps_the_arm_and_what_it_touches(problem) -> None:
         assert cut.joint(name).id >= 0
     kept = world._physics._ctrl
     assert [cut.actuator(a).name for a in range(cut.nu)] == [full.actuator(int(a)).name for a in kept]
+
+
+@pytest.mark.parametrize("robot", ["hoap3", "hoap2", "robota2"])
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_every_robot_and_arm_plays_a_swing_as_the_whole_world(robot: str, side: str) -> None:
+    world = World(robot, side, default_scene(robot, side))
+    lower, upper = np.asarray(world.arm.lower), np.asarray(world.arm.upper)
+    swing = np.sin(2 * np.pi * np.linspace(0, 1, 151))[:, None] * np.array([1, 0.5, -0.7, 0.4])
+    q = np.clip((lower + upper) / 2 + 0.3 * (upper - lower) * swing, lower, upper)
+    world.reset()
+    cut = world.playback_batch([q], 0.01)[0]
+    world.reset()
+    full = world.playback(q, 0.01)
+    assert world._physics.model.nv < world.model.nv / 2
+    assert cut.collided_with == full.collided_with and cut.contacts[:1] == full.contacts[:1]
+    end = round(full.contacts[0][0] / 0.01) if full.contacts else len(q)
+    np.testing.assert_allclose(cut.joint_angles[:end], full.joint_angles[:end], rtol=0, atol=1e-3)
+    np.testing.assert_allclose(cut.hand_path[:end], full.hand_path[:end], rtol=0, atol=5e-4)
