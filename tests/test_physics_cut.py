@@ -20,7 +20,9 @@ import pytest
 
 from studio.arm.ds_model import fit_ds_model
 from studio.arm.rollout import relearning_problem
+from studio.exceptions import RobotError
 from studio.learn.dynamics import ModulatedDS
+from studio.sim.arm_physics import _cut
 from studio.sim.scene import Scene, arm_bodies
 from studio.sim.world import World
 from studio.tasks.box import default_scene, demonstrate, start_line
@@ -135,3 +137,12 @@ def test_every_robot_and_arm_plays_a_swing_as_the_whole_world(robot: str, side: 
     end = round(full.contacts[0][0] / 0.01) if full.contacts else len(q)
     np.testing.assert_allclose(cut.joint_angles[:end], full.joint_angles[:end], rtol=0, atol=1e-3)
     np.testing.assert_allclose(cut.hand_path[:end], full.hand_path[:end], rtol=0, atol=5e-4)
+
+
+def test_a_floating_base_is_refused() -> None:
+    spec = mujoco.MjSpec.from_string(
+        '<mujoco><worldbody><body name="base"><freejoint/><geom size="0.1"/>'
+        '<body name="upper"><joint name="shoulder"/><geom size="0.05"/></body></body></worldbody></mujoco>'
+    )
+    with pytest.raises(RobotError, match="fixed base"):
+        _cut(spec, "shoulder")

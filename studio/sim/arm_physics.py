@@ -28,9 +28,9 @@ from studio.sim.tracking import control_schedule, sampled_hand, sampled_steps
 if TYPE_CHECKING:
     from studio.sim.robot import Arm
 
-THREADS = min(2, os.cpu_count() or 1)
-"""Threads of a batch's rollout (the studio's machine has two cores); each trajectory is stepped alone on
-one thread's ``MjData``, so the results are the same with any number."""
+THREADS = max(1, min(2, os.cpu_count() or 1))
+"""Threads of a batch's rollout (the studio's machine has two cores; a process pool's worker sets 1); each
+trajectory is stepped alone on one thread's ``MjData``, so the results are the same with any number."""
 
 _WIDTH = {int(mujoco.mjtJoint.mjJNT_FREE): (7, 6), int(mujoco.mjtJoint.mjJNT_BALL): (4, 3)}
 """(qpos, dof) sizes of the joint types that have more than one (hinges and slides have one of each)."""
@@ -49,13 +49,13 @@ class ArmPhysics:
         The robot's home pose; the welded limbs must be at the model's reference pose there.
     objects : list of str
         The scene's object names.
-    threads : int
-        Threads of a batch's rollout (:data:`THREADS`, :class:`Player`).
+    threads : int, optional
+        Threads of a batch's rollout (:class:`Player`); default :data:`THREADS`, read when it is built.
     """
 
     def __init__(
         self, spec: mujoco.MjSpec, model: mujoco.MjModel, arm: Arm, home: np.ndarray, objects: list[str],
-        threads: int = THREADS,
+        threads: int | None = None,
     ) -> None:  # fmt: skip
         cut, welded, self._ctrl = _cut(spec, arm.joint_names[0])
         at = _qpos(model, welded)
@@ -77,7 +77,7 @@ class ArmPhysics:
         touchable = collides & ~np.isin(m.body_rootid[m.geom_bodyid], m.body_rootid[m.jnt_bodyid])
         self._contacts = Contacts(m, collides & np.isin(m.geom_bodyid, arm_bodies(m, arm.joint_names[0])),
                                   touchable, objects)  # fmt: skip
-        self._player = Player(m, threads)
+        self._player = Player(m, THREADS if threads is None else threads)
         self._data, self._probe = mujoco.MjData(m), mujoco.MjData(m)
         self._limits = (np.asarray(arm.lower, float), np.asarray(arm.upper, float))
 
@@ -142,6 +142,8 @@ def _cut(spec: mujoco.MjSpec, first_joint: str) -> tuple[mujoco.MjModel, list[st
     while body.name != spec.worldbody.name:
         carriers.append(body)
         body = body.parent
+    if any(j.type == mujoco.mjtJoint.mjJNT_FREE for b in carriers for j in b.joints):
+        raise RobotError("robot: the arm's physics model needs a fixed base", field="robot")
     kept = {first.name, *(b.name for b in carriers)}
     limbs = [child for body in carriers for child in body.bodies if child.name not in kept]
     welded = [j.name for limb in limbs for b in _subtree(limb) for j in b.joints]
