@@ -8,8 +8,9 @@ gravity-compensated and its actuators only damp. Recording samples what the robo
 (table 3.1) at 100 Hz.
 
 Only this module and the helpers it calls (:mod:`~studio.sim.drag`, :mod:`~studio.sim.playback`,
-:mod:`~studio.sim.sampler`, :mod:`~studio.sim.contacts`) touch ``MjData``; :mod:`~studio.sim.assembly` builds
-the model. A :class:`World` is owned by one thread: call it from that thread only.
+:mod:`~studio.sim.sampler`, :mod:`~studio.sim.contacts`, :mod:`~studio.sim.arm_physics`, which reads it)
+touch ``MjData``; :mod:`~studio.sim.assembly` builds the model. A :class:`World` is owned by one thread:
+call it from that thread only.
 """
 
 from __future__ import annotations
