@@ -1,12 +1,15 @@
 """A physics Taguchi batch (``physics=True``): each trial played alone from the same world state, in one
-rollout call, in any number of threads (4.6, 4.7)."""
+rollout call, in any number of threads; the contact sensors of the playback (4.6, 4.7)."""
 
+import mujoco
 import numpy as np
 import pytest
 
 from studio.arm.ds_model import fit_ds_model
 from studio.arm.rollout import relearning_problem
+from studio.exceptions import RobotError
 from studio.sim.arm_physics import ArmPhysics
+from studio.sim.playback import add_sensors
 from studio.sim.scene import Scene
 from studio.tasks.box import default_scene, demonstrate
 
@@ -59,3 +62,17 @@ def test_threads_give_the_same_playbacks(problem) -> None:
         np.testing.assert_array_equal(a.hand_path, b.hand_path)
         assert a.contacts == b.contacts and a.collided_with == b.collided_with
     assert [len(p.t) for p in played[1]] == [len(q) for q in lengths]
+
+
+def test_the_contact_sensors_need_the_geoms_named() -> None:
+    xml = (
+        '<mujoco><worldbody><body name="upper"><joint name="shoulder"/><geom size="0.05"/>'
+        '<site name="hand"/></body><body name="table"><geom name="top" size="0.1"/></body>'
+        "</worldbody></mujoco>"
+    )
+    spec = mujoco.MjSpec.from_string(xml)
+    with pytest.raises(RobotError, match="need names"):
+        add_sensors(spec, spec.copy().compile(), "shoulder", "hand")
+    named = mujoco.MjSpec.from_string(xml.replace('<geom size="0.05"/>', '<geom name="arm" size="0.05"/>'))
+    add_sensors(named, named.copy().compile(), "shoulder", "hand")
+    assert [s.name for s in named.sensors] == ["hand_position", "contact_arm_top"]
