@@ -82,7 +82,6 @@ def _touches_welded(world: World, joints: np.ndarray, cut: mujoco.MjModel) -> bo
 
 def test_the_cut_model_plays_as_the_whole_world(problem) -> None:
     compared = {"free": 0, "contact": 0, "welded": 0}
-    worst = [0.0, 0.0]
     for p in problem:
         world, dt = p.setup.world, p.setup.model.dt
         paths = _paths(p, 10, seed=4)
@@ -100,10 +99,8 @@ def test_the_cut_model_plays_as_the_whole_world(problem) -> None:
                 assert c.contacts[0] == full.contacts[0]
             joints = np.abs(c.joint_angles[:end] - full.joint_angles[:end]).max()
             hand = np.linalg.norm(c.hand_path[:end] - full.hand_path[:end], axis=1).max()
-            worst = [max(worst[0], joints), max(worst[1], hand)]
             assert joints < JOINT_TOLERANCE and hand < HAND_TOLERANCE
             compared["contact" if full.contacts else "free"] += 1
-    print(compared, worst)
     assert compared["free"] >= 3 and compared["contact"] >= 10
 
 
