@@ -109,7 +109,7 @@ def test_the_bound_test_skips_only_postures_without_a_contact() -> None:
     skipped = touching = 0
     for q in postures:
         collision.place(q)
-        skip = clear(d.geom_xpos, d.geom_xmat, *bounds)
+        skip = clear(d.geom_xpos, d.geom_xmat, d.geom_xpos, d.geom_xmat, *bounds)
         mujoco.mj_collision(m, d)
         contact = d.ncon > 0 and collision._found() is not None
         assert not (skip and contact), q
@@ -134,8 +134,8 @@ def test_the_threaded_sweep_equals_the_one_thread_sweep_exactly() -> None:
     bounds = Bounds.of(collision.model, collision._arm, collision._touchable)
     where = (collision.model, collision.data, collision._qslice.start, collision._site, bounds)
     swept = []
-    for threads in (1, 2, 3):
-        sweep = CompiledSweep(*where, threads)
+    for threads, chain in ((1, None), (2, None), (3, None), (1, collision._chain), (2, collision._chain)):
+        sweep = CompiledSweep(*where, threads, chain=chain)  # kinematics of the model or of the arm chain
         hands = np.full((80, 9, 3), np.nan)
         swept.append((sweep.run(rows, test, hands, start), hands))
     found = swept[0][0]

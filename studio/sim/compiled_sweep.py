@@ -3,14 +3,19 @@
 A numba loop (numba: BSD-2-Clause) calls MuJoCo's own ``mj_kinematics`` and ``mj_collision`` from its C
 library (the one the ``mujoco`` bindings load) on the ``MjData``'s memory: for each of N systems, per
 posture it writes the joint angles, runs the kinematics, copies the hand site and, where asked, runs the
-collision pass and reads the contact count, without going back to Python.
+collision pass and reads the contact count, without going back to Python. The kinematics may run on the
+arm's kinematic chain alone (a model whose bodies, joints, geoms and sites are the first of the collision
+model's, :func:`leads`): their frames are then the same bit for bit, and are copied to the collision
+model's ``MjData`` before a collision pass (:data:`FRAMES`), the objects' frames being set once a sweep.
 
 Before a collision pass a bound test (:class:`Bounds`) asks whether any arm geom can be within the contact
 margin of a touchable geom: the arm geom lies inside its bounding sphere (``geom_rbound`` about
-``geom_xpos``, the sphere MuJoCo's own filter uses), the touchable one inside its box (``geom_aabb`` in its
-frame) or below its plane. When every such distance exceeds the margin, ``mj_collision`` could find no
-contact of the arm and is skipped. The result equals the same calls made one by one from Python. numba is
-imported, and the loop compiled (or read from numba's cache), on first use.
+``geom_xpos``, the sphere MuJoCo's own filter uses) and its box (``geom_aabb``), the touchable one inside its
+box or below its plane; two boxes are apart when one of their 15 separating axes (face normals, edge
+cross products) holds them apart, the axes MuJoCo's own box-box test rejects a pair on. When every such
+distance exceeds the margin, ``mj_collision`` could find no contact of the arm and is skipped. The result
+equals the same calls made one by one from Python. numba is imported, and the loop compiled (or read from
+numba's cache), on first use.
 """
 
 from __future__ import annotations
@@ -125,11 +130,11 @@ class Bounds:
 
 def kernels() -> dict[str, Callable[..., object]]:
     """The compiled functions of :mod:`studio.sim.sweep_kernels` (machine code cached on disk):
-    ``clear(xpos, xmat, *bounds)``, the bound test on the geom frames ``xpos`` (ngeom, 3) and ``xmat``
-    (ngeom, 9) (True: no contact of the arm is possible), and the loop ``sweep(mj_kinematics, mj_collision,
-    model address, data address, qpos, first, rows, test, start, part, parts, site, ncon, hands, found,
-    xpos, xmat, *bounds)``: for each system i = part, part + parts, ..., rows ``rows[start[i]:, i]`` in
-    turn; ``found[i]`` is the first row in contact, or -1. Imported on first use."""
+    ``clear(arm xpos, arm xmat, xpos, xmat, *bounds)``, the bound test on the geom frames (ngeom, 3) and
+    (ngeom, 9) of the arm's geoms and of the touchable ones (True: no contact of the arm is possible), and
+    the loop ``sweep`` (:meth:`CompiledSweep._part`): for each system i = part, part + parts, ..., rows
+    ``rows[start[i]:, i]`` in turn; ``found[i]`` is the first row in contact, or -1, ``passes[i]`` its
+    collision passes. Imported on first use."""
     with _LOCK:
         if "sweep" not in _COMPILED:
             from studio.sim import sweep_kernels  # imports numba (0.3 s): only when the first sweep runs
@@ -138,6 +143,11 @@ def kernels() -> dict[str, Callable[..., object]]:
     return _COMPILED  # type: ignore[return-value]
 
 
+FRAMES = ("xpos", "xquat", "xmat", "xipos", "ximat", "xanchor", "xaxis", "geom_xpos", "geom_xmat",
+          "site_xpos", "site_xmat")  # fmt: skip
+"""What ``mj_kinematics`` writes per body, joint, geom and site: copied from the kinematic chain's
+``MjData`` to the model's before a collision pass (the chain's bodies, joints, geoms and sites come first
+in the model, :func:`leads`)."""
 THREADS = max(1, min(4, os.cpu_count() or 1))
 """Threads one sweep's systems are shared among, each on its own ``MjData`` (the loop runs without the
 GIL): the cores, at most 4."""
@@ -160,6 +170,35 @@ def _forget_workers() -> None:
 os.register_at_fork(after_in_child=_forget_workers)
 
 
+def leads(chain: mujoco.MjModel, model: mujoco.MjModel) -> bool:
+    """Whether ``chain``'s bodies, joints, geoms and sites are the first of ``model``'s, with the same names
+    and places and the same joints: then ``mj_kinematics`` gives them the same frames, bit for bit, and
+    :class:`CompiledSweep` may run the kinematics of ``chain`` in place of ``model``'s (:data:`FRAMES`)."""
+    if chain.nq != model.nq or chain.njnt != model.njnt or not np.array_equal(chain.qpos0, model.qpos0):
+        return False
+    for kind, fields in _PLACES.items():
+        n = getattr(chain, kind)
+        names = [mujoco.mj_id2name(m, _OBJECTS[kind], i) for m in (chain, model) for i in range(n)]
+        if names[:n] != names[n:] or any(
+            not np.array_equal(getattr(chain, f), getattr(model, f)[:n]) for f in fields
+        ):
+            return False
+    return True
+
+
+_OBJECTS = {"nbody": mujoco.mjtObj.mjOBJ_BODY, "njnt": mujoco.mjtObj.mjOBJ_JOINT,
+            "ngeom": mujoco.mjtObj.mjOBJ_GEOM, "nsite": mujoco.mjtObj.mjOBJ_SITE}  # fmt: skip
+_PLACES = {
+    "nbody": ("body_parentid", "body_mocapid", "body_jntadr", "body_jntnum", "body_geomadr", "body_geomnum",
+              "body_pos", "body_quat", "body_ipos", "body_iquat", "body_sameframe"),
+    "njnt": ("jnt_type", "jnt_bodyid", "jnt_qposadr", "jnt_pos", "jnt_axis"),
+    "ngeom": ("geom_bodyid", "geom_pos", "geom_quat", "geom_sameframe"),
+    "nsite": ("site_bodyid", "site_pos", "site_quat", "site_sameframe"),
+}  # fmt: skip
+"""What places a body, joint, geom or site in ``mj_kinematics`` (:func:`leads`): each frame is computed from
+its parent's and these alone."""
+
+
 class CompiledSweep:
     """The compiled posture-by-posture loop over one ``MjData`` of ``model`` and, with ``threads`` > 1, as
     many copies: a batch's systems are dealt out in turn among them and swept at once in threads.
@@ -176,24 +215,39 @@ class CompiledSweep:
     threads : int, optional
         Threads (and ``MjData``) a batch of several systems is shared among; 1: the caller's thread only.
         Default :data:`THREADS`, read when the sweep is built.
+    chain : MjModel, optional
+        The arm's kinematic chain, whose kinematics run at each posture in place of ``model``'s; it must
+        lead ``model`` (:func:`leads`). Default: ``model``'s own.
+
+    Attributes
+    ----------
+    passes : np.ndarray
+        The collision passes of each system (N,) in the last :meth:`run`.
     """
 
     def __init__(
         self, model: mujoco.MjModel, data: mujoco.MjData, first: int, site: int, bounds: Bounds,
-        threads: int | None = None,
+        threads: int | None = None, chain: mujoco.MjModel | None = None,
     ):  # fmt: skip
         threads = THREADS if threads is None else threads
         if threads < 1:
             raise ValueError(f"threads: {threads}, expected >= 1")
+        if chain is not None and not leads(chain, model):
+            raise ValueError("chain: its bodies, joints, geoms and sites are not the first of model's")
         self._kernel = kernels()["sweep"]
         library = _library()
         self._functions = (library.mj_kinematics, library.mj_collision)
         self._model, self._first = model, first
+        self._chain = model if chain is None else chain
         self._datas = [data] + [mujoco.MjData(model) for _ in range(threads - 1)]
+        self._chains = [d if chain is None else mujoco.MjData(chain) for d in self._datas]
         self._views = [
-            (d.qpos, d.site_xpos[site], ncon_view(d), d.geom_xpos, d.geom_xmat) for d in self._datas
-        ]
+            (c.qpos, d.qpos, c.site_xpos[site], ncon_view(d), tuple(getattr(c, f) for f in FRAMES),
+             tuple(getattr(d, f) for f in FRAMES), c.geom_xpos, c.geom_xmat, d.geom_xpos, d.geom_xmat)
+            for c, d in zip(self._chains, self._datas, strict=True)
+        ]  # fmt: skip
         self._bounds = bounds.arrays()
+        self.passes = np.zeros(0, dtype=np.int64)
 
     def run(self, rows: np.ndarray, test: np.ndarray, hands: np.ndarray, start: np.ndarray) -> np.ndarray:
         """Put the arm of each system i at ``rows[start[i]:, i]`` (S, N, n) in turn, writing the hand
@@ -202,6 +256,7 @@ class CompiledSweep:
         system (N,) (its hand is not written), or -1. Each system is swept alone on an ``MjData`` holding
         ``data``'s other joints and objects, so the result does not depend on the threads."""
         found = np.empty(rows.shape[1], dtype=np.int64)
+        self.passes = np.zeros(rows.shape[1], dtype=np.int64)
         parts = min(len(self._datas), rows.shape[1])
         if parts == 1:
             self._part(0, 1, rows, test, hands, start, found)
@@ -218,9 +273,10 @@ class CompiledSweep:
 
     def _part(self, part: int, parts: int, rows: np.ndarray, test: np.ndarray, hands: np.ndarray,
               start: np.ndarray, found: np.ndarray) -> None:  # fmt: skip
-        """Sweep the systems part, part + parts, ... on ``MjData`` number ``part``."""
-        qpos, site, ncon, xpos, xmat = self._views[part]
+        """Sweep the systems part, part + parts, ... on ``MjData`` number ``part`` (and its chain's)."""
+        qpos, model_qpos, site, ncon, *frames = self._views[part]
         self._kernel(
-            *self._functions, self._model._address, self._datas[part]._address, qpos, self._first, rows,
-            test, start, part, parts, site, ncon, hands, found, xpos, xmat, *self._bounds,
+            *self._functions, self._model._address, self._datas[part]._address, self._chain._address,
+            self._chains[part]._address, qpos, model_qpos, self._first, rows, test, start, part, parts, site,
+            ncon, hands, found, self.passes, *frames, *self._bounds,
         )  # fmt: skip
