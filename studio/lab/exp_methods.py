@@ -20,10 +20,10 @@ from studio.lab.report import Comparison, Section, new_figure, save_figure, sect
 from studio.lab.settings import SETTINGS, WHY
 from studio.lab.sweep import keyed_seed
 
-METHOD_RUNS = {"taguchi": 1, "nac": 10, "cmaes": 1}
-"""Runs per start of the full run: the thesis's 10 for eNAC (4.8.1); Taguchi draws nothing at random (its
-arrays are fixed), so its 10 runs would be one run repeated and one is run; CMA-ES, not in the thesis and
-mostly run to its budget (about 3 s of CPU a run), once: 10 runs were two thirds of the plan's CPU."""
+METHOD_RUNS = {"taguchi": 1, "nac": 10, "cmaes": 10}
+"""Runs per start of the full run: the thesis's 10 for eNAC (4.8.1) and for CMA-ES (not in the thesis, run as
+eNAC is); Taguchi draws nothing at random (its arrays are fixed), so its 10 runs would be one run repeated
+and one is run."""
 QUICK_RUNS = {"taguchi": 1, "nac": 2, "cmaes": 2}
 BUDGETS = {"taguchi": 2500, "nac": 3000, "cmaes": 3000}
 QUICK_BUDGETS = {"taguchi": 300, "nac": 150, "cmaes": 150}

@@ -102,7 +102,7 @@ WHY: Mapping[str, str] = MappingProxyType(
         "the ends",
         "cmaes": "CMA-ES is not in the thesis; in both settings it converges as the thesis's Taguchi does "
         "(F and the range tolerance of Taguchi's settings), since pycma's own tolfun and tolx (1e-11) do not "
-        "stop it within 3000 trials; methods-60 runs it once per start (mostly to its budget)",
+        "stop it within 3000 trials; methods-60 runs it 10 times per start, as eNAC (mostly to its budget)",
     }
 )
 """Why ours differs from the thesis, per field of :class:`Setting` and per addition of :data:`ADDED`."""
