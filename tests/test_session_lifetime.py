@@ -95,16 +95,20 @@ def test_serve_caps_the_malloc_arenas_that_worker_threads_spread_memory_over() -
     assert capped == "False" and uncapped > 4  # glibc's default: one arena per thread, up to 8 per core
 
 
-FREED = """
+LIBC = """
 import ctypes, sys
-from studio.heap import fix_mmap_threshold
-fixed = fix_mmap_threshold() if sys.argv[1] == "fix" else False
 libc = ctypes.CDLL("libc.so.6")
 libc.malloc.restype, libc.malloc.argtypes = ctypes.c_void_p, [ctypes.c_size_t]
 libc.free.argtypes, libc.memset.argtypes = [ctypes.c_void_p], [ctypes.c_void_p, ctypes.c_int, ctypes.c_size_t]
 def rss():
     with open("/proc/self/status") as status:
         return int(next(x for x in status if x.startswith("VmRSS:")).split()[1]) / 1024
+"""
+"""The prelude of the malloc scripts: libc's malloc, free and memset, and this process's RSS [MB]."""
+
+FREED = LIBC + """
+from studio.heap import fix_mmap_threshold
+fixed = fix_mmap_threshold() if sys.argv[1] == "fix" else False
 size = 20 << 20  # about a HOAP-3 session's MjData (a 14 MB arena, a 5 MB buffer)
 first = libc.malloc(size); libc.memset(first, 1, size); libc.free(first)  # a first session, deleted
 before = rss()
@@ -128,16 +132,9 @@ def test_serve_gives_a_freed_session_world_back_to_the_system() -> None:
     assert fixed == "False" and kept > 15  # glibc's default: from the heap, below a live block: kept
 
 
-TRIMMED = """
-import ctypes, sys
+TRIMMED = LIBC + """
 from studio.heap import fix_mmap_threshold, trim_heap
 fix_mmap_threshold()
-libc = ctypes.CDLL("libc.so.6")
-libc.malloc.restype, libc.malloc.argtypes = ctypes.c_void_p, [ctypes.c_size_t]
-libc.free.argtypes, libc.memset.argtypes = [ctypes.c_void_p], [ctypes.c_void_p, ctypes.c_int, ctypes.c_size_t]
-def rss():
-    with open("/proc/self/status") as status:
-        return int(next(x for x in status if x.startswith("VmRSS:")).split()[1]) / 1024
 before = rss()
 blocks = [libc.malloc(64 << 10) for _ in range(1600)]  # a command's arrays: 100 MB under the mmap threshold
 for block in blocks:
