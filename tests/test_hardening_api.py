@@ -194,21 +194,27 @@ def test_stopping_a_too_short_recording_keeps_recording(local: App) -> None:
     assert local("POST", f"/api/sessions/{sid}/recording/stop").status_code == 201
 
 
-def test_reads_answer_while_another_session_runs_a_command(local: App) -> None:
-    busy = local("POST", "/api/sessions", json={}).json()["id"]
-    other = local("POST", "/api/sessions", json={}).json()["id"]
-    session = local.app.state.manager.get(busy)
+def hold_lock(app: App, session_id: str) -> tuple[threading.Event, threading.Thread]:
+    """A thread holding session ``session_id``'s lock (already taken on return) until the event is set."""
+    session = app.app.state.manager.get(session_id)
     held, release = threading.Event(), threading.Event()
 
     def command() -> None:
         with session.lock:
             held.set()
-            release.wait(30)
+            release.wait(120)
 
     worker = threading.Thread(target=command)
     worker.start()
+    assert held.wait(30)
+    return release, worker
+
+
+def test_reads_answer_while_another_session_runs_a_command(local: App) -> None:
+    busy = local("POST", "/api/sessions", json={}).json()["id"]
+    other = local("POST", "/api/sessions", json={}).json()["id"]
+    release, worker = hold_lock(local, busy)
     try:
-        assert held.wait(30)
         started = time.monotonic()
         assert local("GET", "/api/sessions").status_code == 200
         assert local("GET", f"/api/sessions/{busy}").status_code == 200

@@ -4,14 +4,13 @@ commands are answered by the default pool, and a busy session holds one of the p
 from __future__ import annotations
 
 import asyncio
-import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 import httpx
 import pytest
 from anyio.to_thread import current_default_thread_limiter
-from test_hardening_api import App
+from test_hardening_api import App, hold_lock
 
 from studio.api.commands import COMMAND_THREADS
 from studio.api.security import Settings
@@ -24,22 +23,6 @@ def local(tmp_path: Path) -> Iterator[App]:
     app.close()
 
 
-def _hold(app: App, session_id: str) -> tuple[threading.Event, threading.Event, threading.Thread]:
-    """A thread holding session ``session_id``'s lock until the second event is set."""
-    session = app.app.state.manager.get(session_id)
-    held, release = threading.Event(), threading.Event()
-
-    def command() -> None:
-        with session.lock:
-            held.set()
-            release.wait(120)
-
-    worker = threading.Thread(target=command)
-    worker.start()
-    assert held.wait(30)
-    return held, release, worker
-
-
 async def _settle() -> None:
     """Let the requests sent so far reach their routes (each needs a few turns of the event loop)."""
     for _ in range(50):
@@ -49,7 +32,7 @@ async def _settle() -> None:
 def test_reads_are_answered_while_long_commands_outnumber_the_worker_threads(local: App) -> None:
     busy = local("POST", "/api/sessions", json={}).json()["id"]
     other = local("POST", "/api/sessions", json={}).json()["id"]
-    _, release, worker = _hold(local, busy)
+    release, worker = hold_lock(local, busy)
 
     async def scenario() -> tuple[int, int, int, list[int]]:
         count = int(current_default_thread_limiter().total_tokens) + COMMAND_THREADS
@@ -77,7 +60,7 @@ def test_reads_are_answered_while_long_commands_outnumber_the_worker_threads(loc
 def test_a_busy_session_leaves_the_other_command_threads_to_other_sessions(local: App) -> None:
     busy = local("POST", "/api/sessions", json={}).json()["id"]
     other = local("POST", "/api/sessions", json={}).json()["id"]
-    _, release, worker = _hold(local, busy)
+    release, worker = hold_lock(local, busy)
 
     async def scenario() -> tuple[int, int]:
         post = local.client.post
